@@ -1,0 +1,30 @@
+"""Exceptions raised by dilatancy.
+
+Every input check raises :class:`ParameterError` naming the parameter and its allowed
+range; a solver that does not converge raises :class:`ConvergenceError` with its residual.
+The command line turns either into a one-line message and a non-zero exit status.
+"""
+
+from __future__ import annotations
+
+__all__ = ["ConvergenceError", "DegenerateProblemError", "DilatancyError", "ParameterError"]
+
+
+class DilatancyError(Exception):
+    """Base class of the errors this library raises on purpose."""
+
+
+class ParameterError(DilatancyError, ValueError):
+    """An input outside its allowed range; the message names it and the range."""
+
+
+class DegenerateProblemError(ParameterError):
+    """A boundary-value problem whose solution is not unique and no member was selected."""
+
+
+class ConvergenceError(DilatancyError, RuntimeError):
+    """A solver that did not converge; ``residual`` is its last residual norm."""
+
+    def __init__(self, message: str, residual: float) -> None:
+        super().__init__(f"{message} (residual {residual:.3e})")
+        self.residual = residual

@@ -1,0 +1,64 @@
+"""The model curves of figures 2 and 3 of Dsouza & Nott (2020): data and plots."""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+from dilatancy.presets import (
+    FIGURE2_HALF_WALL_PHI,
+    FIGURE2_WALL_PHI,
+    FIGURE3_WALL_PHI,
+    figure2_cases,
+    figure3_cases,
+)
+from dilatancy.simulation import solve_plane_shear
+
+__all__ = ["write_figures"]
+
+LABELS = {
+    "dw_dp": r"$d_w=d_p$: $K=1.65$, $\mu_w/\mu=0.33$",
+    "dw_half_dp": r"$d_w=d_p/2$: $K=0.95$, $\mu_w/\mu=0.1$",
+    "dw_half_dp_constant_phi": r"$d_w=d_p/2$, constant $\phi$",
+    "fully_rough": r"fully rough, $\mu_w/\mu=1$",
+    "base_at_W": r"base conditions at $y=W$",
+    "base_at_ell": r"base conditions at $y=\ell$",
+}
+
+
+def write_figures(
+    output: str | os.PathLike[str],
+    figure2_wall_phi: float = FIGURE2_WALL_PHI,
+    figure2_half_wall_phi: float = FIGURE2_HALF_WALL_PHI,
+    figure3_wall_phi: float = FIGURE3_WALL_PHI,
+    points: int = 201,
+) -> list[Path]:
+    """Solve every case of figures 2 and 3 and write ``figure2.png``, ``figure3.png`` and
+    one CSV per case (``figure2_<case>.csv``, ``figure3_<case>.csv``) into ``output``.
+
+    Returns the paths written.
+    """
+    from dilatancy.plotting import plot_profiles, save_figure
+
+    out = Path(output)
+    written: list[Path] = []
+    figures = {
+        "figure2": (
+            figure2_cases(figure2_wall_phi, figure2_half_wall_phi),
+            rf"Plane shear without gravity: $W=40$, $\bar\phi=0.585$, $\ell=10$; "
+            rf"$\phi_0={figure2_wall_phi:g}$ ($d_w=d_p$), ${figure2_half_wall_phi:g}$ ($d_p/2$)",
+        ),
+        "figure3": (
+            figure3_cases(figure3_wall_phi),
+            rf"Plane shear with gravity: $W=23$, $N=23\rho_p g d_p$, $\phi_0={figure3_wall_phi:g}$",
+        ),
+    }
+    for name, (cases, title) in figures.items():
+        profiles = {}
+        for key, case in cases.items():
+            solution = solve_plane_shear(case)
+            written.append(solution.write(out / f"{name}_{key}.csv", points=points))
+            profiles[key] = solution.to_dataset(points)
+        fig = plot_profiles(profiles, LABELS, title)
+        written.append(save_figure(fig, out / f"{name}.png"))
+    return written

@@ -1,0 +1,89 @@
+"""Plots of plane-shear profiles in the layout of Dsouza & Nott (2020), figures 2 and 3.
+
+The only module that imports matplotlib (lazily, with the non-interactive Agg backend),
+so importing :mod:`dilatancy` never does.
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Mapping
+from pathlib import Path
+from typing import Any
+
+import xarray as xr
+
+from dilatancy.io import atomic_write
+
+__all__ = ["plot_profiles", "save_figure"]
+
+#: Line styles per curve key, following the paper (solid model curves, red dash-dot for
+#: the variants, black dotted for the fully rough wall).
+STYLES: dict[str, dict[str, Any]] = {
+    "dw_dp": {"color": "tab:blue", "ls": "-"},
+    "dw_half_dp": {"color": "tab:green", "ls": "-"},
+    "dw_half_dp_constant_phi": {"color": "tab:red", "ls": "-."},
+    "fully_rough": {"color": "black", "ls": ":"},
+    "base_at_W": {"color": "tab:blue", "ls": "-"},
+    "base_at_ell": {"color": "tab:red", "ls": "-."},
+}
+
+
+def plot_profiles(
+    profiles: Mapping[str, xr.Dataset],
+    labels: Mapping[str, str],
+    title: str,
+    data: Mapping[str, xr.Dataset] | None = None,
+) -> Any:
+    """Two panels, (a) ``phi(y)`` and (b) ``u(y)/u_w``, with ``y`` down from the moving wall.
+
+    Parameters
+    ----------
+    profiles : mapping of str to xarray.Dataset
+        Model profiles (variables ``u``, ``phi`` on coordinate ``y``), one per curve.
+    labels : mapping of str to str
+        Legend label per key of ``profiles``.
+    title : str
+        Figure title.
+    data : mapping of str to xarray.Dataset, optional
+        Measured profiles (e.g. DEM) drawn as dashed lines with markers.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, (ax_phi, ax_u) = plt.subplots(1, 2, figsize=(9, 4.5), sharey=True)
+    for key, ds in profiles.items():
+        style = STYLES.get(key, {})
+        ax_phi.plot(ds["phi"], ds["y"], label=labels.get(key, key), **style)
+        ax_u.plot(ds["u"], ds["y"], label=labels.get(key, key), **style)
+    for key, ds in (data or {}).items():
+        ax_phi.plot(ds["phi"], ds["y"], "--o", ms=3, label=key)
+        ax_u.plot(ds["u"], ds["y"], "--o", ms=3, label=key)
+    ax_phi.set_xlabel(r"volume fraction $\phi$")
+    ax_u.set_xlabel(r"velocity $u_x/u_w$")
+    ax_phi.set_ylabel(r"$y/d_p$ (from the moving wall)")
+    ax_phi.invert_yaxis()
+    ax_phi.set_title("(a)", loc="left")
+    ax_u.set_title("(b)", loc="left")
+    ax_u.legend(fontsize="small", loc="lower right")
+    for ax in (ax_phi, ax_u):
+        ax.grid(alpha=0.3)
+    fig.suptitle(title)
+    fig.tight_layout()
+    return fig
+
+
+def save_figure(fig: Any, path: str | os.PathLike[str]) -> Path:
+    """Save a figure as PNG atomically and close it."""
+    import matplotlib.pyplot as plt
+
+    try:
+        return atomic_write(path, lambda tmp: fig.savefig(tmp, format="png", dpi=150))
+    finally:
+        plt.close(fig)

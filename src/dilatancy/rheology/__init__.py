@@ -1,0 +1,26 @@
+"""The constitutive model, usable without any solver: closures, local and non-local stress."""
+
+from dilatancy.rheology.closures import CriticalStateClosure, NottJackson1992
+from dilatancy.rheology.local import (
+    flow_rule,
+    shear_rate_of,
+    shear_stress_invariant,
+    stress_from_rates,
+    yield_function,
+    yield_shape,
+)
+from dilatancy.rheology.nonlocal_stress import NonlocalStress, bulk_plastic_modulus, nonlocal_stress
+
+__all__ = [
+    "CriticalStateClosure",
+    "NonlocalStress",
+    "NottJackson1992",
+    "bulk_plastic_modulus",
+    "flow_rule",
+    "nonlocal_stress",
+    "shear_rate_of",
+    "shear_stress_invariant",
+    "stress_from_rates",
+    "yield_function",
+    "yield_shape",
+]

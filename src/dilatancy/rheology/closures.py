@@ -1,0 +1,151 @@
+"""Critical-state closures ``p_c = Pi(phi)`` relating pressure and volume fraction.
+
+The non-local model needs ``Pi``, its first two derivatives (``Pi'`` enters (2.9b) and
+the Jacobians of the boundary-value problems) and its inverse (the local relation
+``phi = Pi^-1(p_c)``, used in (2.7)).  Any object satisfying :class:`CriticalStateClosure`
+can be plugged into the rheology and the flows.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Protocol, runtime_checkable
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from dilatancy.errors import ParameterError
+
+__all__ = ["CriticalStateClosure", "NottJackson1992"]
+
+
+@runtime_checkable
+class CriticalStateClosure(Protocol):
+    """Interface of a critical-state closure ``p_c = Pi(phi)``.
+
+    Implementations must be strictly increasing on their open domain
+    ``(phi_min, phi_max)`` and raise :class:`~dilatancy.errors.ParameterError` for
+    volume fractions outside it.
+    """
+
+    phi_min: float
+    phi_max: float
+
+    def pressure(self, phi: ArrayLike) -> NDArray[np.float64]:
+        """``Pi(phi)``, same shape as ``phi``."""
+        ...
+
+    def pressure_derivative(self, phi: ArrayLike) -> NDArray[np.float64]:
+        """``dPi/dphi``, same shape as ``phi``."""
+        ...
+
+    def pressure_second_derivative(self, phi: ArrayLike) -> NDArray[np.float64]:
+        """``d^2 Pi/dphi^2``, same shape as ``phi``."""
+        ...
+
+    def volume_fraction(self, p_c: ArrayLike) -> NDArray[np.float64]:
+        """Inverse ``Pi^-1(p_c)`` for ``p_c > 0``, same shape as ``p_c``."""
+        ...
+
+    def check_volume_fraction(self, phi: ArrayLike, name: str = "phi") -> None:
+        """Raise :class:`ParameterError` unless every ``phi`` is in ``(phi_min, phi_max)``."""
+        ...
+
+
+@dataclass(frozen=True)
+class NottJackson1992:
+    """Closure (3.5) of Dsouza & Nott (2020), proposed by Nott & Jackson (1992).
+
+    ``Pi(phi) = alpha (phi - phi_min)^2 / (phi_max - phi)^5`` for ``phi >= phi_min``
+    (and 0 below, a state this library never evaluates: inputs must lie strictly
+    inside ``(phi_min, phi_max)``).
+
+    Parameters
+    ----------
+    alpha : float
+        Material constant, in the stress unit (``rho_p g d_p`` with gravity).
+        Default ``4e-7`` as printed in the paper.
+    phi_min : float
+        Loose random packing: ``Pi`` vanishes there.  Default 0.50.
+    phi_max : float
+        Dense random packing: ``Pi`` diverges there.  Default 0.63.
+
+    Notes
+    -----
+    The paper does not print ``phi_min`` and ``phi_max``.  The defaults 0.50 / 0.63 are
+    inferred from its statement that ``alpha = 4e-7`` gives ``phi ~ 0.617`` at
+    ``p = 15 rho_p g d_p``: they give ``Pi(0.617) = 14.75`` (0.50 / 0.64 would give
+    ``phi = 0.627`` instead).  Treat them as assumptions and override when needed.
+    """
+
+    alpha: float = 4e-7
+    phi_min: float = 0.50
+    phi_max: float = 0.63
+
+    def __post_init__(self) -> None:
+        for name in ("alpha", "phi_min", "phi_max"):
+            value = getattr(self, name)
+            if not np.isfinite(value):
+                raise ParameterError(f"{name} must be a finite number, got {value!r}")
+        if self.alpha <= 0:
+            raise ParameterError(f"alpha must be > 0, got {self.alpha!r}")
+        if not 0 <= self.phi_min < self.phi_max < 1:
+            raise ParameterError(
+                "phi_min and phi_max must satisfy 0 <= phi_min < phi_max < 1, "
+                f"got phi_min={self.phi_min!r}, phi_max={self.phi_max!r}"
+            )
+
+    def check_volume_fraction(self, phi: ArrayLike, name: str = "phi") -> None:
+        """Raise :class:`ParameterError` unless ``phi_min < phi < phi_max`` everywhere."""
+        values = np.asarray(phi, dtype=float)
+        inside = (values > self.phi_min) & (values < self.phi_max)
+        if not np.all(inside):
+            bad = float(values[~inside].ravel()[0])
+            raise ParameterError(
+                f"{name} must be in ({self.phi_min:g}, {self.phi_max:g}) "
+                f"(phi_min, phi_max), got {bad!r}"
+            )
+
+    def pressure(self, phi: ArrayLike) -> NDArray[np.float64]:
+        """``Pi(phi)`` (3.5), same shape as ``phi``."""
+        phi = np.asarray(phi, dtype=float)
+        return self.alpha * (phi - self.phi_min) ** 2 / (self.phi_max - phi) ** 5
+
+    def pressure_derivative(self, phi: ArrayLike) -> NDArray[np.float64]:
+        """``Pi'(phi) = Pi (2/(phi - phi_min) + 5/(phi_max - phi))``."""
+        phi = np.asarray(phi, dtype=float)
+        a, b = phi - self.phi_min, self.phi_max - phi
+        return self.alpha * a * (2 * b + 5 * a) / b**6
+
+    def pressure_second_derivative(self, phi: ArrayLike) -> NDArray[np.float64]:
+        """``Pi''(phi) = alpha (2 b^2 + 20 a b + 30 a^2) / b^7`` with ``a = phi - phi_min``,
+        ``b = phi_max - phi``."""
+        phi = np.asarray(phi, dtype=float)
+        a, b = phi - self.phi_min, self.phi_max - phi
+        return self.alpha * (2 * b**2 + 20 * a * b + 30 * a**2) / b**7
+
+    def volume_fraction(self, p_c: ArrayLike) -> NDArray[np.float64]:
+        """Inverse ``Pi^-1(p_c)`` for ``p_c > 0``, by safeguarded Newton iteration.
+
+        Solves ``ln Pi(phi) = ln p_c``, which is smooth and monotone on
+        ``(phi_min, phi_max)``, to machine precision.
+        """
+        p_c = np.asarray(p_c, dtype=float)
+        if np.any(~np.isfinite(p_c)) or np.any(p_c <= 0):
+            raise ParameterError("p_c must be finite and > 0 to invert Pi(phi)")
+        target = np.log(p_c)
+        lo = np.full(p_c.shape, self.phi_min)
+        hi = np.full(p_c.shape, self.phi_max)
+        phi = 0.5 * (lo + hi)
+        for _ in range(200):
+            g = np.log(self.pressure(phi)) - target
+            lo = np.where(g < 0, phi, lo)
+            hi = np.where(g > 0, phi, hi)
+            step = g / (self.pressure_derivative(phi) / self.pressure(phi))
+            new = phi - step
+            outside = (new <= lo) | (new >= hi)
+            new = np.where(outside, 0.5 * (lo + hi), new)
+            if np.all(np.abs(new - phi) <= 4 * np.finfo(float).eps * np.abs(phi)):
+                return new
+            phi = new
+        return phi
