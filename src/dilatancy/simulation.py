@@ -93,6 +93,7 @@ def solve_plane_shear(case: PlaneShear, tol: float = 1e-11) -> PlaneShearSolutio
         (the message gives the range).
     """
     convergence: dict[str, dict[str, Any]] = {}
+    vf: ChebyshevSolution | None = None
     if case.constant_phi:
         phi_c = case.mean_phi if not case.gravity else case.wall_phi
         if case.gravity:
@@ -143,6 +144,7 @@ def solve_plane_shear(case: PlaneShear, tol: float = 1e-11) -> PlaneShearSolutio
             mid_velocity_range=None,
             velocity_third_derivative=lambda y: sol.derivative(y)[2],
             phi_second_derivative=d2phi,
+            phi_solution=vf,
             convergence=convergence,
         )
 
@@ -180,5 +182,6 @@ def solve_plane_shear(case: PlaneShear, tol: float = 1e-11) -> PlaneShearSolutio
             t * band_a.derivative(y)[2] + (1 - t) * band_b.derivative(y)[2]
         ),
         phi_second_derivative=d2phi,
+        phi_solution=vf,
         convergence=convergence,
     )

@@ -64,6 +64,9 @@ class PlaneShearSolution:
         ``sigma_yx / mu = -(mu_w/mu) p_c(0)``, uniform.
     mid_velocity_range : (float, float) or None
         Admissible ``u(W/2)/u_w`` of the no-gravity family (None with gravity).
+    phi_solution : ChebyshevSolution or None
+        The volume-fraction stage's collocation solution (None for constant phi): a
+        warm start for nearby solves.
     velocity_third_derivative, phi_second_derivative : callable
         ``d^3u/dy^3`` and ``d^2phi/dy^2`` on the layer: with the fields above they are
         what the non-local stress (2.9) needs, e.g. to check the solution with
@@ -82,6 +85,7 @@ class PlaneShearSolution:
     mid_velocity_range: tuple[float, float] | None
     velocity_third_derivative: Field
     phi_second_derivative: Field
+    phi_solution: Any = None
     convergence: dict[str, dict[str, Any]] = field(default_factory=dict)
 
     def fields(self, y: ArrayLike) -> dict[str, Array]:

@@ -12,6 +12,7 @@ the error is spectrally small and reported.
 
 from __future__ import annotations
 
+import warnings
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from functools import lru_cache
@@ -172,6 +173,7 @@ def _newton(
     r = residual(z)
     rnorm = float(np.max(np.abs(r)))
     blocks = np.empty((n * N, n * (N + 1)))
+    previous_step = np.inf
     for iteration in range(1, max_iterations + 1):
         dfdz = problem.rhs_jacobian(y, z)  # (n, n, N+1)
         for i in range(n):
@@ -186,16 +188,21 @@ def _newton(
         bc[:, N :: N + 1] = gb
         J = np.vstack([blocks, bc])
         try:
-            step = scipy.linalg.solve(J, -r, check_finite=False).reshape(n, N + 1)
-        except (scipy.linalg.LinAlgError, ValueError) as exc:
+            with warnings.catch_warnings():
+                warnings.simplefilter("error", scipy.linalg.LinAlgWarning)
+                step = scipy.linalg.solve(J, -r, check_finite=False).reshape(n, N + 1)
+        except (scipy.linalg.LinAlgError, scipy.linalg.LinAlgWarning, ValueError) as exc:
             raise ConvergenceError(f"singular Newton system at N={N}: {exc}", rnorm) from None
-        # Converged when every state's update is below tol relative to that state, or
-        # when the update is at roundoff of the largest state (a state that is
-        # identically zero, such as phi' of a uniform profile, has no relative scale).
+        # Converged when every state's update is below tol relative to that state (a
+        # state much smaller than the others, such as phi' of a nearly uniform profile,
+        # is measured against 1e-6 of the largest), or when the update has stopped
+        # shrinking at a small size: Newton has reached the roundoff floor of the system.
         size = np.max(np.abs(z), axis=1)
-        step_size = np.max(np.abs(step), axis=1)
-        relative = np.all(step_size <= tol * size)
-        roundoff = np.all(step_size <= 100 * np.finfo(float).eps * np.max(size))
+        scale = np.maximum(size, 1e-6 * np.max(size) + np.finfo(float).tiny)
+        relative_step = float(np.max(np.max(np.abs(step), axis=1) / scale))
+        relative = relative_step <= tol
+        roundoff = relative_step <= 1e-7 and relative_step >= 0.5 * previous_step
+        previous_step = relative_step
         if problem.linear or relative or roundoff:
             z = z + step
             if problem.admissible is not None and not problem.admissible(z):
