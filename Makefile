@@ -17,7 +17,7 @@ demo: $(STAMP)
 	$(BIN)/dilatancy figures --output results
 
 lint: $(STAMP)
-	$(BIN)/ruff check src tests benchmarks
+	$(BIN)/ruff check .
 
 test: lint
 	$(BIN)/python -m pytest -q
