@@ -12,7 +12,7 @@ from dilatancy import (
     solve_plane_shear,
 )
 from dilatancy.rheology import nonlocal_stress
-from dilatancy.solvers.chebyshev import solve, solve_at
+from dilatancy.solvers.collocation import solve, solve_at
 from dilatancy.solvers.reference import solve_with_solve_bvp
 
 
@@ -63,25 +63,32 @@ def test_variable_phi_converges_spectrally(figure2):
     problem = case.volume_fraction_problem()
     reference = figure2["dw_dp"]
     y = np.linspace(0, 40, 201)
-    points = np.array([25, 33, 41, 49, 57])
+    points = np.array([17, 25, 33, 41, 49])
     errors = []
     for p in points:
-        sol = solve_at(problem, case.volume_fraction_guess(), p)
-        errors.append(np.max(np.abs(sol(y)[0] - reference.phi(y))))
+        guess, constants = case.volume_fraction_guess()
+        sol = solve_at(problem, guess, p, constants)
+        errors.append(np.max(np.abs(sol(y) - reference.phi(y))))
     errors = np.array(errors)
     assert np.all(np.diff(errors) < 0), errors
     slope = np.polyfit(points, np.log10(errors), 1)[0]
     assert slope < -0.15, (slope, errors)  # exponential: a decade per < 7 points
-    assert errors[-1] < 1e-7
+    assert errors[-1] < 1e-9
 
 
 def test_reported_accuracy_is_met_by_a_finer_solve(figure2):
-    """The adaptive solve at tol 1e-11 agrees with a much finer fixed-resolution solve."""
-    case = PlaneShear(gap=40, slip=1.65, friction_ratio=0.33, mean_phi=0.585, wall_phi=0.56)
-    fine = solve_at(case.volume_fraction_problem(), figure2["dw_dp"].phi_solution, 401)
+    """The adaptive solve agrees with a much finer fixed-resolution solve, and so does the
+    velocity at a tighter tolerance."""
+    case = figure2["dw_dp"].case
+    vf = figure2["dw_dp"].phi_solution
+    fine = solve_at(case.volume_fraction_problem(), vf, 401, vf.p)
     y = np.linspace(0, 40, 301)
-    assert np.max(np.abs(fine(y)[0] - figure2["dw_dp"].phi(y))) < 1e-10
-    assert figure2["dw_dp"].convergence["phi"]["coefficient_tail"] < 1e-11
+    assert np.max(np.abs(fine(y) - figure2["dw_dp"].phi(y))) < 1e-11
+    tight = solve_plane_shear(case, tol=1e-13)
+    assert np.max(np.abs(tight.velocity(y) - figure2["dw_dp"].velocity(y))) < 1e-10
+    for tol in (1e-6, 1e-8):
+        loose = solve_plane_shear(case, tol=tol)
+        assert np.max(np.abs(loose.velocity(y) - tight.velocity(y))) < tol
 
 
 @pytest.mark.parametrize("key", ["dw_dp", "dw_half_dp", "fully_rough"])
@@ -147,8 +154,10 @@ def test_stress_from_the_constitutive_law_is_uniform(figure2, figure3):
             phi, D, 0 * y, d2phi, lap_D, 0 * y, mu=mu, n=1.05, ell=case.ell, closure=case.closure
         )
         tau = -case.friction_ratio * mu * sol.p_c(np.array([0.0]))[0]
-        np.testing.assert_allclose(out.sigma[:, 1, 0], tau, rtol=1e-7)
-        np.testing.assert_allclose(-out.sigma[:, 1, 1], sol.p_c(y), rtol=1e-9)
+        # u''' comes from differentiating the interpolant twice: ~1e-7 relative.
+        np.testing.assert_allclose(out.sigma[:, 1, 0], tau, rtol=1e-6)
+        # (2.9b) multiplies phi'' by ell^2 Pi' ~ 10^5 near phi = 0.62: ~1e-7 relative.
+        np.testing.assert_allclose(-out.sigma[:, 1, 1], sol.p_c(y), rtol=1e-6)
         assert sol.shear_stress_over_mu * mu == pytest.approx(tau)
 
 
@@ -225,7 +234,8 @@ def test_wall_phi_near_the_interior_uses_few_points():
     sol = solve_plane_shear(
         PlaneShear(gap=40, slip=1.0, friction_ratio=0.3, mean_phi=0.585, wall_phi=0.584)
     )
-    assert sol.convergence["phi"]["points"] == 33
+    assert sol.convergence["phi"]["points"] == 49
+    assert sol.convergence["phi"]["newton_iterations"] <= 3
 
 
 def test_non_convergence_is_an_error_with_residual():
@@ -237,7 +247,8 @@ def test_non_convergence_is_an_error_with_residual():
 def test_solver_resolution_limit_is_reported():
     case = PlaneShear(gap=40, slip=1.65, friction_ratio=0.33, mean_phi=0.585, wall_phi=0.56)
     with pytest.raises(ConvergenceError, match="decayed only"):
-        solve(case.volume_fraction_problem(), case.volume_fraction_guess(), max_points=33)
+        guess, constants = case.volume_fraction_guess()
+        solve(case.volume_fraction_problem(), guess, constants, initial_points=17, max_points=25)
 
 
 @pytest.mark.parametrize(

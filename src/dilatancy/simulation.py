@@ -10,18 +10,20 @@ from numpy.typing import NDArray
 from dilatancy.errors import ConvergenceError, ParameterError
 from dilatancy.flows.plane_shear import PlaneShear
 from dilatancy.solution import PlaneShearSolution
-from dilatancy.solvers.chebyshev import ChebyshevSolution, solve
+from dilatancy.solvers.collocation import CollocationSolution, solve, solve_linear
 
 __all__ = ["solve_plane_shear"]
 
 Array = NDArray[np.float64]
 
-#: Relative tolerance by which a requested mid-plane velocity may exceed the admissible
+#: Relative amount by which a requested mid-plane velocity may exceed the admissible
 #: range (roundoff of the two extreme members), never more.
 _RANGE_SLACK = 1e-12
+#: Tolerance of the volume-fraction stage relative to the requested one (see below).
+PHI_TOLERANCE_FACTOR = 0.1
 
 
-def _info(sol: ChebyshevSolution) -> dict[str, Any]:
+def _info(sol: CollocationSolution) -> dict[str, Any]:
     return {
         "points": sol.points,
         "newton_iterations": sol.newton_iterations,
@@ -30,15 +32,26 @@ def _info(sol: ChebyshevSolution) -> dict[str, Any]:
     }
 
 
-def _solve_volume_fraction(case: PlaneShear, tol: float) -> ChebyshevSolution:
+def _solve_volume_fraction(
+    case: PlaneShear, tol: float, warm_start: CollocationSolution | None
+) -> CollocationSolution:
     """Solve the volume-fraction problem; fall back on continuation in the wall values.
 
     Continuation starts from the wall value(s) of the nearly uniform state (the mean
     without gravity, ``Pi^-1(N)`` with gravity) and walks to the requested ones, halving
     the step when Newton's method fails.
     """
+    problem = case.volume_fraction_problem()
+    if warm_start is not None and warm_start.grid.domain == problem.domain:
+        try:
+            return solve(
+                problem, warm_start, warm_start.p, tol=tol, initial_points=warm_start.points
+            )
+        except ConvergenceError:
+            pass
+    guess, constants = case.volume_fraction_guess()
     try:
-        return solve(case.volume_fraction_problem(), case.volume_fraction_guess(), tol=tol)
+        return solve(problem, guess, constants, tol=tol)
     except ConvergenceError as first_error:
         failure = first_error
     if case.gravity:
@@ -47,14 +60,16 @@ def _solve_volume_fraction(case: PlaneShear, tol: float) -> ChebyshevSolution:
         start = {"wall_phi": case.mean_phi, "base_phi": case.mean_phi}
     target = {name: getattr(case, name) for name in start}
     current = case.replace(**start)
-    sol = solve(current.volume_fraction_problem(), current.volume_fraction_guess(), tol=tol)
+    sol = solve(current.volume_fraction_problem(), *current.volume_fraction_guess(), tol=tol)
     s, ds = 0.0, 0.25
     while s < 1.0:
         trial_s = min(1.0, s + ds)
         values = {k: start[k] + trial_s * (target[k] - start[k]) for k in start}
         trial = case.replace(**values)
         try:
-            sol = solve(trial.volume_fraction_problem(), sol, tol=tol)
+            sol = solve(
+                trial.volume_fraction_problem(), sol, sol.p, tol=tol, initial_points=sol.points
+            )
             s = trial_s
             ds = min(2 * ds, 0.5)
         except ConvergenceError as exc:
@@ -69,7 +84,9 @@ def _solve_volume_fraction(case: PlaneShear, tol: float) -> ChebyshevSolution:
     return sol
 
 
-def solve_plane_shear(case: PlaneShear, tol: float = 1e-11) -> PlaneShearSolution:
+def solve_plane_shear(
+    case: PlaneShear, tol: float = 1e-10, warm_start: PlaneShearSolution | None = None
+) -> PlaneShearSolution:
     """Solve steady plane shear (section 3 of Dsouza & Nott 2020).
 
     Parameters
@@ -78,7 +95,10 @@ def solve_plane_shear(case: PlaneShear, tol: float = 1e-11) -> PlaneShearSolutio
         The validated parameters.
     tol : float
         Relative accuracy target of the spectral solver (Newton update and Chebyshev
-        coefficient tail).
+        coefficient tail of each field).
+    warm_start : PlaneShearSolution, optional
+        A solution of a nearby case (same layer extent): its volume fraction starts
+        Newton's method, which saves most iterations in sweeps and fits.
 
     Returns
     -------
@@ -93,7 +113,7 @@ def solve_plane_shear(case: PlaneShear, tol: float = 1e-11) -> PlaneShearSolutio
         (the message gives the range).
     """
     convergence: dict[str, dict[str, Any]] = {}
-    vf: ChebyshevSolution | None = None
+    vf: CollocationSolution | None = None
     if case.constant_phi:
         phi_c = case.mean_phi if not case.gravity else case.wall_phi
         if case.gravity:
@@ -112,49 +132,57 @@ def solve_plane_shear(case: PlaneShear, tol: float = 1e-11) -> PlaneShearSolutio
 
         def d2phi(y: Array) -> Array:
             return np.zeros(np.shape(y))
+
+        points = 33
     else:
-        vf = _solve_volume_fraction(case, tol)
+        previous = warm_start.phi_solution if warm_start is not None else None
+        # Pi is steep (Pi'/Pi ~ 10^2 at phi ~ 0.6), so the velocity amplifies errors in
+        # phi through lambda ~ 1/Pi(phi): resolve phi finer than the velocity.
+        vf = _solve_volume_fraction(case, PHI_TOLERANCE_FACTOR * tol, previous)
         convergence["phi"] = _info(vf)
-        pc_index = vf.problem.names.index("p_c")
-
-        def phi(y: Array) -> Array:
-            return vf(y)[0]
-
-        def p_c(y: Array) -> Array:
-            return vf(y)[pc_index]
+        phi = vf
+        p_c = case.critical_pressure(vf, vf.running_integral, vf.p)
 
         def d2phi(y: Array) -> Array:
-            return vf.derivative(y)[1]
+            return vf.derivative(y, 2)
+
+        points = vf.points
 
     coefficient = case.velocity_coefficient(phi, p_c)
     shear_stress = -case.friction_ratio * float(p_c(np.array([0.0]))[0])
-    zero = lambda y: np.zeros(np.shape(y))  # noqa: E731 - the constant guess
-    guess = lambda y: np.stack([zero(y), zero(y), zero(y)])  # noqa: E731
 
+    shape_problem = case.shear_shape_problem(coefficient)
+    ends = [case.BAND_AT_MOVING_WALL]
+    if not case.gravity:
+        ends.append(case.BAND_AT_STATIONARY_WALL)
+    # The shear rate varies on a shorter scale than phi near a dilated wall: start finer.
+    shapes = solve_linear(shape_problem, ends, tol=tol, initial_points=points + 16)
+    members = [
+        (shape, *case.velocity_from_shape(shape, shape.integral, shape.running_integral))
+        for shape in shapes
+    ]
+    shape_a, u_a, c_a = members[0]
     if case.gravity:
-        sol = solve(case.velocity_problem(coefficient, "base"), guess, tol=tol)
-        convergence["u"] = _info(sol)
+        convergence["u"] = _info(shape_a)
         return PlaneShearSolution(
             case=case,
-            velocity=lambda y: sol(y)[0],
-            shear=lambda y: sol(y)[1],
+            velocity=u_a,
+            shear=lambda y: c_a * shape_a(y),
             phi=phi,
             p_c=p_c,
             shear_stress_over_mu=shear_stress,
             mid_velocity_range=None,
-            velocity_third_derivative=lambda y: sol.derivative(y)[2],
+            velocity_third_derivative=lambda y: c_a * shape_a.derivative(y, 2),
             phi_second_derivative=d2phi,
             phi_solution=vf,
             convergence=convergence,
         )
 
     # No gravity: the family u = t u_A + (1 - t) u_B of the two extreme members.
-    band_a = solve(case.velocity_problem(coefficient, "moving_wall_band"), guess, tol=tol)
-    band_b = solve(case.velocity_problem(coefficient, "stationary_wall_band"), guess, tol=tol)
-    convergence["u"] = _info(band_a if band_a.points >= band_b.points else band_b)
+    shape_b, u_b, c_b = members[1]
+    convergence["u"] = _info(shape_a if shape_a.points >= shape_b.points else shape_b)
     mid = np.array([case.gap / 2])
-    m_a, m_b = float(band_a(mid)[0, 0]), float(band_b(mid)[0, 0])
-    t = (case.mid_velocity - m_b) / (m_a - m_b)
+    m_a, m_b = float(u_a(mid)[0]), float(u_b(mid)[0])
     slack = _RANGE_SLACK * max(1.0, abs(m_a - m_b))
     lo, hi = min(m_a, m_b), max(m_a, m_b)
     if not lo - slack <= case.mid_velocity <= hi + slack:
@@ -162,13 +190,17 @@ def solve_plane_shear(case: PlaneShear, tol: float = 1e-11) -> PlaneShearSolutio
             f"mid_velocity must be in [{lo:.6g}, {hi:.6g}] for these parameters (outside, "
             f"the shear rate would change sign in the layer), got {case.mid_velocity!r}"
         )
-    t = min(max(t, 0.0), 1.0)  # only roundoff beyond the range reaches here
+    # Within the slack t may leave [0, 1] by roundoff only; it is used as computed.
+    t = (case.mid_velocity - m_b) / (m_a - m_b)
 
     def velocity(y: Array) -> Array:
-        return t * band_a(y)[0] + (1 - t) * band_b(y)[0]
+        return t * u_a(y) + (1 - t) * u_b(y)
 
     def shear(y: Array) -> Array:
-        return t * band_a(y)[1] + (1 - t) * band_b(y)[1]
+        return t * c_a * shape_a(y) + (1 - t) * c_b * shape_b(y)
+
+    def third(y: Array) -> Array:
+        return t * c_a * shape_a.derivative(y, 2) + (1 - t) * c_b * shape_b.derivative(y, 2)
 
     return PlaneShearSolution(
         case=case,
@@ -178,9 +210,7 @@ def solve_plane_shear(case: PlaneShear, tol: float = 1e-11) -> PlaneShearSolutio
         p_c=p_c,
         shear_stress_over_mu=shear_stress,
         mid_velocity_range=(lo, hi),
-        velocity_third_derivative=lambda y: (
-            t * band_a.derivative(y)[2] + (1 - t) * band_b.derivative(y)[2]
-        ),
+        velocity_third_derivative=third,
         phi_second_derivative=d2phi,
         phi_solution=vf,
         convergence=convergence,

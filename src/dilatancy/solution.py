@@ -64,7 +64,7 @@ class PlaneShearSolution:
         ``sigma_yx / mu = -(mu_w/mu) p_c(0)``, uniform.
     mid_velocity_range : (float, float) or None
         Admissible ``u(W/2)/u_w`` of the no-gravity family (None with gravity).
-    phi_solution : ChebyshevSolution or None
+    phi_solution : CollocationSolution or None
         The volume-fraction stage's collocation solution (None for constant phi): a
         warm start for nearby solves.
     velocity_third_derivative, phi_second_derivative : callable

@@ -13,7 +13,9 @@ x-balance integrates to a linear equation for the velocity once ``phi`` is known
 (the friction condition (3.2b) at the moving wall fixes ``tau``), and (2.9b) gives the
 volume-fraction equation ``p_c = Pi(phi) - ell^2 Pi'(phi) phi''``.  This module only
 *declares* these problems as :class:`~dilatancy.solvers.BoundaryValueProblem` objects;
-:func:`dilatancy.solve_plane_shear` hands them to a solver.
+:func:`dilatancy.solve_plane_shear` hands them to a solver.  With ``v = u'`` the velocity
+equation is the second-order linear ``v'' = lambda(y) v``; the volume fraction obeys the
+second-order ``phi'' = (Pi(phi) - p_c)/(ell^2 Pi'(phi))``.
 
 Two cases (figures 2 and 3 of the paper):
 
@@ -21,8 +23,8 @@ Two cases (figures 2 and 3 of the paper):
   at both walls (3.4c,d), slip and friction (3.2) at both walls.  The two friction
   conditions coincide, so the velocity is a one-parameter *family*; a member is selected
   by the mid-plane velocity ``u(W/2)``.  Every member is an affine combination of the two
-  extreme members, which have ``u' = 0`` at the stationary (``moving_wall_band``) or the
-  moving (``stationary_wall_band``) wall.
+  extreme members, which have ``u' = 0`` at the stationary wall (all the shear in a band
+  at the moving wall) or at the moving wall.
 * gravity: ``p_c(0) = N`` (3.4b), ``phi(0) = phi_0``, slip and friction at the top wall;
   a non-shearing base (3.3) with ``phi' = 0`` (3.4e) at ``y_b <= W``, rigid below.
 """
@@ -30,21 +32,19 @@ Two cases (figures 2 and 3 of the paper):
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field, fields, replace
-from typing import Literal
 
 import numpy as np
 from numpy.typing import NDArray
 
 from dilatancy.errors import DegenerateProblemError, ParameterError
 from dilatancy.rheology.closures import CriticalStateClosure, NottJackson1992
-from dilatancy.solvers.problem import BoundaryValueProblem
+from dilatancy.solvers.problem import FieldValues, SecondOrderProblem
 
-__all__ = ["PlaneShear", "VelocityMember"]
+__all__ = ["PlaneShear"]
 
 Array = NDArray[np.float64]
-VelocityMember = Literal["moving_wall_band", "stationary_wall_band", "base"]
 
 
 def _finite(name: str, value: float) -> float:
@@ -210,182 +210,181 @@ class PlaneShear:
         return out
 
     # ------------------------------------------------------------------ phi(y)
-    def volume_fraction_problem(self) -> BoundaryValueProblem:
+    def volume_fraction_problem(self) -> SecondOrderProblem:
         """The volume-fraction problem: (2.9b) with the y-balance (3.1b).
 
-        No gravity: states ``(phi, phi', Q, P)`` with ``Q' = phi`` (so ``Q(W) = W phi_bar``
-        imposes (3.4a)) and the uniform ``p_c = P`` as a constant state.
-        Gravity: states ``(phi, phi', p_c)`` with ``p_c' = phi`` on ``[0, y_b]``.
+        The field is ``phi`` on ``[0, L]`` and the equation
+        ``phi'' = (Pi(phi) - p_c) / (ell^2 Pi'(phi))``.
+        No gravity: ``p_c = P`` is the one unknown constant, with ``phi(0) = phi_0``,
+        ``phi(W) = phi_1`` and the mean (3.4a).  Gravity: ``p_c = N + integral_0^y phi``
+        (the balance integrated with (3.4b)), with ``phi(0) = phi_0`` and
+        ``phi'(y_b) = 0`` (3.4e).
         """
         if self.constant_phi:
             raise ParameterError("constant_phi has no volume-fraction problem")
         Pi = self.closure
         ell2 = self.ell**2
 
-        def dphi2(phi: Array, p_c: Array) -> tuple[Array, Array, Array]:
-            """``phi'' = (Pi - p_c)/(ell^2 Pi')`` and its partial derivatives."""
-            P0, P1, P2 = (
-                Pi.pressure(phi),
-                Pi.pressure_derivative(phi),
-                Pi.pressure_second_derivative(phi),
-            )
-            value = (P0 - p_c) / (ell2 * P1)
-            d_phi = (1.0 - (P0 - p_c) * P2 / P1**2) / ell2
-            d_pc = -1.0 / (ell2 * P1)
-            return value, d_phi, d_pc
+        def rate(phi: Array, p_c: Array | float) -> Array:
+            """``(Pi - p_c)/(ell^2 Pi')``: ``phi''`` by (2.9b)."""
+            P0, P1, _ = Pi.pressure_and_derivatives(phi)
+            return (P0 - p_c) / (ell2 * P1)
 
-        def admissible(z: Array) -> bool:
-            return bool(np.all((z[0] > Pi.phi_min) & (z[0] < Pi.phi_max)))
+        def rate_and_partials(phi: Array, p_c: Array | float) -> tuple[Array, Array, Array]:
+            """:func:`rate` and its partial derivatives in ``phi`` and ``p_c``."""
+            P0, P1, P2 = Pi.pressure_and_derivatives(phi)
+            excess = P0 - p_c
+            inverse = 1.0 / (ell2 * P1)
+            return excess * inverse, (1.0 - excess * P2 / (P1 * P1)) / ell2, -inverse
+
+        def admissible(phi: Array) -> bool:
+            return bool(np.all((phi > Pi.phi_min) & (phi < Pi.phi_max)))
 
         if self.gravity:
             N, phi0 = self.normal_stress, self.wall_phi
 
-            def rhs(y: Array, z: Array) -> Array:
-                return np.stack([z[1], dphi2(z[0], z[2])[0], z[0]])
+            def equation(y: Array, f: FieldValues, p: Array) -> Array:
+                return f.d2w - rate(f.w, N + f.running_integral)
 
-            def jac(y: Array, z: Array) -> Array:
-                J = np.zeros((3, 3, y.size))
-                _, d_phi, d_pc = dphi2(z[0], z[2])
-                J[0, 1] = 1.0
-                J[1, 0], J[1, 2] = d_phi, d_pc
-                J[2, 0] = 1.0
-                return J
+            def jacobian(y: Array, f: FieldValues, p: Array):
+                value, d_phi, d_pc = rate_and_partials(f.w, N + f.running_integral)
+                partials = {"d2w": np.ones_like(y), "w": -d_phi, "running_integral": -d_pc}
+                return f.d2w - value, partials, np.zeros((y.size, 0))
 
-            def bc(za: Array, zb: Array) -> Array:
-                return np.array([za[0] - phi0, za[2] - N, zb[1]])
+            def conditions(ends: Mapping[str, float], p: Array) -> Array:
+                return np.array([ends["w_a"] - phi0, ends["dw_b"]])
 
-            ga = np.array([[1.0, 0, 0], [0, 0, 1.0], [0, 0, 0]])
-            gb = np.array([[0, 0, 0], [0, 0, 0], [0, 1.0, 0]])
-            names: tuple[str, ...] = ("phi", "dphi", "p_c")
+            condition_partials = {"w_a": np.array([1.0, 0.0]), "dw_b": np.array([0.0, 1.0])}
+            parameters = 0
         else:
             W, phi0, phi1, mean = self.gap, self.wall_phi, self.base_phi, self.mean_phi
 
-            def rhs(y: Array, z: Array) -> Array:
-                return np.stack([z[1], dphi2(z[0], z[3])[0], z[0], np.zeros_like(y)])
+            def equation(y: Array, f: FieldValues, p: Array) -> Array:
+                return f.d2w - rate(f.w, p[0])
 
-            def jac(y: Array, z: Array) -> Array:
-                J = np.zeros((4, 4, y.size))
-                _, d_phi, d_pc = dphi2(z[0], z[3])
-                J[0, 1] = 1.0
-                J[1, 0], J[1, 3] = d_phi, d_pc
-                J[2, 0] = 1.0
-                return J
+            def jacobian(y: Array, f: FieldValues, p: Array):
+                value, d_phi, d_pc = rate_and_partials(f.w, p[0])
+                return f.d2w - value, {"d2w": np.ones_like(y), "w": -d_phi}, -d_pc[:, None]
 
-            def bc(za: Array, zb: Array) -> Array:
-                return np.array([za[0] - phi0, zb[0] - phi1, za[2], zb[2] - W * mean])
+            def conditions(ends: Mapping[str, float], p: Array) -> Array:
+                return np.array(
+                    [ends["w_a"] - phi0, ends["w_b"] - phi1, ends["integral"] / W - mean]
+                )
 
-            ga = np.zeros((4, 4))
-            gb = np.zeros((4, 4))
-            ga[0, 0] = gb[1, 0] = ga[2, 2] = gb[3, 2] = 1.0
-            names = ("phi", "dphi", "Q", "p_c")
+            condition_partials = {
+                "w_a": np.array([1.0, 0.0, 0.0]),
+                "w_b": np.array([0.0, 1.0, 0.0]),
+                "integral": np.array([0.0, 0.0, 1.0 / W]),
+            }
+            parameters = 1
 
-        return BoundaryValueProblem(
-            names=names,
+        no_dp = np.zeros((2 + parameters, parameters))
+        return SecondOrderProblem(
             domain=(0.0, self.extent),
-            rhs=rhs,
-            rhs_jacobian=jac,
-            conditions=bc,
-            conditions_jacobian=lambda za, zb: (ga, gb),
+            equation=equation,
+            equation_jacobian=jacobian,
+            conditions=conditions,
+            conditions_jacobian=lambda ends, p: (condition_partials, no_dp),
+            parameters=parameters,
             admissible=admissible,
         )
 
-    def volume_fraction_guess(self) -> Callable[[Array], Array]:
-        """A starting profile for :meth:`volume_fraction_problem`.
+    def volume_fraction_guess(self) -> tuple[Callable[[Array], Array], Array]:
+        """A starting profile ``phi(y)`` and constants for :meth:`volume_fraction_problem`.
 
-        Both walls' values relax over ``ell`` to an interior plateau; without gravity the
+        The wall values relax over ``0.4 ell`` (dilated wall layers are thinner than
+        ``ell``; this choice halves Newton's iterations on the paper's cases) to an
+        interior plateau; without gravity the
         plateau is chosen so the mean is ``phi_bar`` exactly, with gravity it is the local
         ``Pi^-1(N)``.
         """
         ell, Pi = self.ell, self.closure
         if self.gravity:
             phi_inf = float(Pi.volume_fraction(self.normal_stress))
-            phi0, N = self.wall_phi, self.normal_stress
-
-            def guess(y: Array) -> Array:
-                e = np.exp(-y / ell)
-                phi = phi_inf + (phi0 - phi_inf) * e
-                dphi = -(phi0 - phi_inf) * e / ell
-                p_c = N + phi_inf * y + (phi0 - phi_inf) * ell * (1 - e)
-                return np.stack([phi, dphi, p_c])
-
-            return guess
+            phi0 = self.wall_phi
+            d = 0.4 * ell
+            return (lambda y: phi_inf + (phi0 - phi_inf) * np.exp(-y / d)), np.zeros(0)
 
         W, phi0, phi1, mean = self.gap, self.wall_phi, self.base_phi, self.mean_phi
-        d = min(ell, W / 4)
+        d = min(0.4 * ell, W / 4)
         # Mean of the two boundary-layer shapes exp(-y/d), exp(-(W-y)/d) over [0, W].
         m = d * (1 - math.exp(-W / d)) / W
         plateau = (mean - m * (phi0 + phi1)) / (1 - 2 * m)
         plateau = min(max(plateau, mean), 0.5 * (mean + Pi.phi_max))
-        P = float(Pi.pressure(plateau))
 
         def guess(y: Array) -> Array:
             e0, e1 = np.exp(-y / d), np.exp(-(W - y) / d)
-            phi = plateau + (phi0 - plateau) * e0 + (phi1 - plateau) * e1
-            dphi = -(phi0 - plateau) * e0 / d + (phi1 - plateau) * e1 / d
-            Q = (
-                plateau * y
-                + (phi0 - plateau) * d * (1 - e0)
-                + (phi1 - plateau) * d * (e1 - math.exp(-W / d))
-            )
-            return np.stack([phi, dphi, Q, np.full_like(y, P)])
+            return plateau + (phi0 - plateau) * e0 + (phi1 - plateau) * e1
 
-        return guess
+        # The uniform p_c is close to Pi at the flat centre of the profile.
+        return guess, np.array([float(Pi.pressure(guess(np.array([W / 2]))[0]))])
+
+    def critical_pressure(self, phi: Callable[[Array], Array], running_integral, constants):
+        """``p_c(y)`` from a volume-fraction solution: ``P`` (no gravity) or
+        ``N + integral_0^y phi`` (gravity)."""
+        if self.gravity:
+            N = self.normal_stress
+            return lambda y: N + running_integral(y)
+        P = float(constants[0])
+        return lambda y: np.full(np.shape(y), P)
 
     # ------------------------------------------------------------------ u(y)
-    def velocity_problem(
-        self,
-        coefficient: Callable[[Array], Array],
-        member: VelocityMember,
-    ) -> BoundaryValueProblem:
-        """The linear velocity problem ``u''' = lambda(y) u'`` with its wall conditions.
+    def shear_shape_problem(self, coefficient: Callable[[Array], Array]) -> SecondOrderProblem:
+        """The linear problem for the shape ``s`` of the shear rate, ``u' = c s``.
 
-        States ``(u, u', u'')``.  ``coefficient(y)`` returns ``lambda(y) =
-        (p_c - (mu_w/mu) p_c(0)) / (ell^2 Pi)`` (see :meth:`velocity_coefficient`).
-
-        ``member`` picks the conditions besides slip (3.2a) at the moving wall:
-        ``"base"`` the non-shearing base (3.3) at ``y_b`` (gravity);
-        ``"moving_wall_band"`` slip at ``y = W`` and ``u'(W) = 0``;
-        ``"stationary_wall_band"`` slip at ``y = W`` and ``u'(0) = 0``.
+        With ``v = u'`` the velocity equation (3.1a) reads ``v'' = lambda(y) v`` (see
+        :meth:`velocity_coefficient`).  The conditions are the end values
+        ``(s(0), s(L))``; the members need ``(1, 0)`` (``u'(L) = 0``: the base (3.3)
+        with gravity, the extreme member with all the shear at the moving wall
+        without) and ``(0, 1)`` (the other extreme, no gravity).
+        :meth:`velocity_from_shape` then imposes the slip conditions.
         """
-        K, L = self.slip, self.extent
 
-        def rhs(y: Array, z: Array) -> Array:
-            return np.stack([z[1], z[2], coefficient(y) * z[1]])
+        memo: list = [None, None]  # the last points and lambda there
 
-        def jac(y: Array, z: Array) -> Array:
-            J = np.zeros((3, 3, y.size))
-            J[0, 1] = J[1, 2] = 1.0
-            J[2, 1] = coefficient(y)
-            return J
+        def lam(y: Array) -> Array:
+            if memo[0] is not y:
+                memo[0], memo[1] = y, coefficient(y)
+            return memo[1]
 
-        ga = np.zeros((3, 3))
-        gb = np.zeros((3, 3))
-        ga[0, 0], ga[0, 1] = 1.0, -K  # u(0) - u_w = +K u'(0)   (n_y = +1)
-        if member == "base":
-            gb[1, 0] = 1.0  # u(y_b) = 0
-            gb[2, 1] = 1.0  # u'(y_b) = 0
-        elif member in ("moving_wall_band", "stationary_wall_band"):
-            gb[1, 0], gb[1, 1] = 1.0, K  # u(W) - 0 = -K u'(W)     (n_y = -1)
-            if member == "moving_wall_band":
-                gb[2, 1] = 1.0
-            else:
-                ga[2, 1] = 1.0
-        else:
-            raise ValueError(f"unknown velocity member {member!r}")
-        offset = np.array([-1.0, 0.0, 0.0])
+        def equation(y: Array, f: FieldValues, p: Array) -> Array:
+            return f.d2w - lam(y) * f.w
 
-        def bc(za: Array, zb: Array) -> Array:
-            return ga @ za + gb @ zb + offset
+        def jacobian(y: Array, f: FieldValues, p: Array):
+            partials = {"d2w": np.ones_like(y), "w": -lam(y)}
+            return f.d2w - lam(y) * f.w, partials, np.zeros((y.size, 0))
 
-        return BoundaryValueProblem(
-            names=("u", "du", "d2u"),
-            domain=(0.0, L),
-            rhs=rhs,
-            rhs_jacobian=jac,
-            conditions=bc,
-            conditions_jacobian=lambda za, zb: (ga, gb),
+        def conditions(ends: Mapping[str, float], p: Array) -> Array:
+            return np.array([ends["w_a"], ends["w_b"]])
+
+        partials = {"w_a": np.array([1.0, 0.0]), "w_b": np.array([0.0, 1.0])}
+        return SecondOrderProblem(
+            domain=(0.0, self.extent),
+            equation=equation,
+            equation_jacobian=jacobian,
+            conditions=conditions,
+            conditions_jacobian=lambda ends, p: (partials, np.zeros((2, 0))),
             linear=True,
         )
+
+    #: End values ``(s(0), s(L))`` of the shear-rate shape for the band at the moving
+    #: wall (and the gravity base) and for the band at the stationary wall.
+    BAND_AT_MOVING_WALL = (1.0, 0.0)
+    BAND_AT_STATIONARY_WALL = (0.0, 1.0)
+
+    def velocity_from_shape(
+        self, s: Callable[[Array], Array], s_integral: float, s_running_integral
+    ) -> tuple[Callable[[Array], Array], float]:
+        """``u(y)`` and the amplitude ``c`` of ``u' = c s`` from the slip conditions (3.2a).
+
+        Slip at the moving wall, ``u(0) = 1 + K c s(0)``, and at the far end either slip
+        at ``y = W`` (``u(W) = -K c s(W)``) or ``u(y_b) = 0`` at the base; both give
+        ``c (integral_0^L s + K) = -1`` because ``s`` vanishes at one end.
+        """
+        K = self.slip
+        c = -1.0 / (s_integral + K)
+        u0 = 1.0 + K * c * float(s(np.array([0.0]))[0])
+        return (lambda y: u0 + c * s_running_integral(y)), c
 
     def velocity_coefficient(
         self, phi: Callable[[Array], Array], p_c: Callable[[Array], Array]

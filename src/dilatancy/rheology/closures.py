@@ -47,6 +47,10 @@ class CriticalStateClosure(Protocol):
         """Inverse ``Pi^-1(p_c)`` for ``p_c > 0``, same shape as ``p_c``."""
         ...
 
+    def pressure_and_derivatives(self, phi: ArrayLike) -> tuple[NDArray[np.float64], ...]:
+        """``(Pi, Pi', Pi'')`` at once (what Newton's method needs), each shaped as ``phi``."""
+        ...
+
     def check_volume_fraction(self, phi: ArrayLike, name: str = "phi") -> None:
         """Raise :class:`ParameterError` unless every ``phi`` is in ``(phi_min, phi_max)``."""
         ...
@@ -123,6 +127,18 @@ class NottJackson1992:
         phi = np.asarray(phi, dtype=float)
         a, b = phi - self.phi_min, self.phi_max - phi
         return self.alpha * (2 * b**2 + 20 * a * b + 30 * a**2) / b**7
+
+    def pressure_and_derivatives(
+        self, phi: ArrayLike
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+        """``(Pi, Pi', Pi'')`` with shared subexpressions, each shaped as ``phi``."""
+        phi = np.asarray(phi, dtype=float)
+        a, b = phi - self.phi_min, self.phi_max - phi
+        scaled = self.alpha / b**5
+        P0 = scaled * a * a
+        P1 = scaled * a * (2 * b + 5 * a) / b
+        P2 = scaled * (2 * b * b + 20 * a * b + 30 * a * a) / (b * b)
+        return P0, P1, P2
 
     def volume_fraction(self, p_c: ArrayLike) -> NDArray[np.float64]:
         """Inverse ``Pi^-1(p_c)`` for ``p_c > 0``, by safeguarded Newton iteration.

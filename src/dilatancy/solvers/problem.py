@@ -1,61 +1,80 @@
-"""The declaration of a two-point boundary-value problem, independent of any numerics.
+"""The declaration of a boundary-value problem, independent of any numerics.
 
-A flow states its unknowns as a first-order system ``z' = f(y, z)`` on ``[a, b]`` with
-``n`` conditions ``g(z(a), z(b)) = 0`` (unknown constants, such as a uniform pressure,
-are states with zero derivative).  A solver in :mod:`dilatancy.solvers` turns that into
-numbers.  This is the same form :func:`scipy.integrate.solve_bvp` takes, plus analytic
-Jacobians, which make Newton's method exact and cheap.
+A flow states its unknown as a scalar field ``w(y)`` on ``[a, b]`` plus ``k`` unknown
+constants ``p`` (a uniform pressure, say), governed by one second-order equation
+
+    R(y, w, w', w'', W, p) = 0,        W(y) = integral_a^y w dy,
+
+(the running integral lets a balance such as ``dp_c/dy = phi`` be eliminated), and
+``2 + k`` conditions on the end values ``w(a), w(b), w'(a), w'(b)``, the integral
+``integral_a^b w dy`` and ``p``.  A solver (:mod:`dilatancy.solvers.collocation`) turns
+that into numbers.  Jacobians are analytic, which makes Newton's method exact and cheap.
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 from numpy.typing import NDArray
 
-__all__ = ["BoundaryValueProblem"]
+__all__ = ["END_VALUES", "FieldValues", "SecondOrderProblem"]
 
 Array = NDArray[np.float64]
 
+#: Names of the end values a condition may depend on.
+END_VALUES = ("w_a", "w_b", "dw_a", "dw_b", "integral")
+
+
+class FieldValues(NamedTuple):
+    """The field and what the equation may use of it, at the collocation points (m,)."""
+
+    w: Array
+    dw: Array
+    d2w: Array
+    running_integral: Array
+
 
 @dataclass(frozen=True)
-class BoundaryValueProblem:
-    """A first-order two-point boundary-value problem ``z' = f(y, z)``, ``g(z(a), z(b)) = 0``.
+class SecondOrderProblem:
+    """A scalar second-order (integro-)differential boundary-value problem.
 
     Parameters
     ----------
-    names : tuple of str, length n
-        Names of the state components, in order (e.g. ``("phi", "dphi", "p_c")``).
     domain : (float, float)
         The interval ``(a, b)``, ``a < b``.
-    rhs : callable
-        ``rhs(y, z) -> f`` with ``y`` shape (m,), ``z`` shape (n, m), ``f`` shape (n, m).
-    rhs_jacobian : callable
-        ``rhs_jacobian(y, z) -> df/dz`` of shape (n, n, m).
+    equation : callable
+        ``equation(y, f, p) -> R`` with ``y`` shape (m,), ``f`` a :class:`FieldValues`
+        of arrays shape (m,), ``p`` shape (k,); returns shape (m,).
+    equation_jacobian : callable
+        ``equation_jacobian(y, f, p) -> (R, partials, dR_dp)``: the equation together
+        with its linearisation (Newton needs both at every iterate); ``partials`` maps
+        ``"w"``, ``"dw"``, ``"d2w"``, ``"running_integral"`` to arrays shape (m,) (missing
+        keys are zero), ``dR_dp`` has shape (m, k).
     conditions : callable
-        ``conditions(za, zb) -> g`` with ``za, zb`` shape (n,), ``g`` shape (n,).
+        ``conditions(ends, p) -> g`` of shape (2 + k,), ``ends`` mapping the names of
+        :data:`END_VALUES` to floats.
     conditions_jacobian : callable
-        ``conditions_jacobian(za, zb) -> (dg/dza, dg/dzb)``, each shape (n, n).
+        ``conditions_jacobian(ends, p) -> (partials, dg_dp)``: ``partials`` maps names of
+        :data:`END_VALUES` to arrays shape (2 + k,), ``dg_dp`` has shape (2 + k, k).
+    parameters : int
+        Number ``k`` of unknown constants.
     admissible : callable, optional
-        ``admissible(z) -> bool`` for ``z`` shape (n, m): whether a Newton iterate may be
-        evaluated (e.g. volume fractions inside the closure's domain).  Steps leaving
-        the admissible set are shortened.
+        ``admissible(w) -> bool``: whether a Newton iterate may be evaluated (e.g. volume
+        fractions inside the closure's domain); steps leaving the set are shortened.
     linear : bool
-        True when ``f`` is linear in ``z`` and ``g`` affine: one Newton step is exact.
+        True when ``R`` is linear in ``(w, p)`` and ``g`` affine: one Newton step is exact.
     """
 
-    names: tuple[str, ...]
     domain: tuple[float, float]
-    rhs: Callable[[Array, Array], Array]
-    rhs_jacobian: Callable[[Array, Array], Array]
-    conditions: Callable[[Array, Array], Array]
-    conditions_jacobian: Callable[[Array, Array], tuple[Array, Array]]
+    equation: Callable[[Array, FieldValues, Array], Array]
+    equation_jacobian: Callable[
+        [Array, FieldValues, Array], tuple[Array, Mapping[str, Array], Array]
+    ]
+    conditions: Callable[[Mapping[str, float], Array], Array]
+    conditions_jacobian: Callable[[Mapping[str, float], Array], tuple[Mapping[str, Array], Array]]
+    parameters: int = 0
     admissible: Callable[[Array], bool] | None = None
     linear: bool = False
-
-    @property
-    def size(self) -> int:
-        """Number of state components ``n``."""
-        return len(self.names)

@@ -37,7 +37,9 @@ def solve_with_solve_bvp(case: PlaneShear, tol: float = 1e-8, nodes: int = 101):
         raise ParameterError("the solve_bvp reference treats only the antisymmetric member")
     L = case.extent
     y = np.linspace(0.0, L, nodes)
-    guess = case.volume_fraction_guess()(y)
+    phi_guess, constants = case.volume_fraction_guess()
+    phi = phi_guess(y)
+    running = np.concatenate([[0.0], np.cumsum(0.5 * (phi[1:] + phi[:-1]) * np.diff(y))])
 
     if case.gravity:
         N = case.normal_stress
@@ -70,7 +72,9 @@ def solve_with_solve_bvp(case: PlaneShear, tol: float = 1e-8, nodes: int = 101):
             )
 
         u0 = np.clip(1 - y / min(L, case.ell), 0, None)
-        z0 = np.vstack([guess, u0, np.gradient(u0, y), np.zeros_like(y)])
+        z0 = np.vstack(
+            [phi, np.gradient(phi, y), N + running, u0, np.gradient(u0, y), np.zeros_like(y)]
+        )
     else:
         W = case.gap
         names = ("phi", "dphi", "Q", "P", "u", "du", "d2u", "U")
@@ -107,7 +111,19 @@ def solve_with_solve_bvp(case: PlaneShear, tol: float = 1e-8, nodes: int = 101):
             )
 
         u0 = 1 - y / W
-        z0 = np.vstack([guess, u0, -np.ones_like(y) / W, np.zeros_like(y), y - y**2 / (2 * W)])
+        P = np.full_like(y, constants[0])
+        z0 = np.vstack(
+            [
+                phi,
+                np.gradient(phi, y),
+                running,
+                P,
+                u0,
+                -np.ones_like(y) / W,
+                np.zeros_like(y),
+                y - y**2 / (2 * W),
+            ]
+        )
 
     sol = solve_bvp(fun, bc, y, z0, tol=tol, bc_tol=tol, max_nodes=200_000)
     if not sol.success:

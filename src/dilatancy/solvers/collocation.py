@@ -1,0 +1,417 @@
+"""Chebyshev collocation of :class:`SecondOrderProblem` with Newton's method.
+
+The unknowns are the values of ``w`` at ``N + 1`` Lobatto points and the constants ``p``.
+The equation is collocated at the ``N - 1`` interior points and the ``2 + k`` conditions
+complete a square system, solved by Newton's method with the analytic Jacobian and a
+backtracking line search.  The resolution is raised until the Chebyshev coefficients of
+``w`` have decayed below the requested tolerance (the next resolution is estimated from
+the observed decay rate), so the truncation error is spectrally small and reported.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import numpy as np
+import scipy.linalg
+import scipy.linalg.lapack
+from numpy.typing import ArrayLike, NDArray
+
+from dilatancy.errors import ConvergenceError
+from dilatancy.solvers.problem import FieldValues, SecondOrderProblem
+from dilatancy.solvers.spectral import Grid, chebyshev_coefficients, grid
+
+__all__ = ["CollocationSolution", "solve", "solve_at", "solve_linear"]
+
+Array = NDArray[np.float64]
+Guess = Callable[[Array], ArrayLike]
+
+_gesv, _gecon = scipy.linalg.lapack.dgesv, scipy.linalg.lapack.dgecon
+#: Reciprocal condition number below which a Newton system counts as singular
+#: (spectral collocation with ~10^3 points stays far above it).
+_RCOND_MIN = 1e-14
+#: A grid is accepted when the trailing coefficients are below ``TAIL_SAFETY * tol``: the
+#: tail estimates the truncation error only up to a modest factor (derivatives and
+#: integrals of the field amplify it).
+TAIL_SAFETY = 0.1
+
+
+@dataclass
+class CollocationSolution:
+    """A converged collocation solution: the polynomial interpolant of ``w`` and ``p``.
+
+    Attributes
+    ----------
+    problem : SecondOrderProblem
+        The problem solved.
+    grid : Grid
+        The collocation points and operators.
+    w : ndarray, shape (N+1,)
+        Values at ``grid.y``.
+    p : ndarray, shape (k,)
+        The unknown constants.
+    residual : float
+        Max-norm of the discrete residual at the returned iterate.
+    newton_iterations : int
+        Newton iterations at the final resolution.
+    coefficient_tail : float
+        Size of the trailing Chebyshev coefficients relative to ``max |w|``: an estimate
+        of the relative truncation error.
+    history : list of (int, int, float)
+        ``(points, newton_iterations, coefficient_tail)`` for every resolution tried.
+    """
+
+    problem: SecondOrderProblem
+    grid: Grid
+    w: Array
+    p: Array
+    residual: float
+    newton_iterations: int
+    coefficient_tail: float
+    history: list[tuple[int, int, float]] = field(default_factory=list)
+
+    @property
+    def points(self) -> int:
+        """Number of collocation points ``N + 1``."""
+        return self.grid.size
+
+    def _at(self, values: Array, y: ArrayLike) -> Array:
+        y = np.asarray(y, dtype=float)
+        own = self.grid.y
+        # Fast paths: the collocation points themselves, or their interior.
+        if y.shape == own.shape and np.array_equal(y, own):
+            return values.copy()
+        if y.shape == (own.size - 2,) and np.array_equal(y, own[1:-1]):
+            return values[1:-1].copy()
+        if y.size == 1:
+            node = np.flatnonzero(own == y.ravel()[0])
+            if node.size:
+                return values[node[:1]].reshape(y.shape)
+        return self.grid.interpolation_matrix(y) @ values
+
+    def __call__(self, y: ArrayLike) -> Array:
+        """``w`` at ``y`` (points of the domain), shape (m,)."""
+        return self._at(self.w, y)
+
+    def derivative(self, y: ArrayLike, order: int = 1) -> Array:
+        """``d^order w / dy^order`` at ``y``, shape (m,)."""
+        values = self.w
+        for _ in range(order):
+            values = self.grid.D @ values
+        return self._at(values, y)
+
+    def running_integral(self, y: ArrayLike) -> Array:
+        """``integral_a^y w dy`` at ``y``, shape (m,)."""
+        return self._at(self.grid.cumulative @ self.w, y)
+
+    @property
+    def integral(self) -> float:
+        """``integral_a^b w dy``."""
+        return float(self.grid.quadrature @ self.w)
+
+
+def _tail(w: Array) -> float:
+    """Largest of the last few Chebyshev coefficients relative to ``max |w|``."""
+    c = np.abs(chebyshev_coefficients(w))
+    scale = float(np.max(np.abs(w))) or 1.0
+    k = max(3, c.size // 16)
+    return float(np.max(c[-k:]) / scale)
+
+
+def _next_points(w: Array, tol: float, points: int, max_points: int) -> int:
+    """Resolution expected to reach ``tol``, from the decay rate of the coefficients."""
+    c = np.abs(chebyshev_coefficients(w)) / (float(np.max(np.abs(w))) or 1.0)
+    envelope = np.maximum.accumulate(c[::-1])[::-1]  # monotone from above
+    k = np.arange(c.size)
+    half = slice(c.size // 2, None)
+    logs = np.log10(np.maximum(envelope[half], 1e-300))
+    slope = np.polyfit(k[half], logs, 1)[0] if c.size > 8 else 0.0
+    if slope < -1e-3:
+        needed = c.size + (math.log10(TAIL_SAFETY * tol) - 0.5 - logs[-1]) / slope
+        estimate = int(math.ceil(1.2 * needed / 8.0) * 8) + 1
+    else:
+        estimate = 2 * points - 1
+    return int(min(max_points, max(points + 8, min(estimate, 4 * points))))
+
+
+def _solve_linear(J: Array, rhs: Array, rnorm: float) -> Array:
+    """Solve ``J x = rhs`` by LU (LAPACK gesv), refusing singular or ill-conditioned ``J``."""
+    lu, _, x, info = _gesv(J, rhs)
+    rcond = _gecon(lu, np.linalg.norm(J, 1))[0] if info == 0 else 0.0
+    if info != 0 or not rcond > _RCOND_MIN:
+        raise ConvergenceError(
+            f"singular Newton system with {J.shape[0]} unknowns (rcond {rcond:.1e})", rnorm
+        )
+    return x
+
+
+def _end_values(g: Grid, w: Array) -> dict[str, float]:
+    dw = g.D[[0, -1]] @ w
+    return {
+        "w_a": float(w[0]),
+        "w_b": float(w[-1]),
+        "dw_a": float(dw[0]),
+        "dw_b": float(dw[1]),
+        "integral": float(g.quadrature @ w),
+    }
+
+
+def _end_rows(g: Grid) -> dict[str, Array]:
+    n = g.size
+    e_a, e_b = np.zeros(n), np.zeros(n)
+    e_a[0] = e_b[-1] = 1.0
+    return {"w_a": e_a, "w_b": e_b, "dw_a": g.D[0], "dw_b": g.D[-1], "integral": g.quadrature}
+
+
+class _Discretisation:
+    """The collocation equations of a problem on one grid: residual and Jacobian."""
+
+    def __init__(self, problem: SecondOrderProblem, g: Grid) -> None:
+        self.problem, self.grid = problem, g
+        n = g.size
+        self.y = g.y[1:-1]
+        self.operators = {
+            "dw": g.D[1:-1],
+            "d2w": g.D2[1:-1],
+            "running_integral": g.cumulative[1:-1],
+        }
+        self.rows = _end_rows(g)
+        self.diagonal = (np.arange(n - 2), np.arange(1, n - 1))
+        self.J = np.zeros((n + problem.parameters, n + problem.parameters))
+        self._condition_partials: object = None
+        self._condition_rows = np.zeros((2 + problem.parameters, n))
+
+    def fields(self, w: Array) -> FieldValues:
+        op = self.operators
+        return FieldValues(w[1:-1], op["dw"] @ w, op["d2w"] @ w, op["running_integral"] @ w)
+
+    def residual(self, w: Array, p: Array) -> Array:
+        problem = self.problem
+        return np.concatenate(
+            [
+                problem.equation(self.y, self.fields(w), p),
+                problem.conditions(_end_values(self.grid, w), p),
+            ]
+        )
+
+    def linearise(self, w: Array, p: Array) -> tuple[Array, Array]:
+        """The residual, shape (N+1+k,), and the Jacobian, shape (N+1+k, N+1+k), at ``(w, p)``.
+
+        The Jacobian is a buffer reused between calls: use it before the next call.
+        """
+        problem, J, n = self.problem, self.J, self.grid.size
+        ends = _end_values(self.grid, w)
+        R, partials, dR_dp = problem.equation_jacobian(self.y, self.fields(w), p)
+        block = J[: n - 2, :n]
+        block[:] = 0.0
+        for name, op in self.operators.items():
+            coefficient = partials.get(name)
+            if coefficient is not None:
+                block += coefficient[:, None] * op
+        if "w" in partials:
+            block[self.diagonal] += partials["w"]
+        J[: n - 2, n:] = dR_dp
+        c_partials, dg_dp = problem.conditions_jacobian(ends, p)
+        if c_partials is not self._condition_partials:  # constant partials: assemble once
+            self._condition_rows = sum(
+                np.outer(c_partials[name], self.rows[name]) for name in c_partials
+            )
+            self._condition_partials = c_partials
+        J[n - 2 :, :n] = self._condition_rows
+        J[n - 2 :, n:] = dg_dp
+        return np.concatenate([R, problem.conditions(ends, p)]), J
+
+
+def _newton(
+    problem: SecondOrderProblem,
+    g: Grid,
+    w0: Array,
+    p0: Array,
+    tol: float,
+    max_iterations: int,
+) -> tuple[Array, Array, float, int]:
+    """Newton iteration on a fixed grid."""
+    n, k = g.size, problem.parameters
+    disc = _Discretisation(problem, g)
+    w, p = w0.astype(float).copy(), np.asarray(p0, dtype=float).copy()
+    r, J = disc.linearise(w, p)
+    rnorm = float(np.max(np.abs(r)))
+    previous_step = np.inf
+    for iteration in range(1, max_iterations + 1):
+        step = _solve_linear(J, -r, rnorm)
+        dw, dp = step[:n], step[n:]
+        scale_w = float(np.max(np.abs(w))) or 1.0
+        relative_step = float(np.max(np.abs(dw))) / scale_w
+        if k:
+            scale_p = np.maximum(np.abs(p), 1e-300)
+            relative_step = max(relative_step, float(np.max(np.abs(dp) / scale_p)))
+        # Stop after this step when it is below tol (relative to w and to each constant);
+        # when quadratic convergence predicts the next one well below tol
+        # (s_next ~ s^3 / s_prev^2); or when the steps have stopped shrinking at a small
+        # size (the roundoff floor).
+        converged = relative_step <= tol
+        quadratic = previous_step < 1e-2 and relative_step**3 <= 0.1 * tol * previous_step**2
+        floor = relative_step <= 1e-7 and relative_step >= 0.5 * previous_step
+        previous_step = relative_step
+        if problem.linear or converged or quadratic or floor:
+            w, p = w + dw, p + dp
+            if problem.admissible is not None and not problem.admissible(w):
+                raise ConvergenceError(
+                    f"Newton iterate left the admissible set ({n} points)", rnorm
+                )
+            return w, p, float(np.max(np.abs(disc.residual(w, p)))), iteration
+        lam = 1.0
+        while True:
+            trial_w, trial_p = w + lam * dw, p + lam * dp
+            if problem.admissible is None or problem.admissible(trial_w):
+                r_trial, J = disc.linearise(trial_w, trial_p)
+                rn_trial = float(np.max(np.abs(r_trial)))
+                if np.isfinite(rn_trial) and (rn_trial < rnorm or lam < 1e-3):
+                    break
+            lam *= 0.5
+            if lam < 1e-6:
+                raise ConvergenceError(
+                    f"Newton line search failed with {n} points, iteration {iteration}", rnorm
+                )
+        if lam < 1.0:
+            previous_step = np.inf  # damped: the quadratic estimate does not apply
+        w, p, r, rnorm = trial_w, trial_p, r_trial, rn_trial
+    raise ConvergenceError(
+        f"Newton's method did not converge in {max_iterations} iterations with {n} points",
+        rnorm,
+    )
+
+
+def solve_at(
+    problem: SecondOrderProblem,
+    guess: Guess,
+    points: int,
+    parameters: ArrayLike = (),
+    tol: float = 1e-10,
+    max_iterations: int = 50,
+) -> CollocationSolution:
+    """Solve on one fixed grid of ``points`` Lobatto points (no refinement).
+
+    ``guess(y)`` gives the starting ``w`` (shape (m,) for ``y`` shape (m,)), e.g. a
+    previous :class:`CollocationSolution`; ``parameters`` the starting ``p``.  The
+    returned ``coefficient_tail`` tells how well the solution is resolved.
+    """
+    g = grid(problem.domain, points)
+    w0 = np.asarray(guess(g.y), dtype=float).reshape(g.size)
+    p0 = np.asarray(parameters, dtype=float).reshape(problem.parameters)
+    w, p, rnorm, iterations = _newton(problem, g, w0, p0, tol, max_iterations)
+    tail = _tail(w)
+    return CollocationSolution(
+        problem, g, w, p, rnorm, iterations, tail, [(g.size, iterations, tail)]
+    )
+
+
+def solve(
+    problem: SecondOrderProblem,
+    guess: Guess,
+    parameters: ArrayLike = (),
+    tol: float = 1e-10,
+    initial_points: int = 49,
+    max_points: int = 1025,
+    max_iterations: int = 50,
+) -> CollocationSolution:
+    """Solve a :class:`SecondOrderProblem` to spectral accuracy.
+
+    Parameters
+    ----------
+    problem : SecondOrderProblem
+        The problem.
+    guess : callable
+        Starting ``w``: ``guess(y)`` of shape (m,) for ``y`` shape (m,), such as a
+        previous :class:`CollocationSolution`.
+    parameters : array_like, shape (k,)
+        Starting values of the unknown constants.
+    tol : float
+        Target relative accuracy: Newton stops when the update is below ``tol``, and the
+        resolution is raised until the trailing Chebyshev coefficients are below it.
+    initial_points, max_points : int
+        First and largest number of collocation points.
+    max_iterations : int
+        Newton iterations allowed on each grid.
+
+    Returns
+    -------
+    CollocationSolution
+
+    Raises
+    ------
+    ConvergenceError
+        If Newton's method fails, or the coefficients have not decayed to ``tol`` with
+        ``max_points``; the message carries the residual.
+    """
+    points = max(5, int(initial_points))
+    history: list[tuple[int, int, float]] = []
+    current, p = guess, parameters
+    while True:
+        solution = solve_at(problem, current, points, p, tol, max_iterations)
+        history.extend(solution.history)
+        solution.history = history
+        if solution.coefficient_tail <= TAIL_SAFETY * tol:
+            return solution
+        if points >= max_points:
+            raise ConvergenceError(
+                f"Chebyshev coefficients decayed only to {solution.coefficient_tail:.2e} "
+                f"(target {tol:.0e}) with {points} points",
+                solution.residual,
+            )
+        points = _next_points(solution.w, tol, points, max_points)
+        current, p = solution, solution.p
+
+
+def solve_linear(
+    problem: SecondOrderProblem,
+    condition_values: ArrayLike,
+    tol: float = 1e-10,
+    initial_points: int = 33,
+    max_points: int = 1025,
+) -> list[CollocationSolution]:
+    """Solve a linear problem for several right-hand sides of its conditions at once.
+
+    For a problem with ``problem.linear`` whose equation is homogeneous in ``(w, p)``
+    and whose conditions are linear (``g(0, 0) = 0``), solve ``g = values[j]`` for each
+    row ``j`` of ``condition_values`` (shape (m, 2 + k)) with one LU factorisation per
+    grid; the grid is refined until every solution is resolved to ``tol``.
+    """
+    if not problem.linear:
+        raise ValueError("solve_linear needs a linear problem")
+    values = np.atleast_2d(np.asarray(condition_values, dtype=float))
+    points = max(5, int(initial_points))
+    history: list[tuple[int, int, float]] = []
+    while True:
+        g = grid(problem.domain, points)
+        n, k = g.size, problem.parameters
+        disc = _Discretisation(problem, g)
+        zero_w, zero_p = np.zeros(n), np.zeros(k)
+        r0, J = disc.linearise(zero_w, zero_p)
+        rhs = np.zeros((n + k, values.shape[0]))
+        rhs[: n - 2] = -r0[: n - 2, None]
+        rhs[n - 2 :] = values.T - r0[n - 2 :, None]
+        x = _solve_linear(J, rhs, 0.0)
+        residuals = np.max(np.abs(J @ x - rhs), axis=0)  # J does not depend on (w, p)
+        solutions = []
+        for j in range(values.shape[0]):
+            w, p = x[:n, j], x[n:, j]
+            tail = _tail(w)
+            solutions.append(
+                CollocationSolution(problem, g, w, p, float(residuals[j]), 1, tail, [(n, 1, tail)])
+            )
+        worst = max(solutions, key=lambda sol: sol.coefficient_tail)
+        history.append((n, 1, worst.coefficient_tail))
+        if worst.coefficient_tail <= TAIL_SAFETY * tol:
+            for sol in solutions:
+                sol.history = list(history)
+            return solutions
+        if points >= max_points:
+            raise ConvergenceError(
+                f"Chebyshev coefficients decayed only to {worst.coefficient_tail:.2e} "
+                f"(target {tol:.0e}) with {points} points",
+                worst.residual,
+            )
+        points = _next_points(worst.w, tol, points, max_points)
