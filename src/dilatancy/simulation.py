@@ -7,18 +7,15 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from dilatancy.errors import ConvergenceError, ParameterError
+from dilatancy.errors import ConvergenceError
 from dilatancy.flows.plane_shear import PlaneShear
-from dilatancy.solution import PlaneShearSolution
+from dilatancy.solution import PlaneShearSolution, VelocityMember
 from dilatancy.solvers.collocation import CollocationSolution, solve, solve_linear
 
 __all__ = ["solve_plane_shear"]
 
 Array = NDArray[np.float64]
 
-#: Relative amount by which a requested mid-plane velocity may exceed the admissible
-#: range (roundoff of the two extreme members), never more.
-_RANGE_SLACK = 1e-12
 #: Tolerance of the volume-fraction stage relative to the requested one (see below).
 PHI_TOLERANCE_FACTOR = 0.1
 
@@ -157,61 +154,26 @@ def solve_plane_shear(
         ends.append(case.BAND_AT_STATIONARY_WALL)
     # The shear rate varies on a shorter scale than phi near a dilated wall: start finer.
     shapes = solve_linear(shape_problem, ends, tol=tol, initial_points=points + 16)
-    members = [
-        (shape, *case.velocity_from_shape(shape, shape.integral, shape.running_integral))
+    members = tuple(
+        VelocityMember(
+            shape, *case.velocity_from_shape(shape, shape.integral, shape.running_integral)
+        )
         for shape in shapes
-    ]
-    shape_a, u_a, c_a = members[0]
-    if case.gravity:
-        convergence["u"] = _info(shape_a)
-        return PlaneShearSolution(
-            case=case,
-            velocity=u_a,
-            shear=lambda y: c_a * shape_a(y),
-            phi=phi,
-            p_c=p_c,
-            shear_stress_over_mu=shear_stress,
-            mid_velocity_range=None,
-            velocity_third_derivative=lambda y: c_a * shape_a.derivative(y, 2),
-            phi_second_derivative=d2phi,
-            phi_solution=vf,
-            convergence=convergence,
-        )
-
-    # No gravity: the family u = t u_A + (1 - t) u_B of the two extreme members.
-    shape_b, u_b, c_b = members[1]
-    convergence["u"] = _info(shape_a if shape_a.points >= shape_b.points else shape_b)
-    mid = np.array([case.gap / 2])
-    m_a, m_b = float(u_a(mid)[0]), float(u_b(mid)[0])
-    slack = _RANGE_SLACK * max(1.0, abs(m_a - m_b))
-    lo, hi = min(m_a, m_b), max(m_a, m_b)
-    if not lo - slack <= case.mid_velocity <= hi + slack:
-        raise ParameterError(
-            f"mid_velocity must be in [{lo:.6g}, {hi:.6g}] for these parameters (outside, "
-            f"the shear rate would change sign in the layer), got {case.mid_velocity!r}"
-        )
-    # Within the slack t may leave [0, 1] by roundoff only; it is used as computed.
-    t = (case.mid_velocity - m_b) / (m_a - m_b)
-
-    def velocity(y: Array) -> Array:
-        return t * u_a(y) + (1 - t) * u_b(y)
-
-    def shear(y: Array) -> Array:
-        return t * c_a * shape_a(y) + (1 - t) * c_b * shape_b(y)
-
-    def third(y: Array) -> Array:
-        return t * c_a * shape_a.derivative(y, 2) + (1 - t) * c_b * shape_b.derivative(y, 2)
-
-    return PlaneShearSolution(
+    )
+    convergence["u"] = _info(max(shapes, key=lambda sol: sol.points))
+    solution = PlaneShearSolution(
         case=case,
-        velocity=velocity,
-        shear=shear,
         phi=phi,
         p_c=p_c,
-        shear_stress_over_mu=shear_stress,
-        mid_velocity_range=(lo, hi),
-        velocity_third_derivative=third,
         phi_second_derivative=d2phi,
+        members=members,
+        fraction=1.0,
+        shear_stress_over_mu=shear_stress,
         phi_solution=vf,
         convergence=convergence,
     )
+    if case.gravity:
+        return solution
+    # No gravity: the family u = t u_A + (1 - t) u_B of the two extreme members.
+    solution.fraction = solution.fraction_of(case.mid_velocity)
+    return solution

@@ -9,19 +9,25 @@ from __future__ import annotations
 
 import os
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 import xarray as xr
 from numpy.typing import ArrayLike, NDArray
+from scipy.optimize import brentq
 
 from dilatancy.errors import ParameterError
 from dilatancy.flows.plane_shear import PlaneShear
 from dilatancy.io import write_csv, write_netcdf
 
-__all__ = ["CSV_COLUMNS", "PlaneShearSolution"]
+__all__ = ["CSV_COLUMNS", "PlaneShearSolution", "VelocityMember"]
+
+#: Relative amount by which a requested mid-plane velocity may exceed the admissible
+#: range (roundoff of the two extreme members), never more.
+RANGE_SLACK = 1e-12
+
 
 Array = NDArray[np.float64]
 Field = Callable[[Array], Array]
@@ -49,6 +55,33 @@ DESCRIPTIONS = {
 }
 
 
+@dataclass(frozen=True)
+class VelocityMember:
+    """One velocity profile ``u = u(0) + c integral_0^y s`` built on a shear-rate shape ``s``.
+
+    Attributes
+    ----------
+    shape : CollocationSolution
+        The shape ``s`` (``u' = c s``).
+    velocity : callable
+        ``u/u_w`` at ``y``.
+    amplitude : float
+        ``c``, from the slip conditions.
+    """
+
+    shape: Any
+    velocity: Field
+    amplitude: float
+
+    def shear(self, y: ArrayLike) -> Array:
+        """``du/dy``."""
+        return self.amplitude * self.shape(y)
+
+    def third_derivative(self, y: ArrayLike) -> Array:
+        """``d^3u/dy^3 = c s''``."""
+        return self.amplitude * self.shape.derivative(y, 2)
+
+
 @dataclass
 class PlaneShearSolution:
     """Steady plane-shear fields from :func:`dilatancy.solve_plane_shear`.
@@ -57,36 +90,142 @@ class PlaneShearSolution:
     ----------
     case : PlaneShear
         The parameters solved for.
-    velocity, shear, phi, p_c : callable
-        Field interpolants on the deforming layer ``[0, case.extent]``: ``u/u_w``,
-        ``du/dy``, ``phi`` and ``p_c``, each mapping ``y`` shape (m,) to shape (m,).
+    phi, p_c : callable
+        Volume fraction and critical-state pressure on the deforming layer
+        ``[0, case.extent]``, each mapping ``y`` shape (m,) to shape (m,).
+    phi_second_derivative : callable
+        ``d^2phi/dy^2`` on the layer.
+    members : tuple of VelocityMember
+        With gravity the one velocity profile; without, the two extreme members of the
+        family (all the shear at the moving wall, then at the stationary wall).
+    fraction : float
+        The selected member is ``fraction * members[0] + (1 - fraction) * members[1]``.
     shear_stress_over_mu : float
         ``sigma_yx / mu = -(mu_w/mu) p_c(0)``, uniform.
-    mid_velocity_range : (float, float) or None
-        Admissible ``u(W/2)/u_w`` of the no-gravity family (None with gravity).
     phi_solution : CollocationSolution or None
         The volume-fraction stage's collocation solution (None for constant phi): a
         warm start for nearby solves.
-    velocity_third_derivative, phi_second_derivative : callable
-        ``d^3u/dy^3`` and ``d^2phi/dy^2`` on the layer: with the fields above they are
-        what the non-local stress (2.9) needs, e.g. to check the solution with
-        :func:`dilatancy.rheology.nonlocal_stress`.
     convergence : dict
         Per stage (``"phi"``, ``"u"``): collocation points, Newton iterations, residual
         and the Chebyshev coefficient tail (relative truncation error estimate).
     """
 
     case: PlaneShear
-    velocity: Field
-    shear: Field
     phi: Field
     p_c: Field
-    shear_stress_over_mu: float
-    mid_velocity_range: tuple[float, float] | None
-    velocity_third_derivative: Field
     phi_second_derivative: Field
+    members: tuple[VelocityMember, ...]
+    fraction: float
+    shear_stress_over_mu: float
     phi_solution: Any = None
     convergence: dict[str, dict[str, Any]] = field(default_factory=dict)
+
+    def _mix(self, name: str, y: ArrayLike) -> Array:
+        first = getattr(self.members[0], name)(y)
+        if len(self.members) == 1:
+            return first
+        t = self.fraction
+        return t * first + (1 - t) * getattr(self.members[1], name)(y)
+
+    def velocity(self, y: ArrayLike) -> Array:
+        """``u/u_w`` of the selected member at ``y`` (in the layer), shape (m,)."""
+        return self._mix("velocity", y)
+
+    def shear(self, y: ArrayLike) -> Array:
+        """``du/dy`` at ``y`` (negative: the moving wall drags to +x), shape (m,)."""
+        return self._mix("shear", y)
+
+    def velocity_third_derivative(self, y: ArrayLike) -> Array:
+        """``d^3u/dy^3`` at ``y``: with :meth:`shear`, ``phi`` and
+        :attr:`phi_second_derivative` it is what (2.9) needs to evaluate the stress."""
+        return self._mix("third_derivative", y)
+
+    @property
+    def mid_velocity_range(self) -> tuple[float, float] | None:
+        """Admissible ``u(W/2)/u_w`` of the no-gravity family (None with gravity)."""
+        if len(self.members) == 1:
+            return None
+        mid = np.array([self.case.gap / 2])
+        ends = [float(m.velocity(mid)[0]) for m in self.members]
+        return min(ends), max(ends)
+
+    def fraction_of(self, mid_velocity: float) -> float:
+        """The family coordinate ``t`` of the member with ``u(W/2)/u_w = mid_velocity``.
+
+        Raises :class:`ParameterError` outside the admissible range (where the shear
+        rate would change sign), with the range in the message.
+        """
+        mid = np.array([self.case.gap / 2])
+        m_a, m_b = (float(m.velocity(mid)[0]) for m in self.members)
+        lo, hi = min(m_a, m_b), max(m_a, m_b)
+        slack = RANGE_SLACK * max(1.0, hi - lo)
+        if not lo - slack <= mid_velocity <= hi + slack:
+            raise ParameterError(
+                f"mid_velocity must be in [{lo:.6g}, {hi:.6g}] for these parameters "
+                f"(outside, the shear rate would change sign in the layer), got {mid_velocity!r}"
+            )
+        # Within the slack t may leave [0, 1] by roundoff only; it is used as computed.
+        return (mid_velocity - m_b) / (m_a - m_b)
+
+    def member(self, fraction: float) -> PlaneShearSolution:
+        """Another member of the no-gravity family, ``0 <= fraction <= 1`` (1: all the
+        shear at the moving wall), without solving again."""
+        if len(self.members) == 1:
+            raise ParameterError("the velocity is unique with gravity: there is no family")
+        if not 0 <= fraction <= 1:
+            raise ParameterError(f"fraction must be in [0, 1], got {fraction!r}")
+        mid = np.array([self.case.gap / 2])
+        m = fraction * self.members[0].velocity(mid)[0]
+        m += (1 - fraction) * self.members[1].velocity(mid)[0]
+        return replace(
+            self,
+            case=self.case.replace(mid_velocity=float(m)),
+            fraction=float(fraction),
+        )
+
+    def with_mid_velocity(self, mid_velocity: float) -> PlaneShearSolution:
+        """The member with ``u(W/2)/u_w = mid_velocity``, without solving again."""
+        t = self.fraction_of(mid_velocity)
+        return replace(self, case=self.case.replace(mid_velocity=mid_velocity), fraction=t)
+
+    def summary(self) -> dict[str, float]:
+        """Scalar characteristics of the profile (NaN where one does not apply).
+
+        ``slip_moving_wall`` ``1 - u(0)``; ``slip_stationary_wall`` ``u(W)`` (no gravity);
+        ``shear_decay_length`` the distance from the moving wall at which the shear rate
+        has fallen to 1/e of its value there (``ell sqrt(mu/(mu - mu_w))`` for constant
+        phi and a wide gap; NaN if it never does); ``phi_wall`` ``phi(0)``;
+        ``phi_centre`` ``phi(W/2)``; ``shear_stress_over_mu`` ``sigma_yx/mu``;
+        ``stress_ratio_at_base_over_mu`` ``|sigma_yx/sigma_yy| / mu`` at the stationary
+        wall or base (``mu_w/mu`` without gravity).
+        """
+        W, L = self.case.gap, self.case.extent
+        ends = np.array([0.0, L])
+        u = self.velocity(ends)
+        decay = self._decay_length()
+        p_end = float(self.p_c(ends[1:])[0])
+        return {
+            "slip_moving_wall": float(1.0 - u[0]),
+            "slip_stationary_wall": float(u[1]) if not self.case.gravity else np.nan,
+            "shear_decay_length": float(decay),
+            "phi_wall": float(self.fields(np.array([0.0]))["phi"][0]),
+            "phi_centre": float(self.fields(np.array([W / 2]))["phi"][0]),
+            "shear_stress_over_mu": self.shear_stress_over_mu,
+            "stress_ratio_at_base_over_mu": abs(self.shear_stress_over_mu) / p_end,
+        }
+
+    def _decay_length(self) -> float:
+        """Where the shear rate first falls to 1/e of its moving-wall value (NaN: never)."""
+        L = self.case.extent
+        y = np.linspace(0.0, L, 201)
+        rate = np.abs(self.shear(y))
+        target = rate[0] / np.e
+        below = np.flatnonzero(rate <= target)
+        if not below.size or below[0] == 0:
+            return np.nan
+        i = below[0]
+        excess = lambda t: abs(float(self.shear(np.array([t]))[0])) - target  # noqa: E731
+        return float(brentq(excess, y[i - 1], y[i], xtol=1e-12 * L, rtol=1e-14))
 
     def fields(self, y: ArrayLike) -> dict[str, Array]:
         """Every field at ``y`` (any points in ``[0, W]``), each of shape (m,).

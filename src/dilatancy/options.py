@@ -1,0 +1,113 @@
+"""Plane-shear options by their public names (``"friction-ratio"``), shared by the command
+line, case files, sweeps and fits, and the translation to :class:`PlaneShear`."""
+
+from __future__ import annotations
+
+import re
+import tomllib
+from pathlib import Path
+from typing import Any
+
+from dilatancy.errors import ParameterError
+from dilatancy.flows.plane_shear import PlaneShear
+from dilatancy.rheology.closures import NottJackson1992
+
+__all__ = [
+    "OUTPUT_OPTIONS",
+    "PLANE_SHEAR_OPTIONS",
+    "case_from_options",
+    "cli_message",
+    "field_name",
+    "read_case_file",
+]
+
+#: Plane-shear options: CLI name -> (type, help).  ``bool`` marks a flag.  The names are
+#: the public interface (scripts and case files use them).
+PLANE_SHEAR_OPTIONS: dict[str, tuple[type, str]] = {
+    "gap": (float, "Couette gap W in d_p (> 0)"),
+    "ell": (float, "non-local length ell in d_p (> 0; default 10)"),
+    "slip": (float, "slip coefficient K (>= 0)"),
+    "friction-ratio": (float, "wall friction ratio mu_w/mu, in (0, 1]"),
+    "wall-phi": (float, "phi at the moving wall (without gravity also the default at the other)"),
+    "base-phi": (float, "phi at the stationary wall (no-gravity case)"),
+    "mean-phi": (float, "mean phi over the gap (no-gravity case)"),
+    "mid-velocity": (float, "u(W/2)/u_w: the member of the no-gravity family (default 0.5)"),
+    "gravity": (bool, "gravity along +y, with --normal-stress on the moving wall"),
+    "normal-stress": (float, "normal stress N on the moving wall, rho_p g d_p (> 0)"),
+    "base-at": (float, "y_b in d_p where the non-shearing base sits, in (0, W] (default W)"),
+    "constant-phi": (bool, "hold phi uniform (incompressible comparison)"),
+    "phi-min": (float, "phi_min of the closure (3.5) (default 0.50, inferred)"),
+    "phi-max": (float, "phi_max of the closure (3.5) (default 0.63, inferred)"),
+    "alpha": (float, "alpha of the closure (3.5) in rho_p g d_p (default 4e-7)"),
+}
+OUTPUT_OPTIONS: dict[str, tuple[type, str]] = {
+    "points": (int, "output points, uniform in y from 0 to W inclusive (>= 2; default 201)"),
+}
+REQUIRED = ("gap", "slip", "friction-ratio")
+
+
+def field_name(option: str) -> str:
+    """The :class:`PlaneShear` field of an option (``friction-ratio`` -> ``friction_ratio``)."""
+    return option.replace("-", "_")
+
+
+def read_case_file(path: Path) -> dict[str, Any]:
+    try:
+        with open(path, "rb") as fh:
+            data = tomllib.load(fh)
+    except OSError as exc:
+        raise ParameterError(f"--case: cannot read {path}: {exc.strerror}") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise ParameterError(f"--case: {path} is not valid TOML: {exc}") from None
+    known = {**PLANE_SHEAR_OPTIONS, **OUTPUT_OPTIONS}
+    out: dict[str, Any] = {}
+    for key, value in data.items():
+        if key not in known:
+            raise ParameterError(f"--case: unknown option {key!r} in {path}")
+        kind = known[key][0]
+        if kind is bool:
+            if not isinstance(value, bool):
+                raise ParameterError(f"--case: {key} must be true or false in {path}")
+        elif isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise ParameterError(f"--case: {key} must be a number in {path}, got {value!r}")
+        elif kind is int and not float(value).is_integer():
+            raise ParameterError(f"--case: {key} must be an integer in {path}, got {value!r}")
+        out[key] = kind(value)
+    return out
+
+
+def case_from_options(options: dict[str, Any]) -> PlaneShear:
+    """Build a :class:`PlaneShear` from CLI-named options (``"friction-ratio"`` etc.)."""
+    for name in REQUIRED:
+        if name not in options:
+            raise ParameterError(f"missing required option --{name}")
+    closure_args = {
+        field_name(k): options[k] for k in ("alpha", "phi-min", "phi-max") if k in options
+    }
+    closure = NottJackson1992(**closure_args)
+    fields = {
+        field_name(k): v
+        for k, v in options.items()
+        if k in PLANE_SHEAR_OPTIONS and k not in ("alpha", "phi-min", "phi-max")
+    }
+    for flag in ("gravity", "constant-phi"):
+        fields[field_name(flag)] = bool(options.get(flag, False))
+    return PlaneShear(closure=closure, **fields)
+
+
+_OPTION_NAMES = {field_name(k): f"--{k}" for k in {**PLANE_SHEAR_OPTIONS, **OUTPUT_OPTIONS}}
+# Compound names (mean_phi) are renamed anywhere; one-word names (gap) only where they
+# open the message, so that prose such as "without gravity" stays prose.
+_COMPOUND_RE = re.compile(
+    r"(?<![-\w])("
+    + "|".join(sorted((n for n in _OPTION_NAMES if "_" in n), key=len, reverse=True))
+    + r")\b"
+)
+_LEADING_RE = re.compile(r"^(" + "|".join(n for n in _OPTION_NAMES if "_" not in n) + r")\b")
+
+
+def cli_message(message: str) -> str:
+    """Name parameters as their command-line options (``mean_phi`` -> ``--mean-phi``)."""
+    message = _COMPOUND_RE.sub(lambda m: _OPTION_NAMES[m.group(1)], message)
+    message = _LEADING_RE.sub(lambda m: _OPTION_NAMES[m.group(1)], message)
+    return message.replace("\n", " ")
