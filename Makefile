@@ -24,3 +24,6 @@ test: lint
 
 clean:
 	rm -rf $(VENV) results build src/*.egg-info .pytest_cache
+
+bench: $(STAMP)
+	$(BIN)/python benchmarks/bench_plane_shear.py

@@ -234,7 +234,7 @@ def test_wall_phi_near_the_interior_uses_few_points():
     sol = solve_plane_shear(
         PlaneShear(gap=40, slip=1.0, friction_ratio=0.3, mean_phi=0.585, wall_phi=0.584)
     )
-    assert sol.convergence["phi"]["points"] == 49
+    assert sol.convergence["phi"]["points"] == 57  # the first grid
     assert sol.convergence["phi"]["newton_iterations"] <= 3
 
 
@@ -310,3 +310,33 @@ def test_closure_bounds_follow_the_closure():
     assert solve_plane_shear(case).phi(np.array([20.0]))[0] > 0.6
     with pytest.raises(ParameterError, match=r"\(0.55, 0.64\)"):
         case.replace(wall_phi=0.54)
+
+
+def test_selecting_members_without_solving_matches_a_fresh_solve():
+    base = dict(gap=40, slip=1.65, friction_ratio=0.33, mean_phi=0.585, wall_phi=0.56)
+    anti = solve_plane_shear(PlaneShear(**base))
+    fresh = solve_plane_shear(PlaneShear(mid_velocity=0.37, **base))
+    y = np.linspace(0, 40, 81)
+    np.testing.assert_allclose(
+        anti.with_mid_velocity(0.37).velocity(y), fresh.velocity(y), atol=1e-12
+    )
+    assert anti.with_mid_velocity(0.37).case.mid_velocity == 0.37
+    band = anti.member(1.0)  # all the shear at the moving wall
+    assert band.shear(np.array([40.0]))[0] == pytest.approx(0, abs=1e-12)
+    assert band.case.mid_velocity == pytest.approx(anti.mid_velocity_range[0])
+    with pytest.raises(ParameterError, match=r"fraction must be in \[0, 1\]"):
+        anti.member(1.2)
+    with pytest.raises(ParameterError, match="mid_velocity must be in"):
+        anti.with_mid_velocity(0.99)
+
+
+def test_warm_start_gives_the_same_solution_in_fewer_iterations():
+    a = PlaneShear(gap=40, slip=1.65, friction_ratio=0.33, mean_phi=0.585, wall_phi=0.56)
+    b = a.replace(slip=1.0, friction_ratio=0.4)  # the volume-fraction problem is unchanged
+    cold = solve_plane_shear(b)
+    warm = solve_plane_shear(b, warm_start=solve_plane_shear(a))
+    y = np.linspace(0, 40, 81)
+    np.testing.assert_allclose(warm.velocity(y), cold.velocity(y), atol=1e-10)
+    assert (
+        warm.convergence["phi"]["newton_iterations"] < cold.convergence["phi"]["newton_iterations"]
+    )

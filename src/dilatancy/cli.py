@@ -72,6 +72,45 @@ def build_parser() -> argparse.ArgumentParser:
         help="profile file: .csv (plain) or .nc (NetCDF)",
     )
 
+    sw = sub.add_parser("sweep", help="plane shear over a grid of parameters, summarised")
+    for name, (kind, text) in PLANE_SHEAR_OPTIONS.items():
+        if kind is bool:
+            sw.add_argument(f"--{name}", action="store_const", const=True, default=None, help=text)
+        else:
+            sw.add_argument(f"--{name}", default=None, metavar="X|A:B:N|A,B,..", help=text)
+    sw.add_argument("--case", type=Path, metavar="FILE.toml", help="fixed options from TOML")
+    sw.add_argument(
+        "--workers", type=int, default=None, metavar="N", help="processes (default: all cores)"
+    )
+    sw.add_argument(
+        "--output",
+        type=Path,
+        required=True,
+        metavar="FILE",
+        help="summary: .nc (parameters as dimensions) or .csv (a row per case)",
+    )
+
+    ft = sub.add_parser("fit", help="fit plane-shear parameters to a measured profile")
+    ft.add_argument(
+        "profile", type=Path, metavar="PROFILE.csv", help="columns y,u [,phi,u_err,phi_err]"
+    )
+    _add_options(ft, PLANE_SHEAR_OPTIONS)
+    ft.add_argument("--case", type=Path, metavar="FILE.toml", help="options from TOML")
+    ft.add_argument(
+        "--free",
+        required=True,
+        metavar="A,B,..",
+        help="options to fit, e.g. slip,friction-ratio[,wall-phi,mid-velocity]",
+    )
+    ft.add_argument("--output", type=Path, required=True, metavar="FIT.json")
+    ft.add_argument(
+        "--plot",
+        type=Path,
+        default=None,
+        metavar="FIT.png",
+        help="plot of data and fit (default: the output name with .png)",
+    )
+
     fig = sub.add_parser("figures", help="the model curves of figures 2 and 3 of the paper")
     fig.add_argument("--output", type=Path, required=True, metavar="DIR")
     fig.add_argument(
@@ -104,7 +143,7 @@ def merged_options(args: argparse.Namespace) -> dict[str, Any]:
     """Options from ``--case`` overridden by those given on the command line."""
     options = read_case_file(args.case) if getattr(args, "case", None) else {}
     for name in {**PLANE_SHEAR_OPTIONS, **OUTPUT_OPTIONS}:
-        value = getattr(args, field_name(name))
+        value = getattr(args, field_name(name), None)
         if value is not None:
             options[name] = value
     return options
@@ -140,7 +179,61 @@ def _figures(args: argparse.Namespace) -> None:
         print(f"wrote {path}")
 
 
-COMMANDS = {"plane-shear": _plane_shear, "figures": _figures}
+def _sweep(args: argparse.Namespace) -> None:
+    from dilatancy.sweep import parse_values, progress_bar, run_sweep, write_sweep
+
+    fixed = read_case_file(args.case) if args.case else {}
+    axes = {}
+    for name, (kind, _) in PLANE_SHEAR_OPTIONS.items():
+        value = getattr(args, field_name(name), None)
+        if value is None:
+            continue
+        if kind is bool:
+            fixed[name] = True
+            continue
+        values = parse_values(name, value)
+        if values.size == 1 and ":" not in value:
+            fixed[name] = float(values[0])
+        else:
+            fixed.pop(name, None)
+            axes[name] = values
+    if args.workers is not None and args.workers < 1:
+        raise ParameterError(f"--workers must be >= 1, got {args.workers}")
+    case_from_options({**fixed, **{k: v[0] for k, v in axes.items()}})  # check the options
+    ds = run_sweep(fixed, axes, workers=args.workers, progress=progress_bar())
+    write_sweep(ds, args.output)
+    failed = ds.attrs["failed"]
+    print(f"wrote {args.output}: {ds.attrs['cases']} cases, {failed} failed (see status)")
+
+
+def _fit(args: argparse.Namespace) -> None:
+    from dilatancy.fitting import fit_profile, read_profile
+    from dilatancy.io import write_json
+    from dilatancy.plotting import plot_fit, save_figure
+
+    options = merged_options(args)
+    data = read_profile(args.profile)
+    free = [name.strip() for name in args.free.split(",") if name.strip()]
+    result = fit_profile(data, options, free)
+    report = result.to_json()
+    report["profile"] = str(args.profile)
+    write_json(report, args.output)
+    summary = ", ".join(
+        f"{k} = {v:.6g} +- {result.stderr[k]:.2g}" for k, v in result.values.items()
+    )
+    plot = args.plot or args.output.with_suffix(".png")
+    model = result.solution.to_dataset(401)
+    save_figure(plot_fit(result.data, model, f"{args.profile.name}: {summary}"), plot)
+    print(f"{summary}; chi2/dof = {result.chi2:.4g}/{result.dof}")
+    print(f"wrote {args.output} and {plot}")
+
+
+COMMANDS = {
+    "plane-shear": _plane_shear,
+    "sweep": _sweep,
+    "fit": _fit,
+    "figures": _figures,
+}
 
 
 def main(argv: Sequence[str] | None = None) -> int:

@@ -17,6 +17,7 @@ __all__ = [
     "PLANE_SHEAR_OPTIONS",
     "case_from_options",
     "cli_message",
+    "closure_from_options",
     "field_name",
     "read_case_file",
 ]
@@ -76,15 +77,18 @@ def read_case_file(path: Path) -> dict[str, Any]:
     return out
 
 
+def closure_from_options(options: dict[str, Any]) -> NottJackson1992:
+    """The closure (3.5) with ``alpha``, ``phi-min``, ``phi-max`` from ``options``."""
+    names = ("alpha", "phi-min", "phi-max")
+    return NottJackson1992(**{field_name(k): options[k] for k in names if k in options})
+
+
 def case_from_options(options: dict[str, Any]) -> PlaneShear:
     """Build a :class:`PlaneShear` from CLI-named options (``"friction-ratio"`` etc.)."""
     for name in REQUIRED:
         if name not in options:
             raise ParameterError(f"missing required option --{name}")
-    closure_args = {
-        field_name(k): options[k] for k in ("alpha", "phi-min", "phi-max") if k in options
-    }
-    closure = NottJackson1992(**closure_args)
+    closure = closure_from_options(options)
     fields = {
         field_name(k): v
         for k, v in options.items()

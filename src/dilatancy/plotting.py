@@ -15,7 +15,7 @@ import xarray as xr
 
 from dilatancy.io import atomic_write
 
-__all__ = ["plot_profiles", "save_figure"]
+__all__ = ["plot_fit", "plot_profiles", "save_figure"]
 
 #: Line styles per curve key, following the paper (solid model curves, red dash-dot for
 #: the variants, black dotted for the fully rough wall).
@@ -87,3 +87,36 @@ def save_figure(fig: Any, path: str | os.PathLike[str]) -> Path:
         return atomic_write(path, lambda tmp: fig.savefig(tmp, format="png", dpi=150))
     finally:
         plt.close(fig)
+
+
+def plot_fit(data: Mapping[str, Any], model: xr.Dataset, title: str) -> Any:
+    """Data (with error bars when given) against the fitted model: u(y) and phi(y)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    panels = ["u", "phi"] if "phi" in data else ["u"]
+    fig, axes = plt.subplots(
+        1, len(panels), figsize=(4.5 * len(panels), 4.5), sharey=True, squeeze=False
+    )
+    labels = {"u": r"velocity $u_x/u_w$", "phi": r"volume fraction $\phi$"}
+    for ax, name in zip(axes[0], panels, strict=True):
+        ax.errorbar(
+            data[name],
+            data["y"],
+            xerr=data.get(f"{name}_err"),
+            fmt="o",
+            ms=3,
+            color="tab:gray",
+            label="data",
+        )
+        ax.plot(model[name], model["y"], "-", color="tab:blue", label="fit")
+        ax.set_xlabel(labels[name])
+        ax.grid(alpha=0.3)
+    axes[0][0].set_ylabel(r"$y/d_p$ (from the moving wall)")
+    axes[0][0].invert_yaxis()
+    axes[0][-1].legend(fontsize="small")
+    fig.suptitle(title, fontsize="medium")
+    fig.tight_layout()
+    return fig

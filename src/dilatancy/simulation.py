@@ -82,7 +82,10 @@ def _solve_volume_fraction(
 
 
 def solve_plane_shear(
-    case: PlaneShear, tol: float = 1e-10, warm_start: PlaneShearSolution | None = None
+    case: PlaneShear,
+    tol: float = 1e-10,
+    warm_start: PlaneShearSolution | None = None,
+    select: bool = True,
 ) -> PlaneShearSolution:
     """Solve steady plane shear (section 3 of Dsouza & Nott 2020).
 
@@ -96,6 +99,11 @@ def solve_plane_shear(
     warm_start : PlaneShearSolution, optional
         A solution of a nearby case (same layer extent): its volume fraction starts
         Newton's method, which saves most iterations in sweeps and fits.
+    select : bool
+        Without gravity, select the member of the family given by ``case.mid_velocity``
+        (checking it is admissible).  False returns the member with all the shear at the
+        moving wall, for callers that pick members with
+        :meth:`PlaneShearSolution.member` themselves.
 
     Returns
     -------
@@ -172,7 +180,7 @@ def solve_plane_shear(
         phi_solution=vf,
         convergence=convergence,
     )
-    if case.gravity:
+    if case.gravity or not select:
         return solution
     # No gravity: the family u = t u_A + (1 - t) u_B of the two extreme members.
     solution.fraction = solution.fraction_of(case.mid_velocity)

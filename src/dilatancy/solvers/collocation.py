@@ -313,7 +313,7 @@ def solve(
     guess: Guess,
     parameters: ArrayLike = (),
     tol: float = 1e-10,
-    initial_points: int = 49,
+    initial_points: int = 57,
     max_points: int = 1025,
     max_iterations: int = 50,
 ) -> CollocationSolution:

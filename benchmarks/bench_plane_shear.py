@@ -1,0 +1,84 @@
+"""Benchmark: one plane-shear solve, dilatancy's spectral solver against scipy's solve_bvp.
+
+Both solve the figure-2 and figure-3 cases of Dsouza & Nott (2020) cold (the same starting
+profile, no warm start) at the same tolerance.  Each result's accuracy is measured
+against a reference solve at tol = 1e-13 (max |u - u_ref| and |phi - phi_ref| over the
+layer), the two are checked to agree, and the time of each is the best of several
+repeats.  The last line is ``speedup_vs_solve_bvp: X``, the smallest ratio over the cases.
+
+    python benchmarks/bench_plane_shear.py [--tol 1e-8] [--repeats 5] [--smoke]
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+
+import numpy as np
+
+from dilatancy import solve_plane_shear
+from dilatancy.presets import figure2_cases, figure3_cases
+from dilatancy.solvers.reference import solve_with_solve_bvp
+
+
+def best_time(function, repeats: int, inner: int) -> float:
+    """Best over ``repeats`` of the mean time of ``inner`` calls, in seconds."""
+    function()
+    best = np.inf
+    for _ in range(repeats):
+        start = time.perf_counter()
+        for _ in range(inner):
+            function()
+        best = min(best, (time.perf_counter() - start) / inner)
+    return best
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--tol", type=float, default=1e-8)
+    parser.add_argument("--repeats", type=int, default=5)
+    parser.add_argument("--smoke", action="store_true", help="one case, one repeat")
+    args = parser.parse_args(argv)
+
+    cases = {f"fig2 {k}": c for k, c in figure2_cases().items() if not c.constant_phi}
+    cases.update({f"fig3 {k}": c for k, c in figure3_cases().items()})
+    if args.smoke:
+        cases = dict(list(cases.items())[:1])
+        args.repeats = 1
+    header = (
+        f"{'case':22s} {'dilatancy [ms]':>14s} {'err u':>8s} {'solve_bvp [ms]':>15s} "
+        f"{'err u':>8s} {'nodes':>6s} {'ratio':>7s}"
+    )
+    print(f"plane-shear solve at tol = {args.tol:g} (errors: max |u - u_ref|, u in u_w)")
+    print(header)
+    print("-" * len(header))
+    ratios = []
+    ok = True
+    for name, case in cases.items():
+        y = np.linspace(0.0, case.extent, 401)
+        reference = solve_plane_shear(case, tol=1e-13)
+        ours = solve_plane_shear(case, tol=args.tol)
+        theirs = solve_with_solve_bvp(case, tol=args.tol)
+        u_index = theirs.names.index("u")
+        err_ours = np.max(np.abs(ours.velocity(y) - reference.velocity(y)))
+        err_theirs = np.max(np.abs(theirs.sol(y)[u_index] - reference.velocity(y)))
+        phi_gap = np.max(np.abs(ours.phi(y) - theirs.sol(y)[0]))
+        # Both must meet the tolerance they were given and agree with each other.
+        ok &= err_ours <= args.tol and err_theirs <= args.tol and phi_gap <= 10 * args.tol
+        t_ours = best_time(lambda c=case: solve_plane_shear(c, tol=args.tol), args.repeats, 20)
+        t_theirs = best_time(lambda c=case: solve_with_solve_bvp(c, tol=args.tol), args.repeats, 2)
+        ratio = t_theirs / t_ours
+        ratios.append(ratio)
+        print(
+            f"{name:22s} {1e3 * t_ours:14.3f} {err_ours:8.1e} {1e3 * t_theirs:15.3f} "
+            f"{err_theirs:8.1e} {theirs.x.size:6d} {ratio:7.1f}"
+        )
+    if not ok:
+        print("accuracy check FAILED: a solver missed the tolerance or they disagree")
+    print(f"speedup_vs_solve_bvp: {min(ratios):.1f}")
+    return 0 if ok else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,298 @@
+"""Fitting plane-shear parameters to measured profiles (DEM or experiment).
+
+The paper fits the slip coefficient ``K`` and ``mu_w/mu`` to the DEM velocity profile and
+takes ``phi_0`` from the DEM.  Here any numeric plane-shear option may be free; the model
+is compared with the data at the data's ``y``, residuals weighted by the standard errors
+``u_err`` / ``phi_err`` when the file has them, and minimised by bounded least squares
+(:func:`scipy.optimize.least_squares`).  The no-gravity mid-plane velocity is fitted
+through the family coordinate ``t`` in ``[0, 1]``, which keeps every trial member
+admissible; its value and error are reported as ``mid-velocity``.
+
+Standard errors come from the Gauss-Newton covariance ``(J^T J)^-1`` at the optimum,
+scaled by the reduced chi-square when the data carry no errors of their own.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+from scipy.optimize import least_squares
+
+from dilatancy.errors import ConvergenceError, ParameterError
+from dilatancy.io import read_profile_csv
+from dilatancy.options import case_from_options, closure_from_options
+from dilatancy.simulation import solve_plane_shear
+from dilatancy.solution import PlaneShearSolution
+
+__all__ = ["FitResult", "fit_profile", "read_profile"]
+
+Array = NDArray[np.float64]
+
+#: Options that can be free, with their bounds (None: from the closure or the family).
+BOUNDS: dict[str, tuple[float | None, float | None]] = {
+    "slip": (0.0, np.inf),
+    "friction-ratio": (1e-6, 1.0),
+    "ell": (1e-3, np.inf),
+    "wall-phi": (None, None),
+    "base-phi": (None, None),
+    "mean-phi": (None, None),
+    "normal-stress": (1e-9, np.inf),
+    "base-at": (1e-3, None),
+    "gap": (1e-3, np.inf),
+    "mid-velocity": (None, None),
+}
+
+
+def read_profile(path: str | os.PathLike[str]) -> dict[str, Array]:
+    """Read a profile CSV with columns ``y,u`` and optionally ``phi, u_err, phi_err``."""
+    try:
+        data = read_profile_csv(path)
+    except OSError as exc:
+        raise ParameterError(f"cannot read profile {path}: {exc.strerror}") from None
+    except ValueError as exc:
+        raise ParameterError(f"profile {path} is not a numeric CSV: {exc}") from None
+    for column in ("y", "u"):
+        if column not in data:
+            raise ParameterError(f"profile {path} has no column {column!r} (needs y,u)")
+    for name, values in data.items():
+        if not np.all(np.isfinite(values)):
+            raise ParameterError(f"profile {path}: column {name!r} has non-finite values")
+    for name in ("u_err", "phi_err"):
+        if name in data and np.any(data[name] <= 0):
+            raise ParameterError(f"profile {path}: column {name!r} must be > 0")
+    if data["y"].size < 2:
+        raise ParameterError(f"profile {path} has fewer than 2 rows")
+    return data
+
+
+@dataclass
+class FitResult:
+    """A fit of plane-shear parameters to a profile.
+
+    Attributes
+    ----------
+    values, stderr : dict of str to float
+        Best-fit value and standard error of each free option (public names).
+    correlation : ndarray, shape (k, k)
+        Correlation matrix of the free options, in the order of ``values``.
+    chi2 : float
+        Sum of squared (weighted) residuals.
+    dof : int
+        Data points minus free parameters.
+    residual_rms : float
+        Root-mean-square of the unweighted velocity residual (u_w).
+    weighted : bool
+        Whether the residuals were weighted by the data's standard errors.
+    fixed : dict
+        The fixed options.
+    solution : PlaneShearSolution
+        The model at the optimum.
+    """
+
+    values: dict[str, float]
+    stderr: dict[str, float]
+    correlation: Array
+    chi2: float
+    dof: int
+    residual_rms: float
+    weighted: bool
+    fixed: dict[str, Any]
+    solution: PlaneShearSolution
+    data: dict[str, Array] = field(repr=False, default_factory=dict)
+
+    def to_json(self) -> dict[str, Any]:
+        """The JSON form written by ``dilatancy fit``."""
+        return {
+            **{k: {"value": self.values[k], "stderr": self.stderr[k]} for k in self.values},
+            "parameters": list(self.values),
+            "correlation": self.correlation.tolist(),
+            "chi2": self.chi2,
+            "reduced_chi2": self.chi2 / self.dof if self.dof > 0 else None,
+            "dof": self.dof,
+            "residual_rms": self.residual_rms,
+            "weighted": self.weighted,
+            "fixed": self.fixed,
+        }
+
+
+def _bounds(name: str, options: Mapping[str, Any]) -> tuple[float, float]:
+    """Bounds of a free option; volume fractions stay strictly inside the closure's domain."""
+    lo, hi = BOUNDS[name]
+    if name.endswith("phi"):
+        closure = closure_from_options(options)
+        eps = 1e-6 * (closure.phi_max - closure.phi_min)
+        return closure.phi_min + eps, closure.phi_max - eps
+    if name == "base-at":
+        return lo, float(options["gap"])
+    if name == "mid-velocity":
+        return 0.0, 1.0  # the family coordinate t
+    return lo, hi
+
+
+def fit_profile(
+    data: Mapping[str, Array],
+    options: Mapping[str, Any],
+    free: Sequence[str],
+) -> FitResult:
+    """Fit the ``free`` options to ``data`` (columns ``y, u`` [, ``phi, u_err, phi_err``]).
+
+    ``options`` holds the other options and starting values of the free ones (public
+    names).  Without a starting value, ``slip`` starts at 1, ``friction-ratio`` at 0.5,
+    ``ell`` at 10, ``base-phi`` at ``wall-phi`` and ``mid-velocity`` at the middle of
+    the family (``t = 1/2``); the others need one.
+    """
+    free = list(dict.fromkeys(free))
+    if not free:
+        raise ParameterError("--free names no parameter")
+    for name in free:
+        if name not in BOUNDS:
+            known = ", ".join(BOUNDS)
+            raise ParameterError(f"--free: cannot fit {name!r} (free parameters: {known})")
+    options = dict(options)
+    gravity = bool(options.get("gravity", False))
+    if "mid-velocity" in free and gravity:
+        raise ParameterError("--free mid-velocity applies only without gravity")
+    y = np.asarray(data["y"], dtype=float)
+    u = np.asarray(data["u"], dtype=float)
+    gap = options.get("gap")
+    if gap is not None and (np.any(y < 0) or np.any(y > gap)):
+        raise ParameterError(f"profile y must lie in [0, {gap:g}] (the gap)")
+    use_phi = "phi" in data
+    weighted = "u_err" in data or "phi_err" in data
+    u_err = np.asarray(data.get("u_err", np.ones_like(u)), dtype=float)
+    phi = np.asarray(data["phi"], dtype=float) if use_phi else None
+    phi_err = np.asarray(data.get("phi_err", np.ones_like(u)), dtype=float) if use_phi else None
+    if weighted and use_phi and ("u_err" in data) != ("phi_err" in data):
+        raise ParameterError("profile: give both u_err and phi_err, or neither")
+
+    defaults = {"slip": 1.0, "friction-ratio": 0.5, "ell": 10.0}
+    if "wall-phi" in options:
+        defaults["base-phi"] = options["wall-phi"]
+    fitted_family = "mid-velocity" in free
+    start = []
+    for name in free:
+        if name == "mid-velocity":
+            start.append(0.5)  # family coordinate t
+        elif name in options:
+            start.append(float(options[name]))
+        elif name in defaults:
+            start.append(defaults[name])
+        else:
+            raise ParameterError(f"--free {name}: give a starting value with --{name}")
+    base = {k: v for k, v in options.items() if k != "mid-velocity" or not fitted_family}
+    bounds = np.array([_bounds(n, {**base, **dict(zip(free, start, strict=True))}) for n in free])
+    start = np.clip(start, bounds[:, 0], bounds[:, 1])  # a start outside is moved inside
+    state: dict[str, Any] = {"warm": None}
+
+    def model(theta: Array) -> PlaneShearSolution:
+        changes = {n: float(v) for n, v in zip(free, theta, strict=True) if n != "mid-velocity"}
+        case_options = {**base, **changes}
+        if fitted_family:
+            # A placeholder selection: the member is chosen by t below.
+            case_options["mid-velocity"] = 0.5
+        case = case_from_options(case_options)
+        warm = state["warm"]
+        if warm is not None and warm.case.extent != case.extent:
+            warm = None
+        solution = solve_plane_shear(case, warm_start=warm, select=not fitted_family)
+        state["warm"] = solution
+        if fitted_family:
+            solution = solution.member(float(theta[free.index("mid-velocity")]))
+        return solution
+
+    def residuals(theta: Array) -> Array:
+        solution = model(theta)
+        fields = solution.fields(y)
+        parts = [(fields["u"] - u) / u_err]
+        if use_phi:
+            parts.append((fields["phi"] - phi) / phi_err)
+        return np.concatenate(parts)
+
+    model(start)  # the fixed options and the start are checked here, with their names
+    result = least_squares(
+        residuals,
+        start,
+        bounds=(bounds[:, 0], bounds[:, 1]),
+        x_scale="jac",
+        diff_step=1e-6,
+        xtol=1e-12,
+        ftol=1e-12,
+        gtol=1e-12,
+        max_nfev=200,
+    )
+    if result.status <= 0:
+        raise ConvergenceError(f"fit did not converge: {result.message}", float(result.cost))
+    theta, J = result.x, result.jac
+    n_data = result.fun.size
+    dof = n_data - len(free)
+    if dof <= 0:
+        raise ParameterError(f"{n_data} data values cannot constrain {len(free)} parameters")
+    chi2 = float(result.fun @ result.fun)
+    covariance = _covariance(J, free)
+    if not weighted:
+        covariance *= chi2 / dof
+    solution = model(theta)
+    values = dict(zip(free, (float(v) for v in theta), strict=True))
+    if fitted_family:
+        covariance, values = _to_mid_velocity(covariance, values, free, solution)
+    stderr = {k: float(math.sqrt(covariance[i, i])) for i, k in enumerate(free)}
+    scale = np.sqrt(np.diag(covariance))
+    correlation = covariance / np.outer(scale, scale)
+    fields = solution.fields(y)
+    return FitResult(
+        values=values,
+        stderr=stderr,
+        correlation=correlation,
+        chi2=chi2,
+        dof=dof,
+        residual_rms=float(np.sqrt(np.mean((fields["u"] - u) ** 2))),
+        weighted=weighted,
+        fixed={k: v for k, v in options.items() if k not in free},
+        solution=solution,
+        data=dict(data),
+    )
+
+
+def _covariance(J: Array, free: Sequence[str]) -> Array:
+    """``(J^T J)^-1``, or a clear error naming what the data cannot constrain."""
+    norms = np.linalg.norm(J, axis=0)
+    for name, norm in zip(free, norms, strict=True):
+        if not norm > 0:
+            raise ParameterError(
+                f"the data cannot constrain {name}: the residuals do not depend on it"
+            )
+    Js = J / norms
+    s = np.linalg.svd(Js, compute_uv=False)
+    if s[-1] < 1e-8 * s[0]:
+        raise ParameterError(
+            "the data cannot constrain "
+            + ", ".join(free)
+            + f" together: singular Jacobian (condition {s[0] / max(s[-1], 1e-300):.1e})"
+        )
+    inverse = np.linalg.inv(Js.T @ Js)
+    return inverse / np.outer(norms, norms)
+
+
+def _to_mid_velocity(covariance, values, free, solution):
+    """Map the family coordinate t to the mid-plane velocity (value and covariance).
+
+    ``m = t m_A + (1 - t) m_B`` with ``m_A, m_B`` the extremes; other parameters move
+    ``m_A, m_B`` too, but the reported mid-plane velocity is that of the fitted member,
+    and its error is propagated through ``dm/dt = m_A - m_B`` (holding the others).
+    """
+    i = free.index("mid-velocity")
+    mid = np.array([solution.case.gap / 2])
+    m = float(solution.velocity(mid)[0])
+    m_a = float(solution.members[0].velocity(mid)[0])
+    m_b = float(solution.members[1].velocity(mid)[0])
+    A = np.eye(len(free))
+    A[i, i] = m_a - m_b
+    values = dict(values)
+    values["mid-velocity"] = m
+    return A @ covariance @ A.T, values

@@ -1,0 +1,203 @@
+"""Parameter sweeps of plane shear: a grid of cases solved on all cores, summarised.
+
+Each swept option becomes a dimension of the result; every case contributes the scalar
+:meth:`~dilatancy.solution.PlaneShearSolution.summary` and a ``status`` (0 solved, 1 the
+solver did not converge, 2 the parameters are inadmissible, e.g. a mid-plane velocity
+outside the family).  A failed case never stops the sweep and never passes for a number:
+its summary is NaN and its status says why.  Cases along the last axis are solved in
+sequence, each warm-started from its neighbour.
+"""
+
+from __future__ import annotations
+
+import multiprocessing
+import os
+import sys
+import time
+from collections.abc import Callable, Mapping, Sequence
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from typing import Any
+
+import numpy as np
+import xarray as xr
+
+from dilatancy.errors import ConvergenceError, DilatancyError, ParameterError
+from dilatancy.io import write_csv, write_netcdf
+from dilatancy.options import PLANE_SHEAR_OPTIONS, case_from_options, field_name
+from dilatancy.simulation import solve_plane_shear
+from dilatancy.solution import PlaneShearSolution
+
+__all__ = ["SUMMARY", "parse_values", "progress_bar", "run_sweep", "write_sweep"]
+
+#: Summary quantities, in output order (see PlaneShearSolution.summary).
+SUMMARY = (
+    "slip_moving_wall",
+    "slip_stationary_wall",
+    "shear_decay_length",
+    "phi_wall",
+    "phi_centre",
+    "shear_stress_over_mu",
+    "stress_ratio_at_base_over_mu",
+)
+STATUS = {0: "solved", 1: "did not converge", 2: "inadmissible parameters"}
+
+
+def parse_values(option: str, text: str) -> np.ndarray:
+    """Values of a swept option: ``start:stop:count`` (inclusive, evenly spaced), a
+    comma-separated list, or one number."""
+    try:
+        if ":" in text:
+            start, stop, count = text.split(":")
+            n = int(count)
+            if n < 1:
+                raise ValueError
+            return np.linspace(float(start), float(stop), n)
+        values = np.array([float(v) for v in text.split(",")])
+    except ValueError:
+        raise ParameterError(
+            f"--{option} must be a number, a list a,b,c or a range start:stop:count, got {text!r}"
+        ) from None
+    return values
+
+
+def _solve_row(base: Mapping[str, Any], rows: Sequence[Mapping[str, float]]) -> list:
+    """Solve one row of cases in order, warm-starting each from the previous one."""
+    out = []
+    previous: PlaneShearSolution | None = None
+    for changes in rows:
+        try:
+            case = case_from_options({**base, **changes})
+            warm = (
+                previous if previous is not None and previous.case.extent == case.extent else None
+            )
+            solution = solve_plane_shear(case, warm_start=warm)
+            summary = solution.summary()
+            out.append((0, [summary[k] for k in SUMMARY]))
+            previous = solution
+        except ConvergenceError:
+            out.append((1, [np.nan] * len(SUMMARY)))
+        except (ParameterError, DilatancyError):
+            out.append((2, [np.nan] * len(SUMMARY)))
+    return out
+
+
+def progress_bar(stream=sys.stderr) -> Callable[[int, int, float], None]:
+    def show(done: int, total: int, elapsed: float) -> None:
+        rate = done / elapsed if elapsed > 0 else 0.0
+        eta = (total - done) / rate if rate > 0 else float("nan")
+        width = 30
+        filled = int(width * done / total)
+        stream.write(
+            f"\rsweep [{'#' * filled}{'.' * (width - filled)}] {done}/{total} cases, "
+            f"ETA {eta:5.1f} s"
+        )
+        if done == total:
+            stream.write("\n")
+        stream.flush()
+
+    return show
+
+
+def run_sweep(
+    base: Mapping[str, Any],
+    axes: Mapping[str, np.ndarray],
+    workers: int | None = None,
+    progress: Callable[[int, int, float], None] | None = None,
+) -> xr.Dataset:
+    """Solve plane shear on the grid ``axes`` (option name -> values) around ``base``.
+
+    Parameters
+    ----------
+    base : mapping
+        Fixed plane-shear options by their public names (``"friction-ratio"`` ...).
+    axes : mapping of str to ndarray
+        Swept options and their values; the grid is their outer product, in this order.
+    workers : int, optional
+        Processes (default: the number of cores).
+    progress : callable, optional
+        ``progress(done, total, elapsed_seconds)`` after each finished row.
+
+    Returns
+    -------
+    xarray.Dataset
+        One variable per :data:`SUMMARY` entry plus ``status``, with the swept options as
+        dimensions (``friction-ratio`` -> ``friction_ratio``) and ``base`` in the attributes.
+    """
+    if not axes:
+        raise ParameterError("a sweep needs at least one swept option")
+    for name in axes:
+        if name not in PLANE_SHEAR_OPTIONS or PLANE_SHEAR_OPTIONS[name][0] is bool:
+            raise ParameterError(f"cannot sweep {name!r}: not a numeric plane-shear option")
+        if name in base:
+            raise ParameterError(f"--{name} is both fixed and swept")
+    names = list(axes)
+    values = [np.asarray(axes[n], dtype=float) for n in names]
+    shape = tuple(v.size for v in values)
+    total = int(np.prod(shape))
+    # Rows: all combinations of the leading axes; along each row the last axis varies.
+    lead = list(np.ndindex(*shape[:-1])) if len(shape) > 1 else [()]
+    rows = [
+        [
+            {**{names[d]: float(values[d][i]) for d, i in enumerate(index)}, names[-1]: float(v)}
+            for v in values[-1]
+        ]
+        for index in lead
+    ]
+    status = np.zeros(shape, dtype=np.int8)
+    data = np.full((len(SUMMARY), *shape), np.nan)
+    workers = workers or os.cpu_count() or 1
+    start = time.perf_counter()
+    done = 0
+
+    def store(index: tuple[int, ...], results: list) -> None:
+        nonlocal done
+        for j, (code, row) in enumerate(results):
+            status[(*index, j)] = code
+            data[(slice(None), *index, j)] = row
+        done += len(results)
+        if progress is not None:
+            progress(done, total, time.perf_counter() - start)
+
+    if workers == 1 or len(rows) == 1:
+        for index, row in zip(lead, rows, strict=True):
+            store(index, _solve_row(dict(base), row))
+    else:
+        context = multiprocessing.get_context("fork" if sys.platform == "linux" else "spawn")
+        with ProcessPoolExecutor(max_workers=workers, mp_context=context) as pool:
+            futures = {
+                pool.submit(_solve_row, dict(base), row): index
+                for index, row in zip(lead, rows, strict=True)
+            }
+            for future in as_completed(futures):
+                store(futures[future], future.result())
+
+    dims = [field_name(n) for n in names]
+    ds = xr.Dataset(
+        {name: (dims, data[k]) for k, name in enumerate(SUMMARY)},
+        coords={d: v for d, v in zip(dims, values, strict=True)},
+    )
+    ds["status"] = (
+        dims,
+        status,
+        {
+            "flag_values": list(STATUS),
+            "flag_meanings": " ".join(s.replace(" ", "_") for s in STATUS.values()),
+        },
+    )
+    ds.attrs.update({field_name(k): v for k, v in base.items()})
+    ds.attrs["swept"] = " ".join(dims)
+    ds.attrs["cases"] = total
+    ds.attrs["failed"] = int(np.count_nonzero(status))
+    return ds
+
+
+def write_sweep(ds: xr.Dataset, path: str | os.PathLike[str]) -> None:
+    """Write a sweep: NetCDF for ``.nc``, else CSV with one row per case (long format)."""
+    if str(path).endswith(".nc"):
+        write_netcdf(ds, path)
+        return
+    table = ds.to_dataframe().reset_index()
+    columns = [*ds.attrs["swept"].split(), *SUMMARY, "status"]
+    write_csv(
+        xr.Dataset({c: ("row", table[c].to_numpy(dtype=float)) for c in columns}), path, columns
+    )

@@ -1,0 +1,266 @@
+"""Sweeps and fits: known answers, synthetic data with known parameters, error paths."""
+
+import json
+
+import numpy as np
+import pytest
+import xarray as xr
+
+from dilatancy import ParameterError, PlaneShear, solve_plane_shear
+from dilatancy.cli import main
+from dilatancy.fitting import fit_profile, read_profile
+from dilatancy.sweep import parse_values, run_sweep
+
+BASE = {"gap": 40.0, "wall-phi": 0.56, "mean-phi": 0.585}
+
+
+def test_parse_values():
+    np.testing.assert_allclose(parse_values("slip", "0.5:2:4"), [0.5, 1.0, 1.5, 2.0])
+    np.testing.assert_allclose(parse_values("slip", "1,3"), [1.0, 3.0])
+    with pytest.raises(ParameterError, match="--slip must be a number, a list"):
+        parse_values("slip", "1:2")
+
+
+def test_sweep_matches_single_solves_and_closed_form():
+    axes = {"slip": np.array([0.5, 1.5]), "friction-ratio": np.array([0.2, 0.6, 1.0])}
+    ds = run_sweep({**BASE, "constant-phi": True}, axes, workers=2)
+    assert ds["slip_moving_wall"].dims == ("slip", "friction_ratio")
+    assert int(ds.attrs["failed"]) == 0
+    for K in axes["slip"]:
+        for r in axes["friction-ratio"]:
+            zeta = np.sqrt(1 - r) / 10
+            W = 40.0
+            if zeta == 0:
+                slip = K / (W + 2 * K)
+            else:
+                beta = K * zeta * np.cosh(W * zeta / 2) + np.sinh(W * zeta / 2)
+                slip = 0.5 - np.sinh(zeta * W / 2) / (2 * beta)
+            got = ds["slip_moving_wall"].sel(slip=K, friction_ratio=r)
+            assert float(got) == pytest.approx(slip, abs=1e-10)
+    single = solve_plane_shear(
+        PlaneShear(gap=40, slip=1.5, friction_ratio=0.6, wall_phi=0.56, mean_phi=0.585)
+    ).summary()
+    ds2 = run_sweep(
+        BASE, {"slip": np.array([0.5, 1.5]), "friction-ratio": np.array([0.6])}, workers=1
+    )
+    for key, value in single.items():
+        assert float(ds2[key].sel(slip=1.5, friction_ratio=0.6)) == pytest.approx(value, rel=1e-9)
+
+
+def test_sweep_records_failures_without_stopping():
+    ds = run_sweep(
+        {**BASE, "friction-ratio": 0.33},
+        {"mid-velocity": np.array([0.5, 0.99]), "slip": np.array([1.0])},
+        workers=1,
+    )
+    assert ds["status"].values.tolist() == [[0], [2]]
+    assert np.isnan(ds["phi_wall"].values[1, 0]) and ds.attrs["failed"] == 1
+
+
+def test_sweep_refuses_bad_axes():
+    with pytest.raises(ParameterError, match="cannot sweep 'gravity'"):
+        run_sweep(BASE, {"gravity": np.array([1.0])})
+    with pytest.raises(ParameterError, match="both fixed and swept"):
+        run_sweep(BASE, {"gap": np.array([30.0, 40.0])})
+
+
+def test_sweep_cli_writes_netcdf_and_csv(tmp_path, capsys):
+    nc, csv = tmp_path / "s.nc", tmp_path / "s.csv"
+    args = [
+        "sweep",
+        "--gap",
+        "40",
+        "--wall-phi",
+        "0.56",
+        "--mean-phi",
+        "0.585",
+        "--slip",
+        "0.5:2:3",
+        "--friction-ratio",
+        "0.1,0.5",
+    ]
+    assert main([*args, "--workers", "2", "--output", str(nc)]) == 0
+    with xr.open_dataset(nc) as ds:
+        assert ds["shear_decay_length"].shape == (3, 2)
+        assert ds.attrs["gap"] == 40.0
+    assert main([*args, "--output", str(csv)]) == 0
+    lines = csv.read_text().splitlines()
+    assert lines[0].startswith("slip,friction_ratio,slip_moving_wall") and len(lines) == 7
+    code = main(["sweep", *args[1:], "--slip", "1:x:3", "--output", str(csv)])
+    assert code != 0 and "--slip must be a number" in capsys.readouterr().err
+
+
+TRUE = {"slip": 1.65, "friction-ratio": 0.33, "wall-phi": 0.56}
+
+
+def synthetic(seed, noise_u=0.004, noise_phi=0.001, mid=0.5, gravity=False):
+    """A DEM-like profile: bins of 2 d_p, values at bin centres, with Gaussian noise."""
+    if gravity:
+        case = PlaneShear(
+            gap=23,
+            slip=1.65,
+            friction_ratio=0.33,
+            wall_phi=0.59,
+            gravity=True,
+            normal_stress=23.0,
+            base_at=10.0,
+        )
+    else:
+        case = PlaneShear(
+            gap=40, mean_phi=0.585, mid_velocity=mid, slip=1.65, friction_ratio=0.33, wall_phi=0.56
+        )
+    y = np.arange(1.0, case.gap, 2.0)
+    f = solve_plane_shear(case).fields(y)
+    rng = np.random.default_rng(seed)
+    return {
+        "y": y,
+        "u": f["u"] + noise_u * rng.normal(size=y.size),
+        "phi": f["phi"] + noise_phi * rng.normal(size=y.size),
+        "u_err": np.full(y.size, noise_u),
+        "phi_err": np.full(y.size, noise_phi),
+    }
+
+
+def test_fit_recovers_known_parameters_within_reported_errors():
+    """Over 12 noisy realisations the pulls (fit - true)/stderr behave like N(0, 1): at
+    least 85 % within 2 standard errors, none beyond 4, spread between 0.6 and 1.5 (a
+    fit that misreports its errors, or is biased, fails).  With correct errors about 5 %
+    of pulls exceed 2, so requiring every one inside would fail by chance."""
+    pulls = []
+    for seed in range(12):
+        fit = fit_profile(
+            synthetic(seed),
+            {"gap": 40.0, "mean-phi": 0.585, "wall-phi": 0.57},
+            ["slip", "friction-ratio", "wall-phi"],
+        )
+        pulls.append([(fit.values[k] - v) / fit.stderr[k] for k, v in TRUE.items()])
+        assert fit.dof == 2 * 20 - 3 and fit.weighted
+    pulls = np.array(pulls)
+    assert np.mean(np.abs(pulls) < 2) >= 0.85, pulls
+    assert np.all(np.abs(pulls) < 4), pulls
+    assert 0.6 < pulls.std() < 1.5, pulls.std()
+    assert abs(pulls.mean()) < 0.5, pulls.mean()
+
+
+def test_fit_without_noise_is_exact():
+    data = synthetic(0, noise_u=1e-9, noise_phi=1e-9)
+    fit = fit_profile(
+        data,
+        {"gap": 40.0, "mean-phi": 0.585, "wall-phi": 0.57},
+        ["slip", "friction-ratio", "wall-phi"],
+    )
+    for name, value in TRUE.items():
+        assert fit.values[name] == pytest.approx(value, rel=1e-6)
+
+
+def test_fit_member_of_the_family():
+    """A state with the band nearer one wall is a member, found through mid-velocity."""
+    data = synthetic(1, mid=0.3)
+    fit = fit_profile(
+        data,
+        {"gap": 40.0, "mean-phi": 0.585, "wall-phi": 0.56},
+        ["slip", "friction-ratio", "mid-velocity"],
+    )
+    assert abs(fit.values["mid-velocity"] - 0.3) < 2 * fit.stderr["mid-velocity"]
+    assert abs(fit.values["slip"] - 1.65) < 2 * fit.stderr["slip"]
+
+
+def test_fit_gravity_case():
+    data = synthetic(2, gravity=True)
+    options = {
+        "gap": 23.0,
+        "gravity": True,
+        "normal-stress": 23.0,
+        "base-at": 10.0,
+        "wall-phi": 0.59,
+    }
+    fit = fit_profile(data, options, ["slip", "friction-ratio"])
+    assert abs(fit.values["slip"] - 1.65) < 2 * fit.stderr["slip"]
+    assert abs(fit.values["friction-ratio"] - 0.33) < 2 * fit.stderr["friction-ratio"]
+
+
+def test_fit_unweighted_scales_errors_by_the_residual():
+    data = synthetic(3)
+    del data["u_err"], data["phi_err"]
+    fit = fit_profile(
+        data, {"gap": 40.0, "mean-phi": 0.585, "wall-phi": 0.57}, ["slip", "friction-ratio"]
+    )
+    assert not fit.weighted and fit.stderr["slip"] > 0
+
+
+def test_fit_refuses_what_the_data_cannot_constrain():
+    data = synthetic(0)
+    del data["phi"], data["phi_err"]
+    # Without phi data and with constant phi nothing depends on the wall volume fraction.
+    with pytest.raises(ParameterError, match="cannot constrain wall-phi"):
+        fit_profile(
+            data,
+            {
+                "gap": 40.0,
+                "mean-phi": 0.585,
+                "wall-phi": 0.57,
+                "constant-phi": True,
+                "friction-ratio": 0.33,
+            },
+            ["slip", "wall-phi"],
+        )
+    with pytest.raises(ParameterError, match="cannot fit 'speed'"):
+        fit_profile(data, {"gap": 40.0, "mean-phi": 0.585}, ["speed"])
+
+
+def test_fit_cli_writes_json_and_plot(tmp_path, capsys):
+    data = synthetic(0)
+    path = tmp_path / "dem.csv"
+    columns = ["y", "u", "phi", "u_err", "phi_err"]
+    rows = np.column_stack([data[c] for c in columns])
+    path.write_text(
+        ",".join(columns) + "\n" + "\n".join(",".join(repr(float(v)) for v in r) for r in rows)
+    )
+    out = tmp_path / "fit.json"
+    code = main(
+        [
+            "fit",
+            str(path),
+            "--gap",
+            "40",
+            "--mean-phi",
+            "0.585",
+            "--wall-phi",
+            "0.57",
+            "--free",
+            "slip,friction-ratio,wall-phi",
+            "--output",
+            str(out),
+        ]
+    )
+    assert code == 0, capsys.readouterr().err
+    report = json.loads(out.read_text())
+    assert set(report["slip"]) == {"value", "stderr"}
+    assert np.array(report["correlation"]).shape == (3, 3)
+    assert {"chi2", "residual_rms", "fixed"} <= set(report)
+    assert report["fixed"]["gap"] == 40.0
+    assert (tmp_path / "fit.png").read_bytes()[:4] == b"\x89PNG"
+    assert read_profile(path)["u"].size == 20
+
+
+def test_fit_cli_errors_are_one_line(tmp_path, capsys):
+    bad = tmp_path / "bad.csv"
+    bad.write_text("y,v\n1,2\n3,4\n")
+    code = main(
+        [
+            "fit",
+            str(bad),
+            "--gap",
+            "40",
+            "--mean-phi",
+            "0.585",
+            "--wall-phi",
+            "0.57",
+            "--free",
+            "slip",
+            "--output",
+            str(tmp_path / "f.json"),
+        ]
+    )
+    err = capsys.readouterr().err
+    assert code != 0 and "has no column 'u'" in err and err.count("\n") == 1
