@@ -316,8 +316,12 @@ class PlaneShear:
             e0, e1 = np.exp(-y / d), np.exp(-(W - y) / d)
             return plateau + (phi0 - plateau) * e0 + (phi1 - plateau) * e1
 
-        # The uniform p_c is close to Pi at the flat centre of the profile.
-        return guess, np.array([float(Pi.pressure(guess(np.array([W / 2]))[0]))])
+        # P: the layer average of p_c = Pi - ell^2 Pi' phi'' (2.9b) over the guess.
+        y = np.linspace(0.0, W, 401)
+        curvature = (phi0 - plateau) * np.exp(-y / d) + (phi1 - plateau) * np.exp(-(W - y) / d)
+        P0, P1, _ = Pi.pressure_and_derivatives(guess(y))
+        p_c = P0 - ell**2 * P1 * curvature / d**2
+        return guess, np.array([float(np.trapezoid(p_c, y) / W)])
 
     def critical_pressure(self, phi: Callable[[Array], Array], running_integral, constants):
         """``p_c(y)`` from a volume-fraction solution: ``P`` (no gravity) or

@@ -28,10 +28,9 @@ __all__ = ["CollocationSolution", "solve", "solve_at", "solve_linear"]
 Array = NDArray[np.float64]
 Guess = Callable[[Array], ArrayLike]
 
-_gesv, _gecon = scipy.linalg.lapack.dgesv, scipy.linalg.lapack.dgecon
-#: Reciprocal condition number below which a Newton system counts as singular
-#: (spectral collocation with ~10^3 points stays far above it).
-_RCOND_MIN = 1e-14
+_gesv = scipy.linalg.lapack.dgesv
+#: Smallest to largest LU pivot below which a Newton system counts as singular.
+_PIVOT_RATIO_MIN = 1e-13
 #: A grid is accepted when the trailing coefficients are below ``TAIL_SAFETY * tol``: the
 #: tail estimates the truncation error only up to a modest factor (derivatives and
 #: integrals of the field amplify it).
@@ -137,12 +136,18 @@ def _next_points(w: Array, tol: float, points: int, max_points: int) -> int:
 
 
 def _solve_linear(J: Array, rhs: Array, rnorm: float) -> Array:
-    """Solve ``J x = rhs`` by LU (LAPACK gesv), refusing singular or ill-conditioned ``J``."""
+    """Solve ``J x = rhs`` by LU (LAPACK gesv), refusing a singular ``J``.
+
+    Singularity is judged from the pivots: ``min |U_ii| / max |U_ii|`` below
+    :data:`_PIVOT_RATIO_MIN` (a cheap lower bound on ill-conditioning; collocation
+    matrices of the sizes used here stay far above it).
+    """
     lu, _, x, info = _gesv(J, rhs)
-    rcond = _gecon(lu, np.linalg.norm(J, 1))[0] if info == 0 else 0.0
-    if info != 0 or not rcond > _RCOND_MIN:
+    pivots = np.abs(np.diagonal(lu))
+    ratio = float(pivots.min() / pivots.max()) if info == 0 else 0.0
+    if not ratio > _PIVOT_RATIO_MIN:
         raise ConvergenceError(
-            f"singular Newton system with {J.shape[0]} unknowns (rcond {rcond:.1e})", rnorm
+            f"singular Newton system with {J.shape[0]} unknowns (pivot ratio {ratio:.1e})", rnorm
         )
     return x
 
