@@ -8,6 +8,7 @@ without a traceback.
 from __future__ import annotations
 
 import argparse
+import signal
 import sys
 from collections.abc import Sequence
 from pathlib import Path
@@ -50,6 +51,20 @@ def _add_options(parser: argparse.ArgumentParser, options: dict[str, tuple[type,
             )
         else:
             parser.add_argument(f"--{name}", type=kind, default=None, metavar="X", help=text)
+
+
+def _add_dem_options(parser: argparse.ArgumentParser) -> None:
+    from dataclasses import fields
+
+    from dilatancy.dem.config import DemPlaneShear
+
+    for f in fields(DemPlaneShear):
+        name = "--" + f.name.replace("_", "-")
+        if f.type in ("bool", bool):
+            parser.add_argument(name, action="store_const", const=True, default=None)
+        else:
+            kind = int if f.type in ("int", int) else float
+            parser.add_argument(name, type=kind, default=None, metavar="X")
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -110,6 +125,30 @@ def build_parser() -> argparse.ArgumentParser:
         metavar="FIT.png",
         help="plot of data and fit (default: the output name with .png)",
     )
+
+    dem = sub.add_parser("dem", help="DEM simulations with LAMMPS (pip install 'dilatancy[dem]')")
+    dem_sub = dem.add_subparsers(dest="dem_command", required=True, parser_class=_OneLineParser)
+    dps = dem_sub.add_parser("plane-shear", help="DEM plane shear: run, resume or export")
+    dps.add_argument("--preset", choices=["smoke", "quick", "paper"], required=True)
+    _add_dem_options(dps)
+    dps.add_argument(
+        "--output",
+        type=Path,
+        default=None,
+        metavar="DIR",
+        help="run directory (profiles: DIR/profile.csv, .nc, summary.json)",
+    )
+    dps.add_argument("--np", type=int, default=1, metavar="N", help="MPI ranks (default 1)")
+    dps.add_argument("--resume", action="store_true", help="continue a killed run in --output")
+    dps.add_argument(
+        "--export",
+        type=Path,
+        default=None,
+        metavar="DIR",
+        help="write the LAMMPS deck and a SLURM job script instead of running",
+    )
+    dco = dem_sub.add_parser("collect", help="profiles from the raw output of a DEM run")
+    dco.add_argument("directory", type=Path, metavar="DIR")
 
     fig = sub.add_parser("figures", help="the model curves of figures 2 and 3 of the paper")
     fig.add_argument("--output", type=Path, required=True, metavar="DIR")
@@ -228,16 +267,62 @@ def _fit(args: argparse.Namespace) -> None:
     print(f"wrote {args.output} and {plot}")
 
 
+def _dem(args: argparse.Namespace) -> None:
+    from dataclasses import fields
+
+    from dilatancy.dem import preset
+    from dilatancy.dem.collect import collect
+    from dilatancy.dem.config import DemPlaneShear
+    from dilatancy.dem.pipeline import export_run, progress_bar, run_plane_shear
+
+    if args.dem_command == "collect":
+        summary = collect(args.directory)
+        print(
+            f"wrote {args.directory / 'profile.csv'} (steady: {summary['steady']}, "
+            f"strain averaged {summary['strain_averaged']:.3g})"
+        )
+        return
+    overrides = {
+        f.name: getattr(args, f.name)
+        for f in fields(DemPlaneShear)
+        if getattr(args, f.name, None) is not None
+    }
+    config = preset(args.preset, **overrides)
+    if args.np < 1:
+        raise ParameterError(f"--np must be >= 1, got {args.np}")
+    if args.export is not None:
+        path = export_run(config, args.export, ranks=max(args.np, 1))
+        print(f"wrote {path}/in.plane_shear and {path}/job.slurm ({config.particles} particles)")
+        return
+    if args.output is None:
+        raise ParameterError("dem plane-shear needs --output DIR (or --export DIR)")
+    summary = run_plane_shear(
+        config, args.output, ranks=args.np, resume=args.resume, progress=progress_bar()
+    )
+    state = "steady" if summary["steady"] else "NOT steady (averaged the last part)"
+    print(
+        f"wrote {args.output / 'profile.csv'}: {state}, "
+        f"{summary['strain_averaged']:.3g} strain units averaged"
+    )
+
+
 COMMANDS = {
     "plane-shear": _plane_shear,
+    "dem": _dem,
     "sweep": _sweep,
     "fit": _fit,
     "figures": _figures,
 }
 
 
+def _terminate(signum: int, frame: object) -> NoReturn:
+    raise SystemExit(128 + signum)
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``dilatancy`` console script; returns the exit status."""
+    # SIGTERM unwinds like Ctrl-C, so a running LAMMPS child is stopped as well.
+    signal.signal(signal.SIGTERM, _terminate)
     parser = build_parser()
     try:
         args = parser.parse_args(argv)

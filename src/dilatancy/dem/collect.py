@@ -1,0 +1,244 @@
+"""From the raw output of a DEM run to profile files.
+
+Reads ``config.json``, the wall-force files (``walls*.txt``) and the particle dumps
+(``raw/dump.<step>.txt``) of a run directory, whether it ran here (segments) or on a
+cluster (one deck), and writes ``profile.csv``, ``profile.nc`` and ``summary.json``.
+Profiles use bins of ``bin_width`` from the top (moving) wall plane, values at bin
+centres, ``phi`` by slab volume; steady state is detected on the top-wall shear stress
+and the velocity profile, and the averages and their block standard errors are taken
+over the steady samples.
+"""
+
+from __future__ import annotations
+
+import json
+import re
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import xarray as xr
+from numpy.typing import NDArray
+
+from dilatancy.dem.binning import bin_edges, slab_profiles
+from dilatancy.dem.config import DemPlaneShear
+from dilatancy.dem.lammps import DemError
+from dilatancy.dem.steady import block_average, steady_start
+from dilatancy.io import write_csv, write_json, write_netcdf
+
+__all__ = ["PROFILE_COLUMNS", "Samples", "collect", "load_config", "read_samples"]
+
+Array = NDArray[np.float64]
+PROFILE_COLUMNS = ["y", "u", "phi", "u_err", "phi_err", "inertia_number"]
+
+#: Stationarity tolerances of the steady-state detector: velocity in u_w, stress relative.
+VELOCITY_TOLERANCE = 0.05
+STRESS_TOLERANCE = 0.15
+
+
+def load_config(directory: Path) -> DemPlaneShear:
+    """The run's inputs from ``config.json``."""
+    path = directory / "config.json"
+    if not path.exists():
+        raise DemError(f"{directory} is not a DEM run directory (no config.json)")
+    return DemPlaneShear(**json.loads(path.read_text())["inputs"])
+
+
+@dataclass
+class Samples:
+    """Sampled profiles and wall data, one row per sample (shear strain ``strain``)."""
+
+    strain: Array  # (n,)
+    phi: Array  # (n, bins)
+    u: Array  # (n, bins), in u_w
+    gap: Array  # (n,) distance between the wall planes
+    top_force: Array  # (n, 3) force of the flow on the top wall
+    bottom_force: Array  # (n, 3)
+    edges: Array  # (bins + 1,)
+    mean_phi: Array  # (n,) particle volume between the wall planes / (L D W)
+
+
+def _read_walls(directory: Path) -> dict[int, Array]:
+    rows: dict[int, Array] = {}
+    for path in sorted(directory.glob("walls*.txt")):
+        for line in path.read_text().splitlines():
+            if line.startswith("#") or not line.strip():
+                continue
+            values = np.array(line.split(), dtype=float)
+            rows[int(values[0])] = values[1:]
+    return rows
+
+
+def read_samples(directory: Path, config: DemPlaneShear) -> Samples:
+    """Bin every dump of the run (steps with wall data only), in step order."""
+    walls = _read_walls(directory)
+    dumps = {}
+    for path in (directory / "raw").glob("dump.*.txt"):
+        match = re.fullmatch(r"dump\.(\d+)\.txt", path.name)
+        if match:
+            dumps[int(match.group(1))] = path
+    steps = sorted(set(dumps) & set(walls))
+    if len(steps) < 2:
+        raise DemError(f"{directory}: fewer than 2 samples with both dumps and wall data")
+    dt = config.contact["timestep"]
+    area = config.length * config.depth
+    edges = bin_edges(config.gap, config.bin_width)
+    out: dict[str, list] = {k: [] for k in ("phi", "u", "gap", "top", "bottom", "mean_phi")}
+    for step in steps:
+        data = np.loadtxt(dumps[step], skiprows=9, ndmin=2)
+        kind, radius, Y, vx = data[:, 1], data[:, 2], data[:, 4], data[:, 6]
+        flow = kind <= 3
+        top_plane = Y[kind == 5].mean() - config.wall_diameter / 2
+        bottom_plane = Y[kind == 4].mean() + config.wall_diameter / 2
+        y = top_plane - Y[flow]
+        phi, u = slab_profiles(y, radius[flow], vx[flow] / config.wall_speed, edges, area)
+        gap = top_plane - bottom_plane
+        whole, _ = slab_profiles(y, radius[flow], vx[flow], np.array([0.0, gap]), area)
+        out["phi"].append(phi)
+        out["u"].append(u)
+        out["gap"].append(gap)
+        out["mean_phi"].append(whole[0])
+        out["top"].append(walls[step][0:3])
+        out["bottom"].append(walls[step][3:6])
+    return Samples(
+        strain=np.array(steps) * dt * config.shear_rate,
+        phi=np.array(out["phi"]),
+        u=np.array(out["u"]),
+        gap=np.array(out["gap"]),
+        top_force=np.array(out["top"]),
+        bottom_force=np.array(out["bottom"]),
+        edges=edges,
+        mean_phi=np.array(out["mean_phi"]),
+    )
+
+
+def steady_sample(samples: Samples, config: DemPlaneShear) -> int | None:
+    """First steady sample (None if the run never became steady)."""
+    area = config.length * config.depth
+    tau = np.abs(samples.top_force[:, 0]) / area
+    series = np.column_stack([tau, np.nan_to_num(samples.u)])
+    scale = max(float(np.mean(tau[len(tau) // 2 :])), 1e-12)
+    tolerance = np.r_[STRESS_TOLERANCE * scale, np.full(samples.u.shape[1], VELOCITY_TOLERANCE)]
+    return steady_start(series, int(config.samples_per_strain), tolerance)
+
+
+def _extrapolate(values: Array, centres: Array, at: float) -> float:
+    """Linear extrapolation from the two bins nearest ``at``."""
+    (a, b) = (0, 1) if at < centres.mean() else (-1, -2)
+    slope = (values[b] - values[a]) / (centres[b] - centres[a])
+    return float(values[a] + slope * (at - centres[a]))
+
+
+def collect(directory: str | Path) -> dict[str, Any]:
+    """Analyse a run directory and write ``profile.csv``, ``profile.nc``, ``summary.json``.
+
+    Returns the summary.
+    """
+    directory = Path(directory)
+    config = load_config(directory)
+    samples = read_samples(directory, config)
+    start = steady_sample(samples, config)
+    steady = start is not None
+    per_strain = int(config.samples_per_strain)
+    wanted = round(config.strain_average * per_strain)
+    first = start if steady else max(0, samples.strain.size - wanted)
+    window = slice(first, None)
+    n = samples.strain[window].size
+    blocks = int(min(config.blocks, max(2, n // 2)))
+    if n < 2 * blocks:
+        raise DemError(f"{directory}: only {n} samples to average (need {2 * blocks})")
+    area = config.length * config.depth
+    phi, phi_err = block_average(samples.phi[window], blocks)
+    u, u_err = block_average(samples.u[window], blocks)
+    stresses = np.column_stack(
+        [
+            np.abs(samples.top_force[window, 0]) / area,
+            np.abs(samples.top_force[window, 1]) / area,
+            np.abs(samples.bottom_force[window, 0]) / area,
+            np.abs(samples.bottom_force[window, 1]) / area,
+            samples.gap[window],
+            samples.mean_phi[window],
+        ]
+    )
+    stress, stress_err = block_average(stresses, blocks)
+    centres = 0.5 * (samples.edges[1:] + samples.edges[:-1])
+    gap = float(stress[4])
+    # Local inertia number from the measured shear rate and pressure.
+    shear_rate = np.abs(np.gradient(u * config.wall_speed, centres))
+    if config.gravity:
+        pressure = (
+            stress[1]
+            + np.concatenate([[0.0], np.cumsum(0.5 * (phi[1:] + phi[:-1]) * np.diff(centres))])
+            + phi[0] * centres[0]
+        )
+    else:
+        pressure = np.full_like(centres, 0.5 * (stress[1] + stress[3]))
+    inertia = shear_rate * np.sqrt(1.0 / pressure)
+    half = n // 2
+    drift = np.nanmax(
+        np.abs(
+            samples.u[first : first + half].mean(axis=0) - samples.u[first + half :].mean(axis=0)
+        )
+    )
+    summary: dict[str, Any] = {
+        "steady": steady,
+        "steady_from_strain": float(samples.strain[first]),
+        "strain_averaged": float(samples.strain[-1] - samples.strain[first]),
+        "samples_averaged": n,
+        "blocks": blocks,
+        "gap": gap,
+        "mean_phi_measured": float(stress[5]),
+        "top_wall": {
+            "shear_stress": float(stress[0]),
+            "shear_stress_err": float(stress_err[0]),
+            "normal_stress": float(stress[1]),
+            "normal_stress_err": float(stress_err[1]),
+            "friction_ratio": float(stress[0] / stress[1]),
+            "slip_velocity": float(1.0 - _extrapolate(u, centres, 0.0)),
+        },
+        "bottom_wall": {
+            "shear_stress": float(stress[2]),
+            "shear_stress_err": float(stress_err[2]),
+            "normal_stress": float(stress[3]),
+            "normal_stress_err": float(stress_err[3]),
+            "friction_ratio": float(stress[2] / stress[3]),
+            "slip_velocity": float(_extrapolate(u, centres, gap)),
+        },
+        "inertia_number_nominal": config.inertia_number,
+        "inertia_number_local_median": float(np.nanmedian(inertia)),
+        "inertia_number_local_max": float(np.nanmax(inertia)),
+        "velocity_drift_between_halves": float(drift),
+        "antisymmetry_error": None if config.gravity else float(np.nanmax(np.abs(u + u[::-1] - 1))),
+        "overlap_estimate": config.overlap
+        * (max(stress[1], stress[3]) / config.pressure) ** (2 / 3),
+    }
+    meta_path = directory / "config.json"
+    meta = json.loads(meta_path.read_text())
+    summary["lammps_version"] = meta.get("lammps_version", "unknown")
+    summary["inputs"] = meta["inputs"]
+    ds = xr.Dataset(
+        {
+            "u": ("y", u, {"units": "u_w"}),
+            "phi": ("y", phi, {"units": "1"}),
+            "u_err": ("y", u_err, {"units": "u_w", "long_name": "block standard error of u"}),
+            "phi_err": ("y", phi_err, {"units": "1", "long_name": "block standard error of phi"}),
+            "inertia_number": ("y", inertia, {"units": "1", "long_name": "local I"}),
+        },
+        coords={
+            "y": (
+                "y",
+                centres,
+                {"units": "d_p", "long_name": "bin centre, from the moving wall plane"},
+            )
+        },
+    )
+    flat = {k: v for k, v in summary.items() if not isinstance(v, dict)}
+    for wall in ("top_wall", "bottom_wall"):
+        flat.update({f"{wall}_{k}": v for k, v in summary[wall].items()})
+    flat.update({f"input_{k}": v for k, v in meta["inputs"].items()})
+    ds.attrs.update(flat)
+    write_csv(ds, directory / "profile.csv", PROFILE_COLUMNS)
+    write_netcdf(ds, directory / "profile.nc")
+    write_json(summary, directory / "summary.json")
+    return summary

@@ -1,0 +1,284 @@
+"""Inputs of a DEM plane-shear simulation, their defaults, the derived contact parameters,
+and the presets ``smoke``, ``quick`` and ``paper``.
+
+Units: lengths in ``d_p`` (the mean particle diameter), density ``rho_p = 1``, and
+stresses in a working pressure unit: ``rho_p g d_p`` with gravity (``g = 1``), the chosen
+``working_pressure`` (default 1) without.  Time is then in ``d_p sqrt(rho_p / p)``.
+
+Conventions (they matter near phi = 0.6, where the packing jams):
+
+* a wall is one layer of spheres of diameter ``d_w`` on a square lattice of spacing ``d_w``
+  (touching neighbours) in the x-z plane; its **wall plane** is the plane tangent to the
+  wall spheres on the side of the medium (sphere centres +- d_w/2);
+* the gap ``W`` is the distance between the two wall planes, and ``y`` runs from the
+  moving (top) wall plane into the medium, as in the continuum model;
+* the mean volume fraction is the particle volume between the two wall planes (each
+  sphere counted by the part of its volume inside) divided by ``L D W``.  The number of
+  particles is set from the requested mean; the realised mean (particles nestle into the
+  dimples of the wall lattice) is measured and reported.
+
+Contacts: Hertz-Mindlin with history (LAMMPS ``gran/hertz/history``), friction
+coefficient 0.5, restitution 0.7 (at the working overlap), ``K_t = 2 K_n / 7``,
+``gamma_t = gamma_n / 2``.  ``K_n`` is chosen so that a contact carrying ``p d_p^2`` at
+the working pressure overlaps by ``overlap`` (default 0.5 % of ``d_p``), and the time step
+is 1/50 of the contact time there (at most 1/40 is required).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass, fields, replace
+from typing import Any
+
+from dilatancy.errors import ParameterError
+
+__all__ = ["PRESETS", "DemPlaneShear", "preset"]
+
+#: Particle diameters (in d_p) and their number fractions (figure 1 of the paper).
+DIAMETERS = (0.9, 1.0, 1.1)
+NUMBER_FRACTIONS = (0.3, 0.4, 0.3)
+#: Mean particle volume, pi/6 <d^3>.
+MEAN_VOLUME = math.pi / 6 * sum(f * d**3 for d, f in zip(DIAMETERS, NUMBER_FRACTIONS, strict=True))
+
+
+@dataclass(frozen=True)
+class DemPlaneShear:
+    """A DEM plane-shear run.
+
+    Parameters
+    ----------
+    gravity : bool
+        False: case (a), fixed gap, no gravity, given ``mean_phi``.  True: case (b),
+        gravity along -Y (into the medium from the top wall) and ``normal_stress`` on a
+        top wall free to move in y.
+    length, depth : float
+        Periodic cell sizes ``L`` (x, the shear direction) and ``D`` (z), in d_p.
+    gap : float
+        ``W`` in d_p: between the wall planes (fixed gap), or the initial gap (gravity).
+    mean_phi : float
+        Target mean volume fraction (fixed gap), in (0.3, 0.66).
+    normal_stress : float
+        ``N`` on the top wall in rho_p g d_p (gravity case), > 0.
+    wall_diameter : float
+        ``d_w``: 1.0 (d_p) or 0.5.
+    inertia_number : float
+        Nominal ``I = gdot d_p sqrt(rho_p / p)`` with ``gdot = u_w / W`` and ``p`` the
+        working pressure; it sets the wall speed.  The local I is measured and reported.
+    working_pressure : float or None
+        Pressure scale of the contact stiffness and of the nominal I.  Default: 1
+        (fixed gap), ``N + mean_phi W / 2`` (gravity: the mid-depth pressure).
+    friction, restitution, overlap : float
+        Contact friction coefficient, normal restitution, target overlap / d_p.
+    strain_steady : float
+        Largest strain allowed to reach steady state before averaging starts anyway
+        (the run then says it was not steady).
+    strain_average : float
+        Strain units averaged at steady state.
+    strain_segment : float
+        Strain per LAMMPS segment (a restart file after each).
+    samples_per_strain : int
+        Profile samples per strain unit.
+    bin_width : float
+        Profile bin width in d_p (2 in the paper).
+    blocks : int
+        Blocks for the standard errors.
+    seed : int
+        Random seed of the initial configuration.
+    """
+
+    gravity: bool = False
+    length: float = 60.0
+    depth: float = 40.0
+    gap: float = 40.0
+    mean_phi: float = 0.585
+    normal_stress: float = 23.0
+    wall_diameter: float = 1.0
+    inertia_number: float = 1e-3
+    working_pressure: float | None = None
+    friction: float = 0.5
+    restitution: float = 0.7
+    overlap: float = 0.005
+    strain_steady: float = 10.0
+    strain_average: float = 10.0
+    strain_segment: float = 1.0
+    samples_per_strain: int = 20
+    bin_width: float = 2.0
+    blocks: int = 5
+    seed: int = 20200217
+
+    def __post_init__(self) -> None:
+        positive = (
+            "length",
+            "depth",
+            "gap",
+            "normal_stress",
+            "inertia_number",
+            "overlap",
+            "strain_average",
+            "strain_segment",
+            "bin_width",
+        )
+        for name in positive:
+            value = getattr(self, name)
+            if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
+                raise ParameterError(f"{name} must be a finite number > 0, got {value!r}")
+        if self.strain_steady < 0:
+            raise ParameterError(f"strain_steady must be >= 0, got {self.strain_steady!r}")
+        if not 0.3 < self.mean_phi < 0.66:
+            raise ParameterError(f"mean_phi must be in (0.3, 0.66), got {self.mean_phi!r}")
+        if self.wall_diameter not in (0.5, 1.0):
+            raise ParameterError(
+                f"wall_diameter must be 1.0 or 0.5 (d_p), got {self.wall_diameter!r}"
+            )
+        if not 0 <= self.friction <= 10:
+            raise ParameterError(f"friction must be in [0, 10], got {self.friction!r}")
+        if not 0 < self.restitution < 1:
+            raise ParameterError(f"restitution must be in (0, 1), got {self.restitution!r}")
+        if self.overlap >= 0.05:
+            raise ParameterError(f"overlap must be < 0.05 (d_p), got {self.overlap!r}")
+        if self.working_pressure is not None and not self.working_pressure > 0:
+            raise ParameterError(f"working_pressure must be > 0, got {self.working_pressure!r}")
+        if int(self.samples_per_strain) != self.samples_per_strain or self.samples_per_strain < 2:
+            raise ParameterError("samples_per_strain must be an integer >= 2")
+        if int(self.blocks) != self.blocks or self.blocks < 2:
+            raise ParameterError("blocks must be an integer >= 2")
+        for name, size in (("length", self.length), ("depth", self.depth)):
+            if abs(size / self.wall_diameter - round(size / self.wall_diameter)) > 1e-9:
+                raise ParameterError(
+                    f"{name} must be a multiple of wall_diameter (the wall lattice is periodic)"
+                )
+        if self.bin_width > self.gap / 2:
+            raise ParameterError("bin_width must be at most half the gap")
+
+    # ------------------------------------------------------------ derived values
+    @property
+    def pressure(self) -> float:
+        """The working pressure (stress unit)."""
+        if self.working_pressure is not None:
+            return float(self.working_pressure)
+        if self.gravity:
+            return self.normal_stress + self.mean_phi * self.gap / 2
+        return 1.0
+
+    @property
+    def particles(self) -> int:
+        """Number of flowing particles: ``mean_phi L D W / <V>``."""
+        return round(self.mean_phi * self.length * self.depth * self.gap / MEAN_VOLUME)
+
+    @property
+    def wall_atoms(self) -> int:
+        """Spheres in one wall."""
+        return round(self.length / self.wall_diameter) * round(self.depth / self.wall_diameter)
+
+    @property
+    def shear_rate(self) -> float:
+        """Nominal ``gdot = I sqrt(p / rho_p) / d_p``."""
+        return self.inertia_number * math.sqrt(self.pressure)
+
+    @property
+    def wall_speed(self) -> float:
+        """``u_w = gdot W``."""
+        return self.shear_rate * self.gap
+
+    @property
+    def contact(self) -> dict[str, float]:
+        """Contact parameters of ``pair_style gran/hertz/history`` and the time step.
+
+        ``K_n``: a contact of two unit spheres (``R_eff = 1/4``) carrying ``p d_p^2``
+        overlaps by ``overlap``: ``K_n sqrt(R_eff) delta^(3/2) = p``.  Linearised there
+        (stiffness ``k = 1.5 K_n sqrt(R_eff delta)``, mass ``m_eff = pi/12``), the damping
+        ``gamma_n`` gives the restitution ``e = exp(-pi zeta / sqrt(1 - zeta^2))``, and the
+        contact time is ``t_c = pi / sqrt(k/m_eff - (c/2m_eff)^2)``.
+        """
+        r_eff, m_eff, delta, p = 0.25, math.pi / 12, self.overlap, self.pressure
+        kn = p / (math.sqrt(r_eff) * delta**1.5)
+        k = 1.5 * kn * math.sqrt(r_eff * delta)
+        log_e = math.log(self.restitution)
+        zeta = -log_e / math.sqrt(math.pi**2 + log_e**2)
+        c = 2 * zeta * math.sqrt(m_eff * k)  # c = m_eff gamma_n sqrt(R_eff delta)
+        gamma_n = c / (m_eff * math.sqrt(r_eff * delta))
+        t_c = math.pi / math.sqrt(k / m_eff - (c / (2 * m_eff)) ** 2)
+        return {
+            "kn": kn,
+            "kt": 2.0 / 7.0 * kn,
+            "gamma_n": gamma_n,
+            "gamma_t": 0.5 * gamma_n,
+            "contact_time": t_c,
+            "timestep": t_c / 50.0,
+        }
+
+    @property
+    def steps_per_strain(self) -> int:
+        """Time steps per unit strain ``1 / (gdot dt)``."""
+        return math.ceil(1.0 / (self.shear_rate * self.contact["timestep"]))
+
+    @property
+    def sample_interval(self) -> int:
+        """Steps between profile samples."""
+        return max(1, self.steps_per_strain // int(self.samples_per_strain))
+
+    @property
+    def segment_steps(self) -> int:
+        """Steps per segment (a multiple of the sample interval)."""
+        per = max(1, round(self.strain_segment * self.steps_per_strain / self.sample_interval))
+        return per * self.sample_interval
+
+    def inputs(self) -> dict[str, Any]:
+        """Every input, for metadata."""
+        return asdict(self)
+
+    def replace(self, **changes: Any) -> DemPlaneShear:
+        """A copy with some inputs changed (validated again)."""
+        return replace(self, **changes)
+
+
+PRESETS: dict[str, dict[str, Any]] = {
+    # Tests the pipeline, not the physics: a tiny cell sheared fast for a few strain units.
+    "smoke": {
+        "length": 4.0,
+        "depth": 4.0,
+        "gap": 8.0,
+        "inertia_number": 0.05,
+        "overlap": 0.01,
+        "strain_steady": 0.5,
+        "strain_average": 1.0,
+        "strain_segment": 0.5,
+        "samples_per_strain": 10,
+        "blocks": 2,
+    },
+    # L = D = 10, W = 40: dilated wall layers and the velocity profile in < 30 min on 2 cores.
+    "quick": {
+        "length": 10.0,
+        "depth": 10.0,
+        "gap": 40.0,
+        "inertia_number": 4e-3,
+        "strain_steady": 6.0,
+        "strain_average": 10.0,
+        "strain_segment": 1.0,
+        "samples_per_strain": 20,
+        "blocks": 5,
+    },
+    # The cell of the paper (60 x 40 x 40, I = 1e-3): for a cluster.
+    "paper": {
+        "length": 60.0,
+        "depth": 40.0,
+        "gap": 40.0,
+        "inertia_number": 1e-3,
+        "strain_steady": 10.0,
+        "strain_average": 10.0,
+        "strain_segment": 1.0,
+        "samples_per_strain": 20,
+        "blocks": 10,
+    },
+}
+
+
+def preset(name: str, **overrides: Any) -> DemPlaneShear:
+    """A preset with overrides (any :class:`DemPlaneShear` field)."""
+    if name not in PRESETS:
+        raise ParameterError(f"preset must be one of {', '.join(PRESETS)}, got {name!r}")
+    known = {f.name for f in fields(DemPlaneShear)}
+    for key in overrides:
+        if key not in known:
+            raise ParameterError(f"unknown DEM option {key!r}")
+    return DemPlaneShear(**{**PRESETS[name], **overrides})

@@ -1,0 +1,221 @@
+"""Segmented, resumable DEM runs, and the export of a run for a cluster.
+
+A run directory holds ``config.json`` (every input, the LAMMPS version), the data file,
+the decks, ``restart/`` (a restart file after the preparation and after every shear
+segment), ``raw/`` (particle dumps), ``walls.<k>.txt`` (wall forces of segment k) and
+``manifest.json`` (the finished stages, written atomically after each).  A killed run is
+resumed from the last finished segment: what was sampled before it is kept, what the
+unfinished segment wrote is discarded.  Shear goes on in segments until the steady-state
+detector has found a steady start and ``strain_average`` more strain units are done (or
+``strain_steady + strain_average`` in all); then :func:`~dilatancy.dem.collect.collect`
+writes the profiles.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import re
+import sys
+import time
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+from dilatancy.dem import deck
+from dilatancy.dem.collect import collect, load_config, read_samples, steady_sample
+from dilatancy.dem.config import DemPlaneShear
+from dilatancy.dem.lammps import DemError, lammps_version, run_lammps
+from dilatancy.io import atomic_write, write_json
+
+__all__ = ["export_run", "progress_bar", "run_plane_shear"]
+
+Progress = Callable[[float, float, float], None]
+
+
+def progress_bar(stream=sys.stderr) -> Progress:
+    """A one-line progress bar: strain done of the planned total, and the ETA."""
+    start = time.perf_counter()
+
+    def show(done: float, total: float, started_at: float) -> None:
+        elapsed = time.perf_counter() - start
+        rate = (done - started_at) / elapsed if elapsed > 0 else 0.0
+        eta = (total - done) / rate if rate > 0 else float("nan")
+        width = 30
+        filled = int(width * min(done / total, 1.0)) if total > 0 else width
+        stream.write(
+            f"\rDEM [{'#' * filled}{'.' * (width - filled)}] strain {done:6.2f}/{total:.2f}"
+            f"  ETA {eta / 60:6.1f} min"
+        )
+        stream.flush()
+
+    return show
+
+
+def _write_text(path: Path, text: str) -> None:
+    atomic_write(path, lambda tmp: tmp.write_text(text, encoding="utf-8"))
+
+
+def _config_record(config: DemPlaneShear) -> dict[str, Any]:
+    derived = {
+        "particles": config.particles,
+        "wall_atoms_each": config.wall_atoms,
+        "wall_speed": config.wall_speed,
+        "shear_rate_nominal": config.shear_rate,
+        "working_pressure": config.pressure,
+        "steps_per_strain": config.steps_per_strain,
+        "sample_interval": config.sample_interval,
+        "segment_steps": config.segment_steps,
+        **config.contact,
+    }
+    return {"inputs": config.inputs(), "derived": derived, "lammps_version": lammps_version()}
+
+
+def _prepare_directory(config: DemPlaneShear, out: Path, resume: bool) -> dict[str, Any]:
+    manifest_path = out / "manifest.json"
+    if resume:
+        if not manifest_path.exists():
+            raise DemError(f"--resume: {out} holds no run to resume (no manifest.json)")
+        saved = load_config(out)
+        if saved != config:
+            raise DemError(f"--resume: the options differ from those of the run in {out}")
+        return json.loads(manifest_path.read_text())
+    if manifest_path.exists():
+        raise DemError(f"{out} already holds a run: use --resume, or another --output")
+    for sub in ("raw", "restart"):
+        (out / sub).mkdir(parents=True, exist_ok=True)
+    write_json(_config_record(config), out / "config.json")
+    _write_text(out / "data.initial", deck.initial_configuration(config))
+    manifest = {"prepared": False, "segments": []}
+    write_json(manifest, manifest_path)
+    return manifest
+
+
+def _discard_unfinished(out: Path, manifest: dict[str, Any], config: DemPlaneShear) -> None:
+    """Remove what a killed segment wrote after the last finished one."""
+    done = len(manifest["segments"])
+    last_step = done * config.segment_steps
+    for path in (out / "raw").glob("dump.*.txt"):
+        match = re.fullmatch(r"dump\.(\d+)\.txt", path.name)
+        if match and int(match.group(1)) > last_step:
+            path.unlink()
+    for path in out.glob("walls.*.txt"):
+        match = re.fullmatch(r"walls\.(\d+)\.txt", path.name)
+        if match and int(match.group(1)) > done:
+            path.unlink()
+
+
+def _finished(out: Path, config: DemPlaneShear, strain: float) -> bool:
+    """Steady for ``strain_average`` strain units, or the strain budget is spent."""
+    if strain >= config.strain_steady + config.strain_average - 1e-9:
+        return True
+    try:
+        samples = read_samples(out, config)
+    except DemError:
+        return False
+    start = steady_sample(samples, config)
+    return start is not None and strain - samples.strain[start] >= config.strain_average - 1e-9
+
+
+def run_plane_shear(
+    config: DemPlaneShear,
+    output: str | Path,
+    ranks: int = 1,
+    resume: bool = False,
+    progress: Progress | None = None,
+) -> dict[str, Any]:
+    """Run (or resume) a DEM plane-shear simulation in ``output`` and collect its profiles.
+
+    Returns the summary written to ``summary.json``.
+    """
+    out = Path(output)
+    manifest = _prepare_directory(config, out, resume)
+    manifest_path = out / "manifest.json"
+    _discard_unfinished(out, manifest, config)
+    per_segment = config.segment_steps / config.steps_per_strain
+    planned = config.strain_steady + config.strain_average
+    done_strain = len(manifest["segments"]) * per_segment
+    started_at = done_strain
+
+    def report(step: int) -> None:
+        if progress is not None:
+            progress(min(step / config.steps_per_strain, planned), planned, started_at)
+
+    if not manifest["prepared"]:
+        _write_text(
+            out / "setup.in", deck.setup_deck(config, "data.initial", "restart/prepared.restart")
+        )
+        run_lammps(out / "setup.in", out, ranks, log="log.setup")
+        manifest["prepared"] = True
+        write_json(manifest, manifest_path)
+    report(int(done_strain * config.steps_per_strain))
+    thermo = re.compile(r"^\s*(\d+)\s+[-0-9.eE+]+")
+    while not _finished(out, config, done_strain):
+        k = len(manifest["segments"]) + 1
+        restart_in = "restart/prepared.restart" if k == 1 else f"restart/segment.{k - 1}.restart"
+        name = f"segment.{k}.in"
+        _write_text(
+            out / name,
+            deck.segment_deck(
+                config, restart_in, f"restart/segment.{k}.restart", f"walls.{k}.txt", "raw"
+            ),
+        )
+
+        def on_line(line: str) -> None:
+            match = thermo.match(line)
+            if match:
+                report(int(match.group(1)))
+
+        run_lammps(out / name, out, ranks, log=f"log.segment.{k}", on_line=on_line)
+        manifest["segments"].append({"segment": k, "last_step": k * config.segment_steps})
+        write_json(manifest, manifest_path)
+        done_strain = k * per_segment
+        report(k * config.segment_steps)
+    if progress is not None:
+        sys.stderr.write("\n")
+    return collect(out)
+
+
+JOB_SCRIPT = """#!/bin/bash
+#SBATCH --job-name=dilatancy-dem
+#SBATCH --ntasks={ranks}
+#SBATCH --time={hours}:00:00
+# DEM plane shear exported by dilatancy ({particles} particles, {segments} segments of
+# {segment_steps} steps). Needs LAMMPS with the GRANULAR package, e.g.
+#   pip install 'dilatancy[dem]'   (then lmp is the wheel's executable)
+set -euo pipefail
+cd "$(dirname "$0")"
+mkdir -p raw restart
+srun lmp -in in.plane_shear -log log.lammps
+# Afterwards, here or on a laptop with the directory copied back:
+#   dilatancy dem collect .
+"""
+
+
+def export_run(config: DemPlaneShear, directory: str | Path, ranks: int = 64) -> Path:
+    """Write a one-deck version of the run, its data file, inputs and a SLURM job script.
+
+    The deck prepares the packing and shears for ``strain_steady + strain_average``
+    strain units in segments (a restart after each); ``dilatancy dem collect DIR`` then
+    detects the steady state and writes the profiles.
+    """
+    out = Path(directory)
+    (out / "raw").mkdir(parents=True, exist_ok=True)
+    (out / "restart").mkdir(exist_ok=True)
+    per_segment = config.segment_steps / config.steps_per_strain
+    segments = math.ceil((config.strain_steady + config.strain_average) / per_segment)
+    write_json(_config_record(config), out / "config.json")
+    _write_text(out / "data.initial", deck.initial_configuration(config))
+    _write_text(out / "in.plane_shear", deck.single_run_deck(config, segments))
+    atom_steps = (config.particles + 2 * config.wall_atoms) * segments * config.segment_steps
+    hours = max(1, math.ceil(atom_steps / (ranks * 1.0e6) / 3600 * 1.5))
+    job = JOB_SCRIPT.format(
+        ranks=ranks,
+        hours=hours,
+        particles=config.particles,
+        segments=segments,
+        segment_steps=config.segment_steps,
+    )
+    _write_text(out / "job.slurm", job)
+    (out / "job.slurm").chmod(0o755)
+    return out

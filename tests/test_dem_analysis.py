@@ -1,0 +1,103 @@
+"""DEM analysis on configurations and series whose answers are known exactly."""
+
+import numpy as np
+import pytest
+
+from dilatancy import ParameterError
+from dilatancy.dem import DemPlaneShear, preset
+from dilatancy.dem.binning import bin_edges, slab_profiles, slab_volumes
+from dilatancy.dem.steady import block_average, steady_start
+
+
+def cubic_lattice(a, d, n_xz, n_y, offset):
+    """Spheres of diameter d on a simple cubic lattice of spacing a (n_xz^2 per layer)."""
+    ys = offset + a * np.arange(n_y)
+    y = np.repeat(ys, n_xz * n_xz)
+    return y, np.full(y.size, d / 2)
+
+
+@pytest.mark.parametrize("offset", [0.0, 0.137, 0.5, 0.91])
+def test_slab_volume_phi_of_a_lattice_is_exact_and_flat(offset):
+    """Any slab of thickness a deep inside a cubic lattice holds phi = pi d^3 / (6 a^3)."""
+    a, d, n = 1.25, 1.1, 4
+    y, r = cubic_lattice(a, d, n, 40, offset)
+    edges = 10.0 + a * np.arange(17)  # 16 slabs, away from the lattice ends
+    phi, u = slab_profiles(y, r, np.full(y.size, 0.3), edges, area=(n * a) ** 2)
+    np.testing.assert_allclose(phi, np.pi * d**3 / (6 * a**3), rtol=1e-12)
+    np.testing.assert_allclose(u, 0.3, rtol=1e-12)
+
+
+def test_centre_counting_would_show_false_layering():
+    """Thin bins: slab volumes vary smoothly, centre counts jump between 0 and full."""
+    a, d, n = 1.25, 1.1, 4
+    y, r = cubic_lattice(a, d, n, 40, 0.0)
+    edges = 10.0 + 0.25 * np.arange(21)
+    phi, _ = slab_profiles(y, r, np.zeros(y.size), edges, area=(n * a) ** 2)
+    counts, _ = np.histogram(y, edges)
+    assert np.count_nonzero(counts) < counts.size / 2  # most thin bins hold no centre
+    assert np.all(phi > 0.01)  # but every bin holds sphere volume
+
+
+def test_slab_volumes_sum_to_the_sphere_and_match_caps():
+    r = np.array([0.5, 0.45])
+    y = np.array([1.3, 2.05])
+    edges = np.array([0.0, 1.0, 2.0, 3.0])
+    V = slab_volumes(y, r, edges)
+    np.testing.assert_allclose(V.sum(axis=1), 4 / 3 * np.pi * r**3, rtol=1e-14)
+    h = 0.2  # cap of the first sphere below y = 1
+    assert V[0, 0] == pytest.approx(np.pi * h**2 * (3 * r[0] - h) / 3, rel=1e-14)
+
+
+def test_bin_edges():
+    np.testing.assert_allclose(bin_edges(8.0, 2.0), [0, 2, 4, 6, 8])
+    np.testing.assert_allclose(bin_edges(9.0, 2.0), [0, 2, 4, 6, 8])
+
+
+def test_steady_start_after_a_transient():
+    rng = np.random.default_rng(3)
+    t = np.arange(400)
+    series = 1.0 - 0.8 * np.exp(-t / 30) + 0.01 * rng.normal(size=t.size)
+    start = steady_start(series, window=20, tolerance=0.02)
+    assert start is not None and 60 <= start <= 160
+
+
+def test_steady_start_refuses_drift_and_short_series():
+    t = np.arange(400, dtype=float)
+    assert steady_start(t / 400, window=20, tolerance=0.02) is None
+    assert steady_start(np.ones(30), window=20, tolerance=0.02) is None
+
+
+def test_steady_start_checks_every_quantity():
+    t = np.arange(400)
+    flat = np.ones(t.size)
+    late = np.where(t < 250, 0.0, 1.0)  # a profile value that jumps late (a band moving)
+    start = steady_start(np.column_stack([flat, late]), window=20, tolerance=0.05)
+    assert start is not None and start >= 240
+
+
+def test_block_average_of_independent_noise():
+    rng = np.random.default_rng(0)
+    samples = 2.0 + rng.normal(size=(10000, 3))
+    mean, err = block_average(samples, 40)
+    np.testing.assert_allclose(mean, 2.0, atol=4 * 0.01)
+    np.testing.assert_allclose(err, 0.01, rtol=0.35)  # 40 blocks: ~11 % spread
+
+
+def test_config_checks_and_derived_parameters():
+    c = preset("quick")
+    assert c.contact["timestep"] <= c.contact["contact_time"] / 40
+    # K_n gives the target overlap for a contact carrying p d^2 (Hertz, R_eff = 1/4).
+    delta = (c.pressure / (c.contact["kn"] * 0.5)) ** (2 / 3)
+    assert delta == pytest.approx(c.overlap, rel=1e-12)
+    assert c.wall_speed == pytest.approx(c.inertia_number * c.gap)
+    assert preset("paper").length == 60 and preset("paper").depth == 40
+    for bad, match in [
+        ({"mean_phi": 0.7}, "mean_phi"),
+        ({"wall_diameter": 0.7}, "wall_diameter"),
+        ({"length": 10.3, "wall_diameter": 1.0}, "multiple of wall_diameter"),
+        ({"gap": -1}, "gap must be"),
+    ]:
+        with pytest.raises(ParameterError, match=match):
+            DemPlaneShear(**bad)
+    with pytest.raises(ParameterError, match="preset must be one of"):
+        preset("huge")

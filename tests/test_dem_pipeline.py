@@ -1,0 +1,162 @@
+"""The DEM pipeline end to end on the smoke preset (LAMMPS from PyPI): run, profile
+format, resume after a kill, export for a cluster and collect."""
+
+import json
+import shutil
+import signal
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pytest
+import xarray as xr
+
+from dilatancy.cli import main
+from dilatancy.dem import preset
+from dilatancy.dem.pipeline import export_run, run_plane_shear
+
+pytest.importorskip("lammps")
+
+
+@pytest.fixture(scope="module")
+def smoke_run(tmp_path_factory):
+    out = tmp_path_factory.mktemp("dem") / "smoke"
+    summary = run_plane_shear(preset("smoke"), out)
+    return out, summary
+
+
+def test_smoke_profile_format_and_metadata(smoke_run):
+    out, summary = smoke_run
+    lines = (out / "profile.csv").read_text().splitlines()
+    assert lines[0].split(",")[:5] == ["y", "u", "phi", "u_err", "phi_err"]
+    data = np.loadtxt(out / "profile.csv", delimiter=",", skiprows=1)
+    np.testing.assert_allclose(data[:, 0], [1.0, 3.0, 5.0, 7.0])  # bin centres, 2 d_p bins
+    assert np.all((data[:, 2] > 0.3) & (data[:, 2] < 0.75))
+    assert np.all(data[:, 3:5] >= 0)
+    assert data[0, 1] > data[-1, 1]  # the medium moves with the top wall
+    with xr.open_dataset(out / "profile.nc") as ds:
+        assert ds.attrs["input_seed"] == preset("smoke").seed
+        assert ds.attrs["lammps_version"].startswith("LAMMPS ")
+        assert ds.attrs["strain_averaged"] > 0
+        assert "top_wall_friction_ratio" in ds.attrs
+    assert summary["top_wall"]["normal_stress"] > 0
+    assert 0 < summary["mean_phi_measured"] < 0.62
+    assert summary["inertia_number_local_median"] > 0
+
+
+def test_resume_after_losing_the_last_segment_reproduces_the_run(smoke_run, tmp_path):
+    """Resume from the last restart: rerunning the lost segment gives the same profile."""
+    out, _ = smoke_run
+    copy = tmp_path / "copy"
+    shutil.copytree(out, copy)
+    manifest = json.loads((copy / "manifest.json").read_text())
+    assert len(manifest["segments"]) >= 2
+    manifest["segments"] = manifest["segments"][:-1]  # as if killed during the last one
+    (copy / "manifest.json").write_text(json.dumps(manifest))
+    (copy / "profile.csv").unlink()
+    run_plane_shear(preset("smoke"), copy, resume=True)
+    np.testing.assert_array_equal(
+        np.loadtxt(copy / "profile.csv", delimiter=",", skiprows=1),
+        np.loadtxt(out / "profile.csv", delimiter=",", skiprows=1),
+    )
+
+
+def test_kill_and_resume_from_the_command_line(tmp_path):
+    out = tmp_path / "killed"
+    command = [
+        sys.executable,
+        "-m",
+        "dilatancy.cli",
+        "dem",
+        "plane-shear",
+        "--preset",
+        "smoke",
+        "--strain-average",
+        "2.0",
+        "--output",
+        str(out),
+    ]
+    proc = subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    manifest = out / "manifest.json"
+    deadline = time.time() + 60
+    while time.time() < deadline:
+        if manifest.exists() and json.loads(manifest.read_text() or "{}").get("segments"):
+            break
+        time.sleep(0.05)
+    proc.send_signal(signal.SIGTERM)
+    proc.wait(timeout=30)
+    done = len(json.loads(manifest.read_text())["segments"])
+    assert not (out / "profile.csv").exists() or done >= 5  # killed before the end
+    left = subprocess.run(["pgrep", "-f", f"lmp.*{out.name}"], capture_output=True, text=True)
+    assert left.stdout.strip() == ""  # no LAMMPS left running
+    assert (
+        main(
+            [
+                "dem",
+                "plane-shear",
+                "--preset",
+                "smoke",
+                "--strain-average",
+                "2.0",
+                "--output",
+                str(out),
+                "--resume",
+            ]
+        )
+        == 0
+    )
+    final = json.loads(manifest.read_text())["segments"]
+    assert [s["segment"] for s in final] == list(range(1, len(final) + 1))
+    assert len(final) >= done and (out / "profile.csv").exists()
+
+
+def test_existing_run_and_changed_options_are_refused(smoke_run, capsys):
+    out, _ = smoke_run
+    assert main(["dem", "plane-shear", "--preset", "smoke", "--output", str(out)]) != 0
+    assert "already holds a run" in capsys.readouterr().err
+    assert (
+        main(
+            [
+                "dem",
+                "plane-shear",
+                "--preset",
+                "smoke",
+                "--seed",
+                "7",
+                "--output",
+                str(out),
+                "--resume",
+            ]
+        )
+        != 0
+    )
+    assert "options differ" in capsys.readouterr().err
+
+
+def test_gravity_smoke(tmp_path):
+    summary = run_plane_shear(preset("smoke", gravity=True, normal_stress=5.0), tmp_path / "g")
+    # The top wall carries the imposed normal stress on average.
+    assert summary["top_wall"]["normal_stress"] == pytest.approx(5.0, rel=0.2)
+    assert summary["antisymmetry_error"] is None
+
+
+def test_export_runs_as_one_deck_and_collects(tmp_path):
+    config = preset("smoke")
+    out = export_run(config, tmp_path / "cluster", ranks=4)
+    deck = (out / "in.plane_shear").read_text()
+    assert "jump SELF segment_loop" in deck and "write_restart restart/segment" in deck
+    assert "srun lmp -in in.plane_shear" in (out / "job.slurm").read_text()
+    from dilatancy.dem.lammps import run_lammps
+
+    run_lammps(out / "in.plane_shear", out, ranks=1)
+    assert main(["dem", "collect", str(out)]) == 0
+    data = np.loadtxt(out / "profile.csv", delimiter=",", skiprows=1)
+    assert data.shape[0] == 4 and np.all(np.isfinite(data[:, :5]))
+
+
+def test_two_ranks_give_a_profile(tmp_path):
+    summary = run_plane_shear(
+        preset("smoke", strain_average=0.5, strain_steady=0.0), tmp_path / "mpi", ranks=2
+    )
+    assert summary["samples_averaged"] >= 4
