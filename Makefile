@@ -27,3 +27,4 @@ clean:
 
 bench: $(STAMP)
 	$(BIN)/python benchmarks/bench_plane_shear.py
+	$(BIN)/python benchmarks/bench_dem.py

@@ -340,3 +340,39 @@ def test_warm_start_gives_the_same_solution_in_fewer_iterations():
     assert (
         warm.convergence["phi"]["newton_iterations"] < cold.convergence["phi"]["newton_iterations"]
     )
+
+
+def test_constant_phi_with_gravity_against_solve_bvp():
+    """Constant phi under gravity: p_c = N + phi_0 y and lambda = (p_c - r N)/(ell^2 p_c);
+    the velocity checked against solve_bvp on the third-order system."""
+    from scipy.integrate import solve_bvp
+
+    N, phi0, r, K, ell, yb = 23.0, 0.6, 0.33, 1.65, 10.0, 15.0
+    case = PlaneShear(
+        gap=23,
+        slip=K,
+        friction_ratio=r,
+        wall_phi=phi0,
+        gravity=True,
+        normal_stress=N,
+        base_at=yb,
+        constant_phi=True,
+    )
+    sol = solve_plane_shear(case)
+
+    def lam(y):
+        p = N + phi0 * y
+        return (p - r * N) / (ell**2 * p)
+
+    y0 = np.linspace(0, yb, 50)
+    ref = solve_bvp(
+        lambda y, z: np.vstack([z[1], z[2], lam(y) * z[1]]),
+        lambda a, b: np.array([a[0] - 1 - K * a[1], b[0], b[1]]),
+        y0,
+        np.vstack([1 - y0 / yb, -np.ones_like(y0) / yb, 0 * y0]),
+        tol=1e-10,
+    )
+    assert ref.success
+    y = np.linspace(0, yb, 101)
+    np.testing.assert_allclose(sol.velocity(y), ref.sol(y)[0], atol=1e-8)
+    np.testing.assert_allclose(sol.p_c(y), N + phi0 * y)
