@@ -45,8 +45,16 @@ def main(argv: list[str] | None = None) -> int:
                 if driver == "dilatancy":
                     run_lammps(out / "segment.in", out, ranks=ranks, log="log.bench")
                 else:
-                    command = [str(lammps_binary()), "-in", "segment.in", "-log", "log.plain",
-                               "-nocite", "-screen", "none"]
+                    command = [
+                        str(lammps_binary()),
+                        "-in",
+                        "segment.in",
+                        "-log",
+                        "log.plain",
+                        "-nocite",
+                        "-screen",
+                        "none",
+                    ]
                     if ranks > 1:
                         command = [_mpiexec(), "-n", str(ranks), *command]
                     subprocess.run(command, cwd=out, env=_environment(), check=True)

@@ -67,6 +67,14 @@ def test_steady_start_refuses_drift_and_short_series():
     assert steady_start(np.ones(30), window=20, tolerance=0.02) is None
 
 
+def test_steady_start_needs_the_whole_averaging_span():
+    """A series quiet only near its end is not steady for a long average."""
+    t = np.arange(400)
+    wandering = np.where(t < 340, np.sin(t / 15.0), 0.0)
+    assert steady_start(wandering, window=20, tolerance=0.05, min_windows=2) is not None
+    assert steady_start(wandering, window=20, tolerance=0.05, min_windows=5) is None
+
+
 def test_steady_start_checks_every_quantity():
     t = np.arange(400)
     flat = np.ones(t.size)

@@ -12,6 +12,7 @@ over the steady samples.
 from __future__ import annotations
 
 import json
+import math
 import re
 from dataclasses import dataclass
 from pathlib import Path
@@ -120,7 +121,8 @@ def steady_sample(samples: Samples, config: DemPlaneShear) -> int | None:
     series = np.column_stack([tau, np.nan_to_num(samples.u)])
     scale = max(float(np.mean(tau[len(tau) // 2 :])), 1e-12)
     tolerance = np.r_[STRESS_TOLERANCE * scale, np.full(samples.u.shape[1], VELOCITY_TOLERANCE)]
-    return steady_start(series, int(config.samples_per_strain), tolerance)
+    windows = math.ceil(config.strain_average - 1e-9)  # one window per strain unit
+    return steady_start(series, int(config.samples_per_strain), tolerance, min_windows=windows)
 
 
 def _extrapolate(values: Array, centres: Array, at: float) -> float:
