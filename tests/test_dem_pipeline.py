@@ -2,11 +2,13 @@
 format, resume after a kill, export for a cluster and collect."""
 
 import json
+import os
 import shutil
 import signal
 import subprocess
 import sys
 import time
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -62,12 +64,22 @@ def test_resume_after_losing_the_last_segment_reproduces_the_run(smoke_run, tmp_
     )
 
 
+def _processes_in(directory):
+    """PIDs of processes whose working directory is ``directory``."""
+    found = []
+    for proc in Path("/proc").iterdir():
+        if proc.name.isdigit():
+            try:
+                if os.readlink(proc / "cwd") == str(directory):
+                    found.append(int(proc.name))
+            except OSError:
+                continue
+    return found
+
+
 def test_kill_and_resume_from_the_command_line(tmp_path):
     out = tmp_path / "killed"
-    command = [
-        sys.executable,
-        "-m",
-        "dilatancy.cli",
+    args = [
         "dem",
         "plane-shear",
         "--preset",
@@ -77,35 +89,25 @@ def test_kill_and_resume_from_the_command_line(tmp_path):
         "--output",
         str(out),
     ]
-    proc = subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "dilatancy.cli", *args],
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+    )
     manifest = out / "manifest.json"
     deadline = time.time() + 60
     while time.time() < deadline:
         if manifest.exists() and json.loads(manifest.read_text() or "{}").get("segments"):
             break
         time.sleep(0.05)
+    time.sleep(0.3)  # into the next segment: LAMMPS is running
     proc.send_signal(signal.SIGTERM)
     proc.wait(timeout=30)
+    assert proc.returncode != 0
     done = len(json.loads(manifest.read_text())["segments"])
-    assert not (out / "profile.csv").exists() or done >= 5  # killed before the end
-    left = subprocess.run(["pgrep", "-f", f"lmp.*{out.name}"], capture_output=True, text=True)
-    assert left.stdout.strip() == ""  # no LAMMPS left running
-    assert (
-        main(
-            [
-                "dem",
-                "plane-shear",
-                "--preset",
-                "smoke",
-                "--strain-average",
-                "2.0",
-                "--output",
-                str(out),
-                "--resume",
-            ]
-        )
-        == 0
-    )
+    assert not (out / "profile.csv").exists()  # killed before the end
+    assert _processes_in(out) == []  # no LAMMPS left running there
+    assert main([*args, "--resume"]) == 0
     final = json.loads(manifest.read_text())["segments"]
     assert [s["segment"] for s in final] == list(range(1, len(final) + 1))
     assert len(final) >= done and (out / "profile.csv").exists()

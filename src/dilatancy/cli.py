@@ -43,12 +43,19 @@ class _UsageError(Exception):
     pass
 
 
-def _add_options(parser: argparse.ArgumentParser, options: dict[str, tuple[type, str]]) -> None:
+def _add_options(
+    parser: argparse.ArgumentParser,
+    options: dict[str, tuple[type, str]],
+    values_as_text: bool = False,
+) -> None:
+    """One ``--name`` per option; ``values_as_text`` keeps numbers as text (sweep ranges)."""
     for name, (kind, text) in options.items():
         if kind is bool:
             parser.add_argument(
                 f"--{name}", action="store_const", const=True, default=None, help=text
             )
+        elif values_as_text:
+            parser.add_argument(f"--{name}", default=None, metavar="X|A:B:N|A,B,..", help=text)
         else:
             parser.add_argument(f"--{name}", type=kind, default=None, metavar="X", help=text)
 
@@ -88,11 +95,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
 
     sw = sub.add_parser("sweep", help="plane shear over a grid of parameters, summarised")
-    for name, (kind, text) in PLANE_SHEAR_OPTIONS.items():
-        if kind is bool:
-            sw.add_argument(f"--{name}", action="store_const", const=True, default=None, help=text)
-        else:
-            sw.add_argument(f"--{name}", default=None, metavar="X|A:B:N|A,B,..", help=text)
+    _add_options(sw, PLANE_SHEAR_OPTIONS, values_as_text=True)
     sw.add_argument("--case", type=Path, metavar="FILE.toml", help="fixed options from TOML")
     sw.add_argument(
         "--workers", type=int, default=None, metavar="N", help="processes (default: all cores)"

@@ -313,6 +313,15 @@ def solve_at(
     )
 
 
+def _unresolved(solution: CollocationSolution, tol: float) -> ConvergenceError:
+    """The error for a solution whose coefficients did not decay to ``tol``."""
+    return ConvergenceError(
+        f"Chebyshev coefficients decayed only to {solution.coefficient_tail:.2e} "
+        f"(target {tol:.0e}) with {solution.points} points",
+        solution.residual,
+    )
+
+
 def solve(
     problem: SecondOrderProblem,
     guess: Guess,
@@ -361,11 +370,7 @@ def solve(
         if solution.coefficient_tail <= TAIL_SAFETY * tol:
             return solution
         if points >= max_points:
-            raise ConvergenceError(
-                f"Chebyshev coefficients decayed only to {solution.coefficient_tail:.2e} "
-                f"(target {tol:.0e}) with {points} points",
-                solution.residual,
-            )
+            raise _unresolved(solution, tol)
         points = _next_points(solution.w, tol, points, max_points)
         current, p = solution, solution.p
 
@@ -414,9 +419,5 @@ def solve_linear(
                 sol.history = list(history)
             return solutions
         if points >= max_points:
-            raise ConvergenceError(
-                f"Chebyshev coefficients decayed only to {worst.coefficient_tail:.2e} "
-                f"(target {tol:.0e}) with {points} points",
-                worst.residual,
-            )
+            raise _unresolved(worst, tol)
         points = _next_points(worst.w, tol, points, max_points)
