@@ -376,3 +376,49 @@ def test_constant_phi_with_gravity_against_solve_bvp():
     y = np.linspace(0, yb, 101)
     np.testing.assert_allclose(sol.velocity(y), ref.sol(y)[0], atol=1e-8)
     np.testing.assert_allclose(sol.p_c(y), N + phi0 * y)
+
+
+class ExponentialClosure:
+    """Another closure, Pi = exp(k (phi - phi_ref)) on (0.5, 0.65): the model takes it."""
+
+    phi_min, phi_max, k, phi_ref = 0.5, 0.65, 60.0, 0.58
+
+    def check_volume_fraction(self, phi, name="phi"):
+        phi = np.asarray(phi, dtype=float)
+        if not np.all((phi > self.phi_min) & (phi < self.phi_max)):
+            raise ParameterError(f"{name} must be in ({self.phi_min}, {self.phi_max})")
+
+    def pressure(self, phi):
+        return np.exp(self.k * (np.asarray(phi, dtype=float) - self.phi_ref))
+
+    def pressure_derivative(self, phi):
+        return self.k * self.pressure(phi)
+
+    def pressure_second_derivative(self, phi):
+        return self.k**2 * self.pressure(phi)
+
+    def pressure_and_derivatives(self, phi):
+        P = self.pressure(phi)
+        return P, self.k * P, self.k**2 * P
+
+    def volume_fraction(self, p_c):
+        return self.phi_ref + np.log(np.asarray(p_c, dtype=float)) / self.k
+
+
+def test_another_closure_plugs_in():
+    from dilatancy import CriticalStateClosure
+
+    closure = ExponentialClosure()
+    assert isinstance(closure, CriticalStateClosure)
+    case = PlaneShear(
+        gap=40, slip=1.0, friction_ratio=0.3, mean_phi=0.585, wall_phi=0.57, closure=closure
+    )
+    sol = solve_plane_shear(case)
+    y = np.linspace(0, 40, 2001)
+    assert np.trapezoid(sol.phi(y), y) / 40 == pytest.approx(0.585, abs=1e-6)
+    # (2.9b) with this closure: p_c = Pi - ell^2 Pi' phi'' is uniform.
+    P0, P1, _ = closure.pressure_and_derivatives(sol.phi(y[1:-1]))
+    p_c = P0 - 100 * P1 * sol.phi_second_derivative(y[1:-1])
+    np.testing.assert_allclose(p_c, sol.p_c(y[1:-1]), rtol=1e-6)
+    with pytest.raises(ParameterError, match=r"wall_phi must be in \(0.5, 0.65\)"):
+        case.replace(wall_phi=0.66)
