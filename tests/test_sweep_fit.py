@@ -264,3 +264,13 @@ def test_fit_cli_errors_are_one_line(tmp_path, capsys):
     )
     err = capsys.readouterr().err
     assert code != 0 and "has no column 'u'" in err and err.count("\n") == 1
+
+
+def test_fit_start_outside_bounds_is_refused():
+    data = synthetic(0)
+    with pytest.raises(ParameterError, match=r"--friction-ratio \(start of the fit\) must be in"):
+        fit_profile(
+            data,
+            {"gap": 40.0, "mean-phi": 0.585, "wall-phi": 0.57, "friction-ratio": 1.5},
+            ["slip", "friction-ratio"],
+        )

@@ -187,7 +187,10 @@ def fit_profile(
             raise ParameterError(f"--free {name}: give a starting value with --{name}")
     base = {k: v for k, v in options.items() if k != "mid-velocity" or not fitted_family}
     bounds = np.array([_bounds(n, {**base, **dict(zip(free, start, strict=True))}) for n in free])
-    start = np.clip(start, bounds[:, 0], bounds[:, 1])  # a start outside is moved inside
+    for name, value, (lo, hi) in zip(free, start, bounds, strict=True):
+        if not lo <= value <= hi:
+            raise ParameterError(f"--{name} (start of the fit) must be in [{lo:g}, {hi:g}]")
+    start = np.asarray(start, dtype=float)
     state: dict[str, Any] = {"warm": None}
 
     def model(theta: Array) -> PlaneShearSolution:
