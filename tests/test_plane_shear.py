@@ -422,3 +422,11 @@ def test_another_closure_plugs_in():
     np.testing.assert_allclose(p_c, sol.p_c(y[1:-1]), rtol=1e-6)
     with pytest.raises(ParameterError, match=r"wall_phi must be in \(0.5, 0.65\)"):
         case.replace(wall_phi=0.66)
+
+
+def test_no_solution_with_a_positive_pressure_is_refused():
+    """Walls far denser than the mean with a long ell: (2.9b) balances only with p_c < 0,
+    where lambda < 0 and the shear rate would oscillate; refused, not returned."""
+    case = PlaneShear(gap=40, ell=30, slip=1.0, friction_ratio=0.3, wall_phi=0.62, mean_phi=0.585)
+    with pytest.raises(ParameterError, match="positive critical-state pressure"):
+        solve_plane_shear(case)

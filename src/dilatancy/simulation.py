@@ -7,7 +7,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from dilatancy.errors import ConvergenceError
+from dilatancy.errors import ConvergenceError, ParameterError
 from dilatancy.flows.plane_shear import PlaneShear
 from dilatancy.solution import PlaneShearSolution, VelocityMember
 from dilatancy.solvers.collocation import CollocationSolution, solve, solve_linear
@@ -16,6 +16,8 @@ __all__ = ["solve_plane_shear"]
 
 Array = NDArray[np.float64]
 
+#: Most continuation steps tried before a volume-fraction problem is declared unsolvable.
+MAX_CONTINUATION_STEPS = 24
 #: Tolerance of the volume-fraction stage relative to the requested one (see below).
 PHI_TOLERANCE_FACTOR = 0.1
 
@@ -59,7 +61,7 @@ def _solve_volume_fraction(
     current = case.replace(**start)
     sol = solve(current.volume_fraction_problem(), *current.volume_fraction_guess(), tol=tol)
     s, ds = 0.0, 0.25
-    while s < 1.0:
+    for _ in range(MAX_CONTINUATION_STEPS):
         trial_s = min(1.0, s + ds)
         values = {k: start[k] + trial_s * (target[k] - start[k]) for k in start}
         trial = case.replace(**values)
@@ -68,17 +70,19 @@ def _solve_volume_fraction(
                 trial.volume_fraction_problem(), sol, sol.p, tol=tol, initial_points=sol.points
             )
             s = trial_s
+            if s >= 1.0:
+                return sol
             ds = min(2 * ds, 0.5)
         except ConvergenceError as exc:
             ds /= 2
             failure = exc
-            if ds < 1e-4:
-                raise ConvergenceError(
-                    f"volume-fraction problem did not converge (continuation stalled at "
-                    f"{s:.4f} of the way to the wall values)",
-                    failure.residual,
-                ) from None
-    return sol
+            if ds < 1e-3:
+                break
+    raise ConvergenceError(
+        f"volume-fraction problem did not converge (continuation stalled at {s:.3f} of the "
+        f"way to the wall values)",
+        failure.residual,
+    )
 
 
 def solve_plane_shear(
@@ -147,6 +151,14 @@ def solve_plane_shear(
         convergence["phi"] = _info(vf)
         phi = vf
         p_c = case.critical_pressure(vf, vf.running_integral, vf.p)
+        if not case.gravity and not vf.p[0] > 0:
+            # (2.9b) can balance with p_c <= 0, e.g. walls much denser than the mean for a
+            # long ell; the model needs a compressive p_c (and lambda > 0).
+            raise ParameterError(
+                f"no solution with a positive critical-state pressure (p_c = {vf.p[0]:.3g}) "
+                f"for wall_phi={case.wall_phi:g}, base_phi={case.base_phi:g}, "
+                f"mean_phi={case.mean_phi:g}, ell={case.ell:g}, gap={case.gap:g}"
+            )
 
         def d2phi(y: Array) -> Array:
             return vf.derivative(y, 2)
@@ -162,6 +174,13 @@ def solve_plane_shear(
         ends.append(case.BAND_AT_STATIONARY_WALL)
     # The shear rate varies on a shorter scale than phi near a dilated wall: start finer.
     shapes = solve_linear(shape_problem, ends, tol=tol, initial_points=points + 16)
+    for shape in shapes:  # lambda > 0 keeps every shape one-signed; check, never assume
+        if np.min(shape.w) < -1e-9 * np.max(np.abs(shape.w)):
+            raise ConvergenceError(
+                "the shear rate of an extreme member changes sign inside the layer "
+                "(lambda(y) is not positive): no admissible velocity",
+                shape.residual,
+            )
     members = tuple(
         VelocityMember(
             shape, *case.velocity_from_shape(shape, shape.integral, shape.running_integral)

@@ -132,7 +132,9 @@ def _next_points(w: Array, tol: float, points: int, max_points: int) -> int:
         estimate = int(math.ceil(1.2 * needed / 8.0) * 8) + 1
     else:
         estimate = 2 * points - 1
-    return int(min(max_points, max(points + 8, min(estimate, 4 * points))))
+    # At least 25 % more points each time, so that a slowly converging estimate cannot
+    # crawl; at most four times as many.
+    return int(min(max_points, max(int(1.25 * points) + 1, min(estimate, 4 * points))))
 
 
 def _solve_linear(J: Array, rhs: Array, rnorm: float) -> Array:
@@ -284,7 +286,8 @@ def _newton(
             previous_step = np.inf  # damped: the quadratic estimate does not apply
         w, p, r, rnorm = trial_w, trial_p, r_trial, rn_trial
     raise ConvergenceError(
-        f"Newton's method did not converge in {max_iterations} iterations with {n} points",
+        f"Newton's method did not converge in {max_iterations} iterations with {n} points "
+        f"(last relative update {previous_step:.1e}, target {tol:.0e})",
         rnorm,
     )
 
