@@ -245,7 +245,8 @@ def _newton(
     w, p = w0.astype(float).copy(), np.asarray(p0, dtype=float).copy()
     r, J = disc.linearise(w, p)
     rnorm = float(np.max(np.abs(r)))
-    previous_step = np.inf
+    previous_step = np.inf  # relative size of the last update
+    undamped = False  # whether the last update was a full Newton step
     for iteration in range(1, max_iterations + 1):
         step = _solve_linear(J, -r, rnorm)
         dw, dp = step[:n], step[n:]
@@ -259,7 +260,9 @@ def _newton(
         # (s_next ~ s^3 / s_prev^2); or when the steps have stopped shrinking at a small
         # size (the roundoff floor).
         converged = relative_step <= tol
-        quadratic = previous_step < 1e-2 and relative_step**3 <= 0.1 * tol * previous_step**2
+        quadratic = (
+            undamped and previous_step < 1e-2 and relative_step**3 <= 0.1 * tol * previous_step**2
+        )
         floor = relative_step <= 1e-7 and relative_step >= 0.5 * previous_step
         previous_step = relative_step
         if problem.linear or converged or quadratic or floor:
@@ -282,8 +285,7 @@ def _newton(
                 raise ConvergenceError(
                     f"Newton line search failed with {n} points, iteration {iteration}", rnorm
                 )
-        if lam < 1.0:
-            previous_step = np.inf  # damped: the quadratic estimate does not apply
+        undamped = lam == 1.0  # after a damped step the quadratic estimate does not apply
         w, p, r, rnorm = trial_w, trial_p, r_trial, rn_trial
     raise ConvergenceError(
         f"Newton's method did not converge in {max_iterations} iterations with {n} points "
