@@ -274,3 +274,58 @@ def test_fit_start_outside_bounds_is_refused():
             {"gap": 40.0, "mean-phi": 0.585, "wall-phi": 0.57, "friction-ratio": 1.5},
             ["slip", "friction-ratio"],
         )
+
+
+def test_fit_to_bin_averaged_data():
+    """Data averaged over 2 d_p bins (as DEM profiles are): fitting bin averages recovers
+    the parameters exactly; comparing point values at bin centres is biased."""
+    from dilatancy.fitting import bin_average_points
+
+    case = PlaneShear(gap=40, mean_phi=0.585, slip=1.65, friction_ratio=0.33, wall_phi=0.56)
+    y = np.arange(1.0, 40.0, 2.0)
+    points, weights = bin_average_points(y, 2.0, 40.0)
+    assert np.allclose(weights.sum(axis=1), 1.0)
+    f = solve_plane_shear(case).fields(points.ravel())
+    data = {k: (f[k].reshape(points.shape) * weights).sum(axis=1) for k in ("u", "phi")}
+    data.update(y=y, u_err=np.full(y.size, 1e-6), phi_err=np.full(y.size, 1e-6))
+    options = {"gap": 40.0, "mean-phi": 0.585, "wall-phi": 0.57}
+    binned = fit_profile(data, options, ["slip", "friction-ratio", "wall-phi"], bin_width=2.0)
+    for name, value in TRUE.items():
+        assert binned.values[name] == pytest.approx(value, rel=1e-5)
+    pointwise = fit_profile(data, options, ["slip", "friction-ratio", "wall-phi"])
+    assert abs(pointwise.values["wall-phi"] - 0.56) > 100 * pointwise.stderr["wall-phi"]
+    with pytest.raises(ParameterError, match="--bin-width must be > 0"):
+        fit_profile(data, options, ["slip"], bin_width=0.0)
+
+
+def test_fit_cli_bin_width(tmp_path, capsys):
+    data = synthetic(1)
+    path = tmp_path / "dem.csv"
+    columns = ["y", "u", "phi", "u_err", "phi_err"]
+    rows = np.column_stack([data[c] for c in columns])
+    path.write_text(
+        ",".join(columns) + "\n" + "\n".join(",".join(repr(float(v)) for v in r) for r in rows)
+    )
+    out = tmp_path / "fit.json"
+    assert (
+        main(
+            [
+                "fit",
+                str(path),
+                "--gap",
+                "40",
+                "--mean-phi",
+                "0.585",
+                "--wall-phi",
+                "0.57",
+                "--free",
+                "slip,friction-ratio",
+                "--bin-width",
+                "2",
+                "--output",
+                str(out),
+            ]
+        )
+        == 0
+    )
+    assert json.loads(out.read_text())["bin_width"] == 2.0

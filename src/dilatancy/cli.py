@@ -120,6 +120,14 @@ def build_parser() -> argparse.ArgumentParser:
         metavar="A,B,..",
         help="options to fit, e.g. slip,friction-ratio[,wall-phi,mid-velocity]",
     )
+    ft.add_argument(
+        "--bin-width",
+        type=float,
+        default=None,
+        metavar="W",
+        help="compare with the model averaged over bins of width W (d_p) centred "
+        "on the data's y, as DEM profiles are (default: point values)",
+    )
     ft.add_argument("--output", type=Path, required=True, metavar="FIT.json")
     ft.add_argument(
         "--plot",
@@ -256,9 +264,10 @@ def _fit(args: argparse.Namespace) -> None:
     options = merged_options(args)
     data = read_profile(args.profile)
     free = [name.strip() for name in args.free.split(",") if name.strip()]
-    result = fit_profile(data, options, free)
+    result = fit_profile(data, options, free, bin_width=args.bin_width)
     report = result.to_json()
     report["profile"] = str(args.profile)
+    report["bin_width"] = args.bin_width
     write_json(report, args.output)
     summary = ", ".join(
         f"{k} = {v:.6g} +- {result.stderr[k]:.2g}" for k, v in result.values.items()

@@ -30,7 +30,7 @@ from dilatancy.options import case_from_options, closure_from_options
 from dilatancy.simulation import solve_plane_shear
 from dilatancy.solution import PlaneShearSolution
 
-__all__ = ["FitResult", "fit_profile", "read_profile"]
+__all__ = ["FitResult", "bin_average_points", "fit_profile", "read_profile"]
 
 Array = NDArray[np.float64]
 
@@ -135,12 +135,30 @@ def _bounds(name: str, options: Mapping[str, Any]) -> tuple[float, float]:
     return lo, hi
 
 
+def bin_average_points(y: Array, width: float, gap: float, order: int = 8) -> tuple[Array, Array]:
+    """Gauss-Legendre points and weights averaging over each bin ``[y - w/2, y + w/2]``
+    (clipped to the gap), for comparing a model with bin-averaged data.
+
+    Returns ``points`` and ``weights``, shape (len(y), order); ``weights`` rows sum to 1.
+    """
+    nodes, weights = np.polynomial.legendre.leggauss(order)
+    lo = np.clip(y - width / 2, 0.0, gap)
+    hi = np.clip(y + width / 2, 0.0, gap)
+    points = 0.5 * (lo + hi)[:, None] + 0.5 * (hi - lo)[:, None] * nodes[None, :]
+    return points, np.broadcast_to(weights / 2, points.shape)
+
+
 def fit_profile(
     data: Mapping[str, Array],
     options: Mapping[str, Any],
     free: Sequence[str],
+    bin_width: float | None = None,
 ) -> FitResult:
     """Fit the ``free`` options to ``data`` (columns ``y, u`` [, ``phi, u_err, phi_err``]).
+
+    ``bin_width`` (d_p): compare the data with the model averaged over bins of that width
+    centred on the data's ``y`` (DEM profiles are bin averages assigned to bin centres);
+    None compares point values at ``y``.
 
     ``options`` holds the other options and starting values of the free ones (public
     names).  Without a starting value, ``slip`` starts at 1, ``friction-ratio`` at 0.5,
@@ -163,6 +181,12 @@ def fit_profile(
     gap = options.get("gap")
     if gap is not None and (np.any(y < 0) or np.any(y > gap)):
         raise ParameterError(f"profile y must lie in [0, {gap:g}] (the gap)")
+    if bin_width is not None:
+        if not bin_width > 0:
+            raise ParameterError(f"--bin-width must be > 0, got {bin_width!r}")
+        if gap is None:
+            raise ParameterError("--bin-width needs --gap")
+        quad_points, quad_weights = bin_average_points(y, bin_width, float(gap))
     use_phi = "phi" in data
     weighted = "u_err" in data or "phi_err" in data
     u_err = np.asarray(data.get("u_err", np.ones_like(u)), dtype=float)
@@ -209,9 +233,17 @@ def fit_profile(
             solution = solution.member(float(theta[free.index("mid-velocity")]))
         return solution
 
+    def predictions(solution: PlaneShearSolution) -> dict[str, Array]:
+        if bin_width is None:
+            return solution.fields(y)
+        fields = solution.fields(quad_points.ravel())
+        return {
+            k: (fields[k].reshape(quad_points.shape) * quad_weights).sum(axis=1)
+            for k in ("u", "phi")
+        }
+
     def residuals(theta: Array) -> Array:
-        solution = model(theta)
-        fields = solution.fields(y)
+        fields = predictions(model(theta))
         parts = [(fields["u"] - u) / u_err]
         if use_phi:
             parts.append((fields["phi"] - phi) / phi_err)
@@ -247,7 +279,7 @@ def fit_profile(
     stderr = {k: float(math.sqrt(covariance[i, i])) for i, k in enumerate(free)}
     scale = np.sqrt(np.diag(covariance))
     correlation = covariance / np.outer(scale, scale)
-    fields = solution.fields(y)
+    fields = predictions(solution)
     return FitResult(
         values=values,
         stderr=stderr,
