@@ -329,3 +329,21 @@ def test_fit_cli_bin_width(tmp_path, capsys):
         == 0
     )
     assert json.loads(out.read_text())["bin_width"] == 2.0
+
+
+def test_fit_reports_parameters_at_a_bound():
+    """Data from a fully rough wall (mu_w/mu = 1) fitted with the ratio free: it ends at
+    its upper bound, and the result says so."""
+    case = PlaneShear(gap=40, mean_phi=0.585, slip=1.65, friction_ratio=1.0, wall_phi=0.56)
+    y = np.arange(1.0, 40.0, 2.0)
+    f = solve_plane_shear(case).fields(y)
+    rng = np.random.default_rng(5)
+    data = {"y": y, "u": f["u"] + 0.002 * rng.normal(size=y.size), "u_err": np.full(y.size, 0.002)}
+    fit = fit_profile(
+        data,
+        {"gap": 40.0, "mean-phi": 0.585, "wall-phi": 0.56, "friction-ratio": 0.9},
+        ["slip", "friction-ratio"],
+    )
+    assert "friction-ratio" in fit.at_bound and fit.values["friction-ratio"] == pytest.approx(1.0)
+    assert "slip" not in fit.at_bound
+    assert fit.to_json()["at_bound"] == ["friction-ratio"]

@@ -270,7 +270,9 @@ def _fit(args: argparse.Namespace) -> None:
     report["bin_width"] = args.bin_width
     write_json(report, args.output)
     summary = ", ".join(
-        f"{k} = {v:.6g} +- {result.stderr[k]:.2g}" for k, v in result.values.items()
+        f"{k} = {v:.6g} "
+        + ("(at its bound)" if k in result.at_bound else f"+- {result.stderr[k]:.2g}")
+        for k, v in result.values.items()
     )
     plot = args.plot or args.output.with_suffix(".png")
     model = result.solution.to_dataset(401)

@@ -93,6 +93,9 @@ class FitResult:
         The fixed options.
     solution : PlaneShearSolution
         The model at the optimum.
+    at_bound : list of str
+        Free options that ended on a bound: their standard errors (from the unconstrained
+        curvature) do not describe a confidence interval.
     """
 
     values: dict[str, float]
@@ -104,6 +107,7 @@ class FitResult:
     weighted: bool
     fixed: dict[str, Any]
     solution: PlaneShearSolution
+    at_bound: list[str] = field(default_factory=list)
     data: dict[str, Array] = field(repr=False, default_factory=dict)
 
     def to_json(self) -> dict[str, Any]:
@@ -117,6 +121,7 @@ class FitResult:
             "dof": self.dof,
             "residual_rms": self.residual_rms,
             "weighted": self.weighted,
+            "at_bound": self.at_bound,
             "fixed": self.fixed,
         }
 
@@ -290,6 +295,7 @@ def fit_profile(
         weighted=weighted,
         fixed={k: v for k, v in options.items() if k not in free},
         solution=solution,
+        at_bound=[name for name, a in zip(free, result.active_mask, strict=True) if a != 0],
         data=dict(data),
     )
 
