@@ -1,7 +1,7 @@
 """Named parameter sets: the plane-shear cases of Dsouza & Nott (2020), figures 2 and 3.
 
 P. V. Dsouza & P. R. Nott, "A non-local constitutive model for slow granular flow that
-incorporates dilatancy", J. Fluid Mech. 888, R3 (2020).
+incorporates dilatancy", J. Fluid Mech. (Rapids), 2020.
 
 The wall volume fraction ``phi_0`` of every case was taken from the DEM and is *not*
 printed in the paper.  The defaults below are this library's choice (dilated wall layers
