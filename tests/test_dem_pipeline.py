@@ -100,7 +100,7 @@ def test_kill_and_resume_from_the_command_line(tmp_path):
         if manifest.exists() and json.loads(manifest.read_text() or "{}").get("segments"):
             break
         time.sleep(0.05)
-    time.sleep(0.3)  # into the next segment: LAMMPS is running
+    time.sleep(0.1)  # into the next segment: LAMMPS is running
     proc.send_signal(signal.SIGTERM)
     proc.wait(timeout=30)
     assert proc.returncode != 0
