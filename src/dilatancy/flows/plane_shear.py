@@ -317,7 +317,7 @@ class PlaneShear:
             return plateau + (phi0 - plateau) * e0 + (phi1 - plateau) * e1
 
         # P: the layer average of p_c = Pi - ell^2 Pi' phi'' (2.9b) over the guess.
-        y = np.linspace(0.0, W, 401)
+        y = np.linspace(0.0, W, 101)
         curvature = (phi0 - plateau) * np.exp(-y / d) + (phi1 - plateau) * np.exp(-(W - y) / d)
         P0, P1, _ = Pi.pressure_and_derivatives(guess(y))
         p_c = P0 - ell**2 * P1 * curvature / d**2

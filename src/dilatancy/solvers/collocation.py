@@ -20,7 +20,7 @@ import scipy.linalg.lapack
 from numpy.typing import ArrayLike, NDArray
 
 from dilatancy.errors import ConvergenceError
-from dilatancy.solvers.problem import FieldValues, SecondOrderProblem
+from dilatancy.solvers.problem import END_VALUES, FieldValues, SecondOrderProblem
 from dilatancy.solvers.spectral import Grid, chebyshev_coefficients, grid
 
 __all__ = ["CollocationSolution", "solve", "solve_at", "solve_linear"]
@@ -154,15 +154,25 @@ def _solve_linear(J: Array, rhs: Array, rnorm: float) -> Array:
     return x
 
 
-def _end_values(g: Grid, w: Array) -> dict[str, float]:
-    dw = g.D[[0, -1]] @ w
-    return {
-        "w_a": float(w[0]),
-        "w_b": float(w[-1]),
-        "dw_a": float(dw[0]),
-        "dw_b": float(dw[1]),
-        "integral": float(g.quadrature @ w),
-    }
+class _EndValues(dict):
+    """End values of ``w`` by name (:data:`END_VALUES`), the costlier ones on first use."""
+
+    def __init__(self, g: Grid, w: Array) -> None:
+        super().__init__(w_a=float(w[0]), w_b=float(w[-1]))
+        self._grid, self._w = g, w
+
+    def __missing__(self, key: str) -> float:
+        g, w = self._grid, self._w
+        if key == "dw_a":
+            value = float(g.D[0] @ w)
+        elif key == "dw_b":
+            value = float(g.D[-1] @ w)
+        elif key == "integral":
+            value = float(g.quadrature @ w)
+        else:
+            raise KeyError(f"{key!r} is not an end value (one of {', '.join(END_VALUES)})")
+        self[key] = value
+        return value
 
 
 def _end_rows(g: Grid) -> dict[str, Array]:
@@ -191,15 +201,15 @@ class _Discretisation:
         self._condition_rows = np.zeros((2 + problem.parameters, n))
 
     def fields(self, w: Array) -> FieldValues:
-        op = self.operators
-        return FieldValues(w[1:-1], op["dw"] @ w, op["d2w"] @ w, op["running_integral"] @ w)
+        operators = self.operators
+        return FieldValues(w[1:-1], lambda name: operators[name] @ w)
 
     def residual(self, w: Array, p: Array) -> Array:
         problem = self.problem
         return np.concatenate(
             [
                 problem.equation(self.y, self.fields(w), p),
-                problem.conditions(_end_values(self.grid, w), p),
+                problem.conditions(_EndValues(self.grid, w), p),
             ]
         )
 
@@ -209,14 +219,21 @@ class _Discretisation:
         The Jacobian is a buffer reused between calls: use it before the next call.
         """
         problem, J, n = self.problem, self.J, self.grid.size
-        ends = _end_values(self.grid, w)
+        ends = _EndValues(self.grid, w)
         R, partials, dR_dp = problem.equation_jacobian(self.y, self.fields(w), p)
         block = J[: n - 2, :n]
-        block[:] = 0.0
+        first = True
         for name, op in self.operators.items():
             coefficient = partials.get(name)
-            if coefficient is not None:
+            if coefficient is None:
+                continue
+            if first:
+                np.multiply(coefficient[:, None], op, out=block)
+                first = False
+            else:
                 block += coefficient[:, None] * op
+        if first:
+            block[:] = 0.0
         if "w" in partials:
             block[self.diagonal] += partials["w"]
         J[: n - 2, n:] = dR_dp

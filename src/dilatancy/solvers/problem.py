@@ -15,7 +15,6 @@ from __future__ import annotations
 
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
-from typing import NamedTuple
 
 import numpy as np
 from numpy.typing import NDArray
@@ -28,13 +27,37 @@ Array = NDArray[np.float64]
 END_VALUES = ("w_a", "w_b", "dw_a", "dw_b", "integral")
 
 
-class FieldValues(NamedTuple):
-    """The field and what the equation may use of it, at the collocation points (m,)."""
+class FieldValues:
+    """The field at the collocation points (``w``, shape (m,)) and what the equation may use
+    of it there: ``dw``, ``d2w`` and ``running_integral``, each computed on first use."""
 
-    w: Array
-    dw: Array
-    d2w: Array
-    running_integral: Array
+    __slots__ = ("_compute", "_values", "w")
+
+    def __init__(self, w: Array, compute: Callable[[str], Array]) -> None:
+        self.w = w
+        self._compute = compute
+        self._values: dict[str, Array] = {}
+
+    def _get(self, name: str) -> Array:
+        value = self._values.get(name)
+        if value is None:
+            value = self._values[name] = self._compute(name)
+        return value
+
+    @property
+    def dw(self) -> Array:
+        """``dw/dy``."""
+        return self._get("dw")
+
+    @property
+    def d2w(self) -> Array:
+        """``d^2w/dy^2``."""
+        return self._get("d2w")
+
+    @property
+    def running_integral(self) -> Array:
+        """``integral_a^y w dy``."""
+        return self._get("running_integral")
 
 
 @dataclass(frozen=True)
