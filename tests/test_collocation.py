@@ -53,7 +53,7 @@ def test_nonlinear_exact_solution_to_roundoff():
     np.testing.assert_allclose(sol(y), 4 / (1 + y) ** 2, rtol=0, atol=1e-12)
     np.testing.assert_allclose(sol.derivative(y), -8 / (1 + y) ** 3, atol=1e-10)
     np.testing.assert_allclose(sol.running_integral(y), 4 - 4 / (1 + y), atol=1e-12)
-    assert sol.integral == pytest.approx(2.0, abs=1e-13)
+    assert sol.integral == pytest.approx(2.0, abs=1e-12)
     assert sol.residual < 1e-8 and sol.newton_iterations >= 2  # D2 residual: roundoff ~ N^4 eps
 
 

@@ -234,7 +234,7 @@ def test_wall_phi_near_the_interior_uses_few_points():
     sol = solve_plane_shear(
         PlaneShear(gap=40, slip=1.0, friction_ratio=0.3, mean_phi=0.585, wall_phi=0.584)
     )
-    assert sol.convergence["phi"]["points"] == 57  # the first grid
+    assert sol.convergence["phi"]["points"] == 73  # the first grid
     assert sol.convergence["phi"]["newton_iterations"] <= 3
 
 

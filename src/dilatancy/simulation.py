@@ -172,8 +172,8 @@ def solve_plane_shear(
     ends = [case.BAND_AT_MOVING_WALL]
     if not case.gravity:
         ends.append(case.BAND_AT_STATIONARY_WALL)
-    # The shear rate varies on a shorter scale than phi near a dilated wall: start finer.
-    shapes = solve_linear(shape_problem, ends, tol=tol, initial_points=points + 16)
+    # Same grid as phi (refined if the shear-rate shape needs it): no interpolation.
+    shapes = solve_linear(shape_problem, ends, tol=tol, initial_points=points)
     for shape in shapes:  # lambda > 0 keeps every shape one-signed; check, never assume
         if np.min(shape.w) < -1e-9 * np.max(np.abs(shape.w)):
             raise ConvergenceError(

@@ -349,7 +349,7 @@ def solve(
     guess: Guess,
     parameters: ArrayLike = (),
     tol: float = 1e-10,
-    initial_points: int = 57,
+    initial_points: int = 73,
     max_points: int = 1025,
     max_iterations: int = 50,
 ) -> CollocationSolution:
