@@ -54,7 +54,8 @@ def test_nonlinear_exact_solution_to_roundoff():
     np.testing.assert_allclose(sol.derivative(y), -8 / (1 + y) ** 3, atol=1e-10)
     np.testing.assert_allclose(sol.running_integral(y), 4 - 4 / (1 + y), atol=1e-12)
     assert sol.integral == pytest.approx(2.0, abs=1e-12)
-    assert sol.residual < 1e-8 and sol.newton_iterations >= 2  # D2 residual: roundoff ~ N^4 eps
+    # The residual of the collocated D2 is at roundoff ~ eps N^4 max|w| (~2e-8 for N = 72).
+    assert sol.residual < 1e-7 and sol.newton_iterations >= 2
 
 
 def test_spectral_convergence_under_refinement():
