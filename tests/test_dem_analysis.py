@@ -109,3 +109,11 @@ def test_config_checks_and_derived_parameters():
             DemPlaneShear(**bad)
     with pytest.raises(ParameterError, match="preset must be one of"):
         preset("huge")
+
+
+def test_every_dem_input_has_command_line_help():
+    from dataclasses import fields
+
+    from dilatancy.dem.config import OPTION_HELP
+
+    assert {f.name for f in fields(DemPlaneShear)} == set(OPTION_HELP)

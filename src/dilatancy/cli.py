@@ -63,15 +63,16 @@ def _add_options(
 def _add_dem_options(parser: argparse.ArgumentParser) -> None:
     from dataclasses import fields
 
-    from dilatancy.dem.config import DemPlaneShear
+    from dilatancy.dem.config import OPTION_HELP, DemPlaneShear
 
     for f in fields(DemPlaneShear):
         name = "--" + f.name.replace("_", "-")
+        text = OPTION_HELP.get(f.name)
         if f.type in ("bool", bool):
-            parser.add_argument(name, action="store_const", const=True, default=None)
+            parser.add_argument(name, action="store_const", const=True, default=None, help=text)
         else:
             kind = int if f.type in ("int", int) else float
-            parser.add_argument(name, type=kind, default=None, metavar="X")
+            parser.add_argument(name, type=kind, default=None, metavar="X", help=text)
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -32,7 +32,7 @@ from typing import Any
 
 from dilatancy.errors import ParameterError
 
-__all__ = ["PRESETS", "DemPlaneShear", "preset"]
+__all__ = ["OPTION_HELP", "PRESETS", "DemPlaneShear", "preset"]
 
 #: Particle diameters (in d_p) and their number fractions (figure 1 of the paper).
 DIAMETERS = (0.9, 1.0, 1.1)
@@ -231,6 +231,29 @@ class DemPlaneShear:
         """A copy with some inputs changed (validated again)."""
         return replace(self, **changes)
 
+
+#: One-line help per input, for the command line.
+OPTION_HELP: dict[str, str] = {
+    "gravity": "case (b): gravity, normal stress on a top wall free in y (default: fixed gap)",
+    "length": "periodic cell length L along the shear, d_p",
+    "depth": "periodic cell depth D (vorticity direction), d_p",
+    "gap": "W between the wall planes (initial W with gravity), d_p",
+    "mean_phi": "target mean volume fraction between the wall planes",
+    "normal_stress": "N on the top wall with gravity, rho_p g d_p",
+    "wall_diameter": "wall sphere diameter d_w: 1 or 0.5 (d_p)",
+    "inertia_number": "nominal I = (u_w/W) d_p sqrt(rho_p/p); the local I is measured",
+    "working_pressure": "pressure scale of stiffness and nominal I (1; gravity: N + phi W/2)",
+    "friction": "contact friction coefficient (default 0.5)",
+    "restitution": "normal restitution coefficient (default 0.7)",
+    "overlap": "target overlap / d_p at the working pressure (default 0.005)",
+    "strain_steady": "most strain allowed to reach steady state",
+    "strain_average": "strain units averaged at steady state",
+    "strain_segment": "strain per LAMMPS segment (a restart file after each)",
+    "samples_per_strain": "profile samples per strain unit",
+    "bin_width": "profile bin width, d_p (default 2)",
+    "blocks": "blocks for the standard errors",
+    "seed": "random seed of the initial packing",
+}
 
 PRESETS: dict[str, dict[str, Any]] = {
     # Tests the pipeline, not the physics: a tiny cell sheared fast for a few strain units.
