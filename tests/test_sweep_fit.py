@@ -90,6 +90,14 @@ def test_sweep_cli_writes_netcdf_and_csv(tmp_path, capsys):
     assert code != 0 and "--slip must be a number" in capsys.readouterr().err
 
 
+def write_profile(path, data, columns=("y", "u", "phi", "u_err", "phi_err")):
+    """A profile CSV in the DEM format, full precision."""
+    rows = np.column_stack([data[c] for c in columns])
+    lines = [",".join(columns), *(",".join(repr(float(v)) for v in row) for row in rows)]
+    path.write_text("\n".join(lines) + "\n")
+    return path
+
+
 TRUE = {"slip": 1.65, "friction-ratio": 0.33, "wall-phi": 0.56}
 
 
@@ -210,12 +218,7 @@ def test_fit_refuses_what_the_data_cannot_constrain():
 
 def test_fit_cli_writes_json_and_plot(tmp_path, capsys):
     data = synthetic(0)
-    path = tmp_path / "dem.csv"
-    columns = ["y", "u", "phi", "u_err", "phi_err"]
-    rows = np.column_stack([data[c] for c in columns])
-    path.write_text(
-        ",".join(columns) + "\n" + "\n".join(",".join(repr(float(v)) for v in r) for r in rows)
-    )
+    path = write_profile(tmp_path / "dem.csv", data)
     out = tmp_path / "fit.json"
     code = main(
         [
@@ -300,12 +303,7 @@ def test_fit_to_bin_averaged_data():
 
 def test_fit_cli_bin_width(tmp_path, capsys):
     data = synthetic(1)
-    path = tmp_path / "dem.csv"
-    columns = ["y", "u", "phi", "u_err", "phi_err"]
-    rows = np.column_stack([data[c] for c in columns])
-    path.write_text(
-        ",".join(columns) + "\n" + "\n".join(",".join(repr(float(v)) for v in r) for r in rows)
-    )
+    path = write_profile(tmp_path / "dem.csv", data)
     out = tmp_path / "fit.json"
     assert (
         main(
