@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-__all__ = ["check_tensor", "deviator", "double_dot", "identity", "trace"]
+__all__ = ["check_tensor", "deviator", "double_dot", "trace"]
 
 Array = NDArray[np.float64]
 
@@ -16,11 +16,6 @@ def check_tensor(name: str, value: ArrayLike) -> Array:
     if value.ndim < 2 or value.shape[-2:] != (3, 3):
         raise ValueError(f"{name} must have shape (..., 3, 3), got {value.shape}")
     return value
-
-
-def identity() -> Array:
-    """The 3x3 identity, shape (3, 3)."""
-    return np.eye(3)
 
 
 def trace(a: Array) -> Array:
