@@ -162,3 +162,23 @@ def test_two_ranks_give_a_profile(tmp_path):
         preset("smoke", strain_average=0.5, strain_steady=0.0), tmp_path / "mpi", ranks=2
     )
     assert summary["samples_averaged"] >= 4
+
+
+def test_combine_seeds(smoke_run, tmp_path, capsys):
+    """Two seeds pooled: the mean of the two profiles, errors from their scatter."""
+    out, _ = smoke_run
+    other = tmp_path / "seed2"
+    run_plane_shear(preset("smoke", seed=7), other)
+    combined = tmp_path / "combined"
+    assert main(["dem", "collect", str(out), str(other), "--output", str(combined)]) == 0
+    a = np.loadtxt(out / "profile.csv", delimiter=",", skiprows=1)
+    b = np.loadtxt(other / "profile.csv", delimiter=",", skiprows=1)
+    c = np.loadtxt(combined / "profile.csv", delimiter=",", skiprows=1)
+    np.testing.assert_allclose(c[:, 1], 0.5 * (a[:, 1] + b[:, 1]))
+    np.testing.assert_allclose(c[:, 3], np.abs(a[:, 1] - b[:, 1]) / 2)  # std/sqrt(2), 2 runs
+    summary = json.loads((combined / "summary.json").read_text())
+    assert summary["seeds"] == [preset("smoke").seed, 7]
+    assert main(["dem", "collect", str(out), str(out), "--output", str(combined)]) != 0
+    assert "share a seed" in capsys.readouterr().err
+    assert main(["dem", "collect", str(out), str(other)]) != 0
+    assert "needs --output" in capsys.readouterr().err

@@ -159,8 +159,21 @@ def build_parser() -> argparse.ArgumentParser:
         metavar="DIR",
         help="write the LAMMPS deck and a SLURM job script instead of running",
     )
-    dco = dem_sub.add_parser("collect", help="profiles from the raw output of a DEM run")
-    dco.add_argument("directory", type=Path, metavar="DIR")
+    dco = dem_sub.add_parser("collect", help="profiles from the raw output of DEM runs")
+    dco.add_argument(
+        "directories",
+        type=Path,
+        nargs="+",
+        metavar="DIR",
+        help="a run directory, or several runs (e.g. seeds) to combine",
+    )
+    dco.add_argument(
+        "--output",
+        type=Path,
+        default=None,
+        metavar="DIR",
+        help="where the combined profile goes (needed for several runs)",
+    )
 
     fig = sub.add_parser("figures", help="the model curves of figures 2 and 3 of the paper")
     fig.add_argument("--output", type=Path, required=True, metavar="DIR")
@@ -286,15 +299,25 @@ def _dem(args: argparse.Namespace) -> None:
     from dataclasses import fields
 
     from dilatancy.dem import preset
-    from dilatancy.dem.collect import collect
+    from dilatancy.dem.collect import collect, combine
     from dilatancy.dem.config import DemPlaneShear
     from dilatancy.dem.pipeline import export_run, progress_bar, run_plane_shear
 
     if args.dem_command == "collect":
-        summary = collect(args.directory)
+        if len(args.directories) == 1:
+            directory = args.directories[0]
+            summary = collect(directory)
+            print(
+                f"wrote {directory / 'profile.csv'} (steady: {summary['steady']}, "
+                f"strain averaged {summary['strain_averaged']:.3g})"
+            )
+            return
+        if args.output is None:
+            raise ParameterError("dem collect with several runs needs --output DIR")
+        summary = combine(args.directories, args.output)
         print(
-            f"wrote {args.directory / 'profile.csv'} (steady: {summary['steady']}, "
-            f"strain averaged {summary['strain_averaged']:.3g})"
+            f"wrote {args.output / 'profile.csv'}: {len(summary['runs'])} runs combined, "
+            f"{summary['steady_runs']} steady"
         )
         return
     overrides = {

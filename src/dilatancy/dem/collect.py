@@ -28,7 +28,7 @@ from dilatancy.dem.lammps import DemError
 from dilatancy.dem.steady import block_average, steady_start
 from dilatancy.io import write_csv, write_json, write_netcdf
 
-__all__ = ["PROFILE_COLUMNS", "Samples", "collect", "load_config", "read_samples"]
+__all__ = ["PROFILE_COLUMNS", "Samples", "collect", "combine", "load_config", "read_samples"]
 
 Array = NDArray[np.float64]
 PROFILE_COLUMNS = ["y", "u", "phi", "u_err", "phi_err", "inertia_number"]
@@ -219,12 +219,28 @@ def collect(directory: str | Path) -> dict[str, Any]:
     meta = json.loads(meta_path.read_text())
     summary["lammps_version"] = meta.get("lammps_version", "unknown")
     summary["inputs"] = meta["inputs"]
+    _write_profile(directory, centres, u, phi, u_err, phi_err, inertia, summary)
+    return summary
+
+
+def _write_profile(
+    directory: Path,
+    centres: Array,
+    u: Array,
+    phi: Array,
+    u_err: Array,
+    phi_err: Array,
+    inertia: Array,
+    summary: dict[str, Any],
+    error_kind: str = "block standard error",
+) -> None:
+    """Write ``profile.csv``, ``profile.nc`` (summary in the attributes), ``summary.json``."""
     ds = xr.Dataset(
         {
             "u": ("y", u, {"units": "u_w"}),
             "phi": ("y", phi, {"units": "1"}),
-            "u_err": ("y", u_err, {"units": "u_w", "long_name": "block standard error of u"}),
-            "phi_err": ("y", phi_err, {"units": "1", "long_name": "block standard error of phi"}),
+            "u_err": ("y", u_err, {"units": "u_w", "long_name": f"{error_kind} of u"}),
+            "phi_err": ("y", phi_err, {"units": "1", "long_name": f"{error_kind} of phi"}),
             "inertia_number": ("y", inertia, {"units": "1", "long_name": "local I"}),
         },
         coords={
@@ -235,12 +251,61 @@ def collect(directory: str | Path) -> dict[str, Any]:
             )
         },
     )
-    flat = {k: v for k, v in summary.items() if not isinstance(v, dict)}
+    flat = {k: v for k, v in summary.items() if not isinstance(v, (dict, list))}
     for wall in ("top_wall", "bottom_wall"):
-        flat.update({f"{wall}_{k}": v for k, v in summary[wall].items()})
-    flat.update({f"input_{k}": v for k, v in meta["inputs"].items()})
+        if wall in summary:
+            flat.update({f"{wall}_{k}": v for k, v in summary[wall].items()})
+    flat.update({f"input_{k}": v for k, v in summary["inputs"].items()})
     ds.attrs.update(flat)
+    directory.mkdir(parents=True, exist_ok=True)
     write_csv(ds, directory / "profile.csv", PROFILE_COLUMNS)
     write_netcdf(ds, directory / "profile.nc")
     write_json(summary, directory / "summary.json")
+
+
+def combine(directories: list[Path], output: Path) -> dict[str, Any]:
+    """Pool independent runs (e.g. several seeds) into one profile in ``output``.
+
+    Each run is collected on its own; the combined profile is the mean over runs and its
+    errors are the standard error of that mean from the scatter between runs (which also
+    covers a band that wanders between walls in a small cell).  The runs must have the
+    same inputs apart from ``seed``.
+    """
+    if len(directories) < 2:
+        raise DemError("combining needs at least two run directories")
+    summaries = [collect(d) for d in directories]
+    reference = {k: v for k, v in summaries[0]["inputs"].items() if k != "seed"}
+    for d, s in zip(directories, summaries, strict=True):
+        if {k: v for k, v in s["inputs"].items() if k != "seed"} != reference:
+            raise DemError(f"{d}: inputs differ from {directories[0]} (beyond the seed)")
+    seeds = [s["inputs"]["seed"] for s in summaries]
+    if len(set(seeds)) != len(seeds):
+        raise DemError("the runs share a seed: they are not independent")
+    profiles = [
+        np.loadtxt(Path(d) / "profile.csv", delimiter=",", skiprows=1, ndmin=2) for d in directories
+    ]
+    stack = np.stack(profiles)  # (runs, bins, columns)
+    n = stack.shape[0]
+    mean = stack.mean(axis=0)
+    err = stack.std(axis=0, ddof=1) / np.sqrt(n)
+    summary: dict[str, Any] = {
+        "runs": [str(d) for d in directories],
+        "seeds": seeds,
+        "steady_runs": sum(bool(s["steady"]) for s in summaries),
+        "strain_averaged_total": float(sum(s["strain_averaged"] for s in summaries)),
+        "inputs": {**summaries[0]["inputs"], "seed": None},
+        "lammps_version": summaries[0]["lammps_version"],
+        "per_run": [{k: v for k, v in s.items() if k != "inputs"} for s in summaries],
+    }
+    _write_profile(
+        Path(output),
+        mean[:, 0],
+        mean[:, 1],
+        mean[:, 2],
+        err[:, 1],
+        err[:, 2],
+        mean[:, 5],
+        summary,
+        error_kind="standard error over runs",
+    )
     return summary
