@@ -12,7 +12,7 @@ x-balance integrates to a linear equation for the velocity once ``phi`` is known
 
 (the friction condition (3.2b) at the moving wall fixes ``tau``), and (2.9b) gives the
 volume-fraction equation ``p_c = Pi(phi) - ell^2 Pi'(phi) phi''``.  This module only
-*declares* these problems as :class:`~dilatancy.solvers.BoundaryValueProblem` objects;
+*declares* these problems as :class:`~dilatancy.solvers.problem.SecondOrderProblem` objects;
 :func:`dilatancy.solve_plane_shear` hands them to a solver.  With ``v = u'`` the velocity
 equation is the second-order linear ``v'' = lambda(y) v``; the volume fraction obeys the
 second-order ``phi'' = (Pi(phi) - p_c)/(ell^2 Pi'(phi))``.
