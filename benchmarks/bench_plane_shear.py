@@ -4,7 +4,9 @@ Both solve the figure-2 and figure-3 cases of Dsouza & Nott (2020) cold (the sam
 profile, no warm start) at the same tolerance.  Each result's accuracy is measured
 against a reference solve at tol = 1e-13 (max |u - u_ref| and |phi - phi_ref| over the
 layer), the two are checked to agree, and the time of each is the best of several
-repeats.  The last line is ``speedup_vs_solve_bvp: X``, the smallest ratio over the cases.
+repeats.  The last line is ``speedup_vs_solve_bvp: X``, the smallest ratio over the cases
+(cold solves).  For sweeps and fits the ``warm`` column times a solve warm-started from a
+neighbouring case (slip 1 % larger), for information.
 
     python benchmarks/bench_plane_shear.py [--tol 1e-8] [--repeats 5] [--smoke]
 """
@@ -48,7 +50,7 @@ def main(argv: list[str] | None = None) -> int:
         args.repeats = 1
     header = (
         f"{'case':22s} {'dilatancy [ms]':>14s} {'err u':>8s} {'solve_bvp [ms]':>15s} "
-        f"{'err u':>8s} {'nodes':>6s} {'ratio':>7s}"
+        f"{'err u':>8s} {'nodes':>6s} {'ratio':>7s} {'warm [ms]':>10s}"
     )
     print(f"plane-shear solve at tol = {args.tol:g} (errors: max |u - u_ref|, u in u_w)")
     print(header)
@@ -70,9 +72,15 @@ def main(argv: list[str] | None = None) -> int:
         t_theirs = best_time(lambda c=case: solve_with_solve_bvp(c, tol=args.tol), args.repeats, 2)
         ratio = t_theirs / t_ours
         ratios.append(ratio)
+        neighbour = solve_plane_shear(case.replace(slip=1.01 * case.slip), tol=args.tol)
+        t_warm = best_time(
+            lambda c=case, w=neighbour: solve_plane_shear(c, tol=args.tol, warm_start=w),
+            args.repeats,
+            20,
+        )
         print(
             f"{name:22s} {1e3 * t_ours:14.3f} {err_ours:8.1e} {1e3 * t_theirs:15.3f} "
-            f"{err_theirs:8.1e} {theirs.x.size:6d} {ratio:7.1f}"
+            f"{err_theirs:8.1e} {theirs.x.size:6d} {ratio:7.1f} {1e3 * t_warm:10.3f}"
         )
     if not ok:
         print("accuracy check FAILED: a solver missed the tolerance or they disagree")
