@@ -430,3 +430,35 @@ def test_no_solution_with_a_positive_pressure_is_refused():
     case = PlaneShear(gap=40, ell=30, slip=1.0, friction_ratio=0.3, wall_phi=0.62, mean_phi=0.585)
     with pytest.raises(ParameterError, match="positive critical-state pressure"):
         solve_plane_shear(case)
+
+
+def test_every_returned_solution_meets_its_conditions_over_a_parameter_grid():
+    """Over a grid of gaps, lengths and volume fractions each case either returns a profile
+    that satisfies the mean, the wall values, p_c > 0 and a one-signed shear rate, or
+    raises one of the library's errors: never a wrong number."""
+    import itertools
+
+    from dilatancy.errors import DilatancyError
+
+    outcomes = {"solved": 0, "refused": 0}
+    for W, ell, wall, mean in itertools.product(
+        [20.0, 40.0], [5.0, 20.0], [0.55, 0.59, 0.62], [0.57, 0.6]
+    ):
+        case = PlaneShear(
+            gap=W, ell=ell, slip=1.0, friction_ratio=0.3, wall_phi=wall, mean_phi=mean
+        )
+        try:
+            sol = solve_plane_shear(case)
+        except DilatancyError:
+            outcomes["refused"] += 1
+            continue
+        outcomes["solved"] += 1
+        y = np.linspace(0, W, 2001)
+        f = sol.fields(y)
+        assert np.trapezoid(f["phi"], y) / W == pytest.approx(mean, abs=1e-6)
+        assert f["phi"][0] == pytest.approx(wall, abs=1e-12)
+        assert np.all(f["p_c"] > 0)
+        shear = sol.shear(y)
+        assert np.all(shear <= 1e-9 * np.max(np.abs(shear)))
+    # Both branches are exercised (14 solved, 10 refused when written).
+    assert outcomes["solved"] >= 10 and outcomes["refused"] >= 1, outcomes
