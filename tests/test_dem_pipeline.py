@@ -182,3 +182,13 @@ def test_combine_seeds(smoke_run, tmp_path, capsys):
     assert "share a seed" in capsys.readouterr().err
     assert main(["dem", "collect", str(out), str(other)]) != 0
     assert "needs --output" in capsys.readouterr().err
+
+
+def test_stress_controlled_without_gravity(tmp_path):
+    """The top wall pushed by N without gravity: the walls carry N, the gap adjusts."""
+    config = preset("smoke", stress_controlled=True, normal_stress=1.0)
+    assert config.pressure == 1.0 and config.normal_stress_wall
+    summary = run_plane_shear(config, tmp_path / "p")
+    for wall in ("top_wall", "bottom_wall"):
+        assert summary[wall]["normal_stress"] == pytest.approx(1.0, rel=0.2)
+    assert summary["antisymmetry_error"] is not None

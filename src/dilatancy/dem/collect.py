@@ -84,7 +84,10 @@ def read_samples(directory: Path, config: DemPlaneShear) -> Samples:
         raise DemError(f"{directory}: fewer than 2 samples with both dumps and wall data")
     dt = config.contact["timestep"]
     area = config.length * config.depth
-    edges = bin_edges(config.gap, config.bin_width)
+    # Bins cover the smallest gap of the run (the top wall moves under a normal stress):
+    # the wall file's top-wall centre height gives the gap, top_y - d_w.
+    smallest_gap = min(walls[step][6] for step in steps) - config.wall_diameter
+    edges = bin_edges(smallest_gap, config.bin_width)
     out: dict[str, list] = {k: [] for k in ("phi", "u", "gap", "top", "bottom", "mean_phi")}
     for step in steps:
         data = np.loadtxt(dumps[step], skiprows=9, ndmin=2)

@@ -51,6 +51,10 @@ class DemPlaneShear:
         False: case (a), fixed gap, no gravity, given ``mean_phi``.  True: case (b),
         gravity along -Y (into the medium from the top wall) and ``normal_stress`` on a
         top wall free to move in y.
+    stress_controlled : bool
+        Without gravity: push the top wall with ``normal_stress`` instead of fixing the
+        gap (the pressure, hence I, is then imposed; ``mean_phi`` only sets the particle
+        count and the initial gap).  Implied by ``gravity``.
     length, depth : float
         Periodic cell sizes ``L`` (x, the shear direction) and ``D`` (z), in d_p.
     gap : float
@@ -58,7 +62,7 @@ class DemPlaneShear:
     mean_phi : float
         Target mean volume fraction (fixed gap), in (0.3, 0.66).
     normal_stress : float
-        ``N`` on the top wall in rho_p g d_p (gravity case), > 0.
+        ``N`` on the top wall (gravity or stress-controlled), in the stress unit, > 0.
     wall_diameter : float
         ``d_w``: 1.0 (d_p) or 0.5.
     inertia_number : float
@@ -66,7 +70,8 @@ class DemPlaneShear:
         working pressure; it sets the wall speed.  The local I is measured and reported.
     working_pressure : float or None
         Pressure scale of the contact stiffness and of the nominal I.  Default: 1
-        (fixed gap), ``N + mean_phi W / 2`` (gravity: the mid-depth pressure).
+        (fixed gap), ``N`` (stress-controlled), ``N + mean_phi W / 2`` (gravity: the
+        mid-depth pressure).
     friction, restitution, overlap : float
         Contact friction coefficient, normal restitution, target overlap / d_p.
     strain_steady : float
@@ -87,6 +92,7 @@ class DemPlaneShear:
     """
 
     gravity: bool = False
+    stress_controlled: bool = False
     length: float = 60.0
     depth: float = 40.0
     gap: float = 40.0
@@ -152,12 +158,19 @@ class DemPlaneShear:
 
     # ------------------------------------------------------------ derived values
     @property
+    def normal_stress_wall(self) -> bool:
+        """Whether the top wall is pushed by ``normal_stress`` (free in y)."""
+        return self.gravity or self.stress_controlled
+
+    @property
     def pressure(self) -> float:
         """The working pressure (stress unit)."""
         if self.working_pressure is not None:
             return float(self.working_pressure)
         if self.gravity:
             return self.normal_stress + self.mean_phi * self.gap / 2
+        if self.stress_controlled:
+            return self.normal_stress
         return 1.0
 
     @property
@@ -235,6 +248,7 @@ class DemPlaneShear:
 #: One-line help per input, for the command line.
 OPTION_HELP: dict[str, str] = {
     "gravity": "case (b): gravity, normal stress on a top wall free in y (default: fixed gap)",
+    "stress_controlled": "no gravity, but the top wall pushed by --normal-stress (imposes p and I)",
     "length": "periodic cell length L along the shear, d_p",
     "depth": "periodic cell depth D (vorticity direction), d_p",
     "gap": "W between the wall planes (initial W with gravity), d_p",

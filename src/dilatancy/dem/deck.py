@@ -102,7 +102,7 @@ def _top_wall_fixes(config: DemPlaneShear, shearing: bool) -> list[str]:
     """Top wall: moved at (u_w, 0, 0) with a fixed gap; with a normal stress, pushed by
     ``N L D`` spread over its spheres, free in y, held at u_w in x."""
     u = config.wall_speed if shearing else 0.0
-    if not config.gravity:
+    if not config.normal_stress_wall:
         return [f"fix top_motion top move linear {u!r} 0.0 0.0"]
     per_atom = config.normal_stress * config.length * config.depth / config.wall_atoms
     return [
@@ -216,7 +216,9 @@ def segment_deck(
 def single_run_deck(config: DemPlaneShear, segments: int) -> str:
     """Everything in one deck (preparation, then ``segments`` shear segments with a
     restart after each), for a cluster; ``dilatancy dem collect`` reads its output."""
-    top_fixes = ["top_motion"] if not config.gravity else ["top_push", "top_hold", "top_integrate"]
+    top_fixes = (
+        ["top_push", "top_hold", "top_integrate"] if config.normal_stress_wall else ["top_motion"]
+    )
     lines = [
         setup_deck(config, "data.initial", "restart/prepared.restart"),
         "# shear: the flow's fixes carry over from the preparation; the top wall starts moving",
