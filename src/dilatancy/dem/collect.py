@@ -135,6 +135,18 @@ def _extrapolate(values: Array, centres: Array, at: float) -> float:
     return float(values[a] + slope * (at - centres[a]))
 
 
+def _wall_summary(stress: Array, err: Array, i: int, slip: float) -> dict[str, float]:
+    """Shear and normal stress (columns ``i``, ``i + 1``), their ratio and the slip."""
+    return {
+        "shear_stress": float(stress[i]),
+        "shear_stress_err": float(err[i]),
+        "normal_stress": float(stress[i + 1]),
+        "normal_stress_err": float(err[i + 1]),
+        "friction_ratio": float(stress[i] / stress[i + 1]),
+        "slip_velocity": float(slip),
+    }
+
+
 def collect(directory: str | Path) -> dict[str, Any]:
     """Analyse a run directory and write ``profile.csv``, ``profile.nc``, ``summary.json``.
 
@@ -194,22 +206,8 @@ def collect(directory: str | Path) -> dict[str, Any]:
         "blocks": blocks,
         "gap": gap,
         "mean_phi_measured": float(stress[5]),
-        "top_wall": {
-            "shear_stress": float(stress[0]),
-            "shear_stress_err": float(stress_err[0]),
-            "normal_stress": float(stress[1]),
-            "normal_stress_err": float(stress_err[1]),
-            "friction_ratio": float(stress[0] / stress[1]),
-            "slip_velocity": float(1.0 - _extrapolate(u, centres, 0.0)),
-        },
-        "bottom_wall": {
-            "shear_stress": float(stress[2]),
-            "shear_stress_err": float(stress_err[2]),
-            "normal_stress": float(stress[3]),
-            "normal_stress_err": float(stress_err[3]),
-            "friction_ratio": float(stress[2] / stress[3]),
-            "slip_velocity": float(_extrapolate(u, centres, gap)),
-        },
+        "top_wall": _wall_summary(stress, stress_err, 0, 1.0 - _extrapolate(u, centres, 0.0)),
+        "bottom_wall": _wall_summary(stress, stress_err, 2, _extrapolate(u, centres, gap)),
         "inertia_number_nominal": config.inertia_number,
         "inertia_number_local_median": float(np.nanmedian(inertia)),
         "inertia_number_local_max": float(np.nanmax(inertia)),
