@@ -32,6 +32,11 @@ def test_inverse_round_trip_over_decades():
     np.testing.assert_allclose(Pi.volume_fraction(Pi.pressure(phi)), phi, rtol=0, atol=1e-14)
     p = np.logspace(-8, 6, 50)
     np.testing.assert_allclose(Pi.pressure(Pi.volume_fraction(p)), p, rtol=1e-12)
+    # Other constants: the starting values must stay on the safe side of the root.
+    for other in (NottJackson1992(1.0, 0.0, 0.99), NottJackson1992(1e-9, 0.3, 0.31)):
+        span = other.phi_max - other.phi_min
+        phi = np.linspace(other.phi_min + 1e-4 * span, other.phi_max - 1e-4 * span, 300)
+        np.testing.assert_allclose(other.volume_fraction(other.pressure(phi)), phi, atol=1e-14)
 
 
 def test_domain_is_checked_not_clipped():

@@ -141,27 +141,38 @@ class NottJackson1992:
         return P0, P1, P2
 
     def volume_fraction(self, p_c: ArrayLike) -> NDArray[np.float64]:
-        """Inverse ``Pi^-1(p_c)`` for ``p_c > 0``, by safeguarded Newton iteration.
+        """Inverse ``Pi^-1(p_c)`` for ``p_c > 0``, same shape as ``p_c``.
 
-        Solves ``ln Pi(phi) = ln p_c``, which is smooth and monotone on
-        ``(phi_min, phi_max)``, to machine precision.
+        With ``b = phi_max - phi``, ``D = phi_max - phi_min`` and ``s = ln b``,
+        ``g(s) = 2 ln(D - e^s) - 5 s - ln(p_c/alpha)`` is decreasing and concave, so
+        Newton's method started where ``g <= 0`` (``Pi <= p_c``) climbs monotonically to
+        the root, quadratically, to machine precision.  Two starts have ``Pi <= p_c``:
+        ``b = (alpha D^2 / p_c)^(1/5)`` (as ``Pi <= alpha D^2 / b^5``) when it is below
+        ``D``, and ``b = D - (p_c (D/2)^5 / alpha)^(1/2)`` when that is above ``D/2``;
+        the smaller ``b`` (the larger ``Pi``) is taken.
+
+        Raises
+        ------
+        ParameterError
+            If a ``p_c`` is not finite and positive.
         """
         p_c = np.asarray(p_c, dtype=float)
         if np.any(~np.isfinite(p_c)) or np.any(p_c <= 0):
             raise ParameterError("p_c must be finite and > 0 to invert Pi(phi)")
-        target = np.log(p_c)
-        lo = np.full(p_c.shape, self.phi_min)
-        hi = np.full(p_c.shape, self.phi_max)
-        phi = 0.5 * (lo + hi)
-        for _ in range(200):
-            g = np.log(self.pressure(phi)) - target
-            lo = np.where(g < 0, phi, lo)
-            hi = np.where(g > 0, phi, hi)
-            step = g / (self.pressure_derivative(phi) / self.pressure(phi))
-            new = phi - step
-            outside = (new <= lo) | (new >= hi)
-            new = np.where(outside, 0.5 * (lo + hi), new)
-            if np.all(np.abs(new - phi) <= 4 * np.finfo(float).eps * np.abs(phi)):
-                return new
-            phi = new
-        return phi
+        alpha, D = self.alpha, self.phi_max - self.phi_min
+        dense = (alpha * D * D / p_c) ** 0.2
+        loose = D - np.sqrt(p_c * (0.5 * D) ** 5 / alpha)
+        b = np.where(dense < D, dense, D)
+        b = np.where(loose >= 0.5 * D, np.minimum(b, loose), b)
+        s = np.log(b)
+        target = np.log(p_c / alpha)
+        for _ in range(50):
+            e = np.exp(s)
+            g = 2.0 * np.log(D - e) - 5.0 * s - target
+            step = g / (-2.0 * e / (D - e) - 5.0)
+            s = s - step
+            if np.all(np.abs(step) <= 4 * np.finfo(float).eps * np.maximum(1.0, np.abs(s))):
+                return self.phi_max - np.exp(s)
+        raise ParameterError(  # not reached for finite p_c > 0: never return a guess
+            f"inverting Pi(phi) did not converge (last step {np.max(np.abs(step)):.1e})"
+        )
