@@ -233,12 +233,12 @@ class PlaneShear:
         def rate_and_partials(phi: Array, p_c: Array | float) -> tuple[Array, Array, Array]:
             """:func:`rate` and its partial derivatives in ``phi`` and ``p_c``."""
             P0, P1, P2 = Pi.pressure_and_derivatives(phi)
-            excess = P0 - p_c
             inverse = 1.0 / (ell2 * P1)
-            return excess * inverse, (1.0 - excess * P2 / (P1 * P1)) / ell2, -inverse
+            value = (P0 - p_c) * inverse
+            return value, 1.0 / ell2 - value * P2 / P1, -inverse
 
         def admissible(phi: Array) -> bool:
-            return bool(np.all((phi > Pi.phi_min) & (phi < Pi.phi_max)))
+            return bool(phi.min() > Pi.phi_min and phi.max() < Pi.phi_max)
 
         if self.gravity:
             N, phi0 = self.normal_stress, self.wall_phi
@@ -248,7 +248,7 @@ class PlaneShear:
 
             def jacobian(y: Array, f: FieldValues, p: Array):
                 value, d_phi, d_pc = rate_and_partials(f.w, N + f.running_integral)
-                partials = {"d2w": np.ones_like(y), "w": -d_phi, "running_integral": -d_pc}
+                partials = {"d2w": 1.0, "w": -d_phi, "running_integral": -d_pc}
                 return f.d2w - value, partials, np.zeros((y.size, 0))
 
             def conditions(ends: Mapping[str, float], p: Array) -> Array:
@@ -264,7 +264,7 @@ class PlaneShear:
 
             def jacobian(y: Array, f: FieldValues, p: Array):
                 value, d_phi, d_pc = rate_and_partials(f.w, p[0])
-                return f.d2w - value, {"d2w": np.ones_like(y), "w": -d_phi}, -d_pc[:, None]
+                return f.d2w - value, {"d2w": 1.0, "w": -d_phi}, -d_pc[:, None]
 
             def conditions(ends: Mapping[str, float], p: Array) -> Array:
                 return np.array(
@@ -355,7 +355,7 @@ class PlaneShear:
             return f.d2w - lam(y) * f.w
 
         def jacobian(y: Array, f: FieldValues, p: Array):
-            partials = {"d2w": np.ones_like(y), "w": -lam(y)}
+            partials = {"d2w": 1.0, "w": -lam(y)}
             return f.d2w - lam(y) * f.w, partials, np.zeros((y.size, 0))
 
         def conditions(ends: Mapping[str, float], p: Array) -> Array:

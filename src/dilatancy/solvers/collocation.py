@@ -21,7 +21,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from dilatancy.errors import ConvergenceError
 from dilatancy.solvers.problem import END_VALUES, FieldValues, SecondOrderProblem
-from dilatancy.solvers.spectral import Grid, chebyshev_coefficients, grid
+from dilatancy.solvers.spectral import Grid, grid
 
 __all__ = ["CollocationSolution", "solve", "solve_at", "solve_linear"]
 
@@ -111,17 +111,17 @@ class CollocationSolution:
         return float(self.grid.quadrature @ self.w)
 
 
-def _tail(w: Array) -> float:
-    """Largest of the last few Chebyshev coefficients relative to ``max |w|``."""
-    c = np.abs(chebyshev_coefficients(w))
-    scale = float(np.max(np.abs(w))) or 1.0
-    k = max(3, c.size // 16)
-    return float(np.max(c[-k:]) / scale)
+def _tail(g: Grid, w: Array) -> float:
+    """Largest of the last few Chebyshev coefficients of ``w`` relative to ``max |w|``."""
+    k = max(3, g.size // 16)
+    scale = float(np.abs(w).max()) or 1.0
+    return float(np.abs(g.to_coefficients[-k:] @ w).max() / scale)
 
 
-def _next_points(w: Array, tol: float, points: int, max_points: int) -> int:
+def _next_points(g: Grid, w: Array, tol: float, max_points: int) -> int:
     """Resolution expected to reach ``tol``, from the decay rate of the coefficients."""
-    c = np.abs(chebyshev_coefficients(w)) / (float(np.max(np.abs(w))) or 1.0)
+    points = g.size
+    c = np.abs(g.to_coefficients @ w) / (float(np.abs(w).max()) or 1.0)
     envelope = np.maximum.accumulate(c[::-1])[::-1]  # monotone from above
     k = np.arange(c.size)
     half = slice(c.size // 2, None)
@@ -145,7 +145,7 @@ def _solve_linear(J: Array, rhs: Array, rnorm: float) -> Array:
     matrices of the sizes used here stay far above it).
     """
     lu, _, x, info = _gesv(J, rhs)
-    pivots = np.abs(np.diagonal(lu))
+    pivots = np.abs(lu.diagonal())
     ratio = float(pivots.min() / pivots.max()) if info == 0 else 0.0
     if not ratio > _PIVOT_RATIO_MIN:
         raise ConvergenceError(
@@ -187,7 +187,7 @@ class _Discretisation:
 
     def __init__(self, problem: SecondOrderProblem, g: Grid) -> None:
         self.problem, self.grid = problem, g
-        n = g.size
+        n, k = g.size, problem.parameters
         self.y = g.y[1:-1]
         self.operators = {
             "dw": g.D[1:-1],
@@ -195,10 +195,11 @@ class _Discretisation:
             "running_integral": g.cumulative[1:-1],
         }
         self.rows = _end_rows(g)
-        self.diagonal = (np.arange(n - 2), np.arange(1, n - 1))
-        self.J = np.zeros((n + problem.parameters, n + problem.parameters))
+        self.J = np.zeros((n + k, n + k))
+        self.block = self.J[: n - 2, :n]
+        # J[i, i + 1], i < n - 2 (the collocation point of row i), as a strided view.
+        self.diagonal = self.J.reshape(-1)[1 : (n - 2) * (n + k + 1) : n + k + 1]
         self._condition_partials: object = None
-        self._condition_rows = np.zeros((2 + problem.parameters, n))
 
     def fields(self, w: Array) -> FieldValues:
         operators = self.operators
@@ -218,33 +219,33 @@ class _Discretisation:
 
         The Jacobian is a buffer reused between calls: use it before the next call.
         """
-        problem, J, n = self.problem, self.J, self.grid.size
+        problem, J, block, n = self.problem, self.J, self.block, self.grid.size
         ends = _EndValues(self.grid, w)
         R, partials, dR_dp = problem.equation_jacobian(self.y, self.fields(w), p)
-        block = J[: n - 2, :n]
         first = True
         for name, op in self.operators.items():
             coefficient = partials.get(name)
             if coefficient is None:
                 continue
+            if isinstance(coefficient, np.ndarray):
+                coefficient = coefficient[:, None]
             if first:
-                np.multiply(coefficient[:, None], op, out=block)
+                np.multiply(op, coefficient, out=block)
                 first = False
             else:
-                block += coefficient[:, None] * op
+                block += op * coefficient
         if first:
             block[:] = 0.0
         if "w" in partials:
-            block[self.diagonal] += partials["w"]
-        J[: n - 2, n:] = dR_dp
+            self.diagonal += partials["w"]
+        if problem.parameters:
+            J[: n - 2, n:] = dR_dp
         c_partials, dg_dp = problem.conditions_jacobian(ends, p)
         if c_partials is not self._condition_partials:  # constant partials: assemble once
-            self._condition_rows = sum(
-                np.outer(c_partials[name], self.rows[name]) for name in c_partials
-            )
+            J[n - 2 :, :n] = sum(np.outer(c_partials[name], self.rows[name]) for name in c_partials)
             self._condition_partials = c_partials
-        J[n - 2 :, :n] = self._condition_rows
-        J[n - 2 :, n:] = dg_dp
+        if problem.parameters:
+            J[n - 2 :, n:] = dg_dp
         return np.concatenate([R, problem.conditions(ends, p)]), J
 
 
@@ -261,17 +262,17 @@ def _newton(
     disc = _Discretisation(problem, g)
     w, p = w0.astype(float).copy(), np.asarray(p0, dtype=float).copy()
     r, J = disc.linearise(w, p)
-    rnorm = float(np.max(np.abs(r)))
+    rnorm = float(np.abs(r).max())
     previous_step = np.inf  # relative size of the last update
     undamped = False  # whether the last update was a full Newton step
     for iteration in range(1, max_iterations + 1):
         step = _solve_linear(J, -r, rnorm)
         dw, dp = step[:n], step[n:]
-        scale_w = float(np.max(np.abs(w))) or 1.0
-        relative_step = float(np.max(np.abs(dw))) / scale_w
+        scale_w = float(np.abs(w).max()) or 1.0
+        relative_step = float(np.abs(dw).max()) / scale_w
         if k:
             scale_p = np.maximum(np.abs(p), 1e-300)
-            relative_step = max(relative_step, float(np.max(np.abs(dp) / scale_p)))
+            relative_step = max(relative_step, float((np.abs(dp) / scale_p).max()))
         # Stop after this step when it is below tol (relative to w and to each constant);
         # when quadratic convergence predicts the next one well below tol
         # (s_next ~ s^3 / s_prev^2); or when the steps have stopped shrinking at a small
@@ -288,13 +289,13 @@ def _newton(
                 raise ConvergenceError(
                     f"Newton iterate left the admissible set ({n} points)", rnorm
                 )
-            return w, p, float(np.max(np.abs(disc.residual(w, p)))), iteration
+            return w, p, float(np.abs(disc.residual(w, p)).max()), iteration
         lam = 1.0
         while True:
             trial_w, trial_p = w + lam * dw, p + lam * dp
             if problem.admissible is None or problem.admissible(trial_w):
                 r_trial, J = disc.linearise(trial_w, trial_p)
-                rn_trial = float(np.max(np.abs(r_trial)))
+                rn_trial = float(np.abs(r_trial).max())
                 if np.isfinite(rn_trial) and (rn_trial < rnorm or lam < 1e-3):
                     break
             lam *= 0.5
@@ -329,7 +330,7 @@ def solve_at(
     w0 = np.asarray(guess(g.y), dtype=float).reshape(g.size)
     p0 = np.asarray(parameters, dtype=float).reshape(problem.parameters)
     w, p, rnorm, iterations = _newton(problem, g, w0, p0, tol, max_iterations)
-    tail = _tail(w)
+    tail = _tail(g, w)
     return CollocationSolution(
         problem, g, w, p, rnorm, iterations, tail, [(g.size, iterations, tail)]
     )
@@ -393,7 +394,7 @@ def solve(
             return solution
         if points >= max_points:
             raise _unresolved(solution, tol)
-        points = _next_points(solution.w, tol, points, max_points)
+        points = _next_points(solution.grid, solution.w, tol, max_points)
         current, p = solution, solution.p
 
 
@@ -430,7 +431,7 @@ def solve_linear(
         solutions = []
         for j in range(values.shape[0]):
             w, p = x[:n, j], x[n:, j]
-            tail = _tail(w)
+            tail = _tail(g, w)
             solutions.append(
                 CollocationSolution(problem, g, w, p, float(residuals[j]), 1, tail, [(n, 1, tail)])
             )
@@ -442,4 +443,4 @@ def solve_linear(
             return solutions
         if points >= max_points:
             raise _unresolved(worst, tol)
-        points = _next_points(worst.w, tol, points, max_points)
+        points = _next_points(worst.grid, worst.w, tol, max_points)

@@ -74,8 +74,8 @@ class SecondOrderProblem:
     equation_jacobian : callable
         ``equation_jacobian(y, f, p) -> (R, partials, dR_dp)``: the equation together
         with its linearisation (Newton needs both at every iterate); ``partials`` maps
-        ``"w"``, ``"dw"``, ``"d2w"``, ``"running_integral"`` to arrays shape (m,) (missing
-        keys are zero), ``dR_dp`` has shape (m, k).
+        ``"w"``, ``"dw"``, ``"d2w"``, ``"running_integral"`` to arrays shape (m,) or to
+        floats (a uniform coefficient; missing keys are zero), ``dR_dp`` has shape (m, k).
     conditions : callable
         ``conditions(ends, p) -> g`` of shape (2 + k,), ``ends`` mapping the names of
         :data:`END_VALUES` to floats.

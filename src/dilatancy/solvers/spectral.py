@@ -59,6 +59,7 @@ class _Reference:
     D2: Array  # d^2/dx^2
     cumulative: Array  # integral from x = 1 to x_j (dx), as a matrix on values
     quadrature: Array  # Clenshaw-Curtis weights on [-1, 1]
+    to_coefficients: Array  # values -> Chebyshev coefficients
 
 
 @lru_cache(maxsize=128)
@@ -82,7 +83,7 @@ def _reference(N: int) -> _Reference:
     antiderivative = cheb.chebint(to_coefficients, lbnd=1.0, axis=0)  # (N+2, N+1)
     cumulative = cheb.chebvander(x, N + 1) @ antiderivative
     quadrature = -cumulative[-1]  # integral from -1 to 1
-    return _Reference(x, w, D, D @ D, cumulative, quadrature)
+    return _Reference(x, w, D, D @ D, cumulative, quadrature, to_coefficients)
 
 
 @dataclass(frozen=True)
@@ -99,6 +100,10 @@ class Grid:
         ``(cumulative @ f)[j] = integral_a^{y_j} f dy``.
     quadrature : ndarray, shape (N+1,)
         ``quadrature @ f = integral_a^b f dy`` (Clenshaw-Curtis).
+    to_coefficients : ndarray, shape (N+1, N+1)
+        ``to_coefficients @ f``: the Chebyshev coefficients of the interpolant (as
+        :func:`chebyshev_coefficients`, without the transform's set-up cost on small
+        grids).
     """
 
     domain: tuple[float, float]
@@ -107,6 +112,7 @@ class Grid:
     D2: Array
     cumulative: Array
     quadrature: Array
+    to_coefficients: Array
     _ref: _Reference
 
     @property
@@ -139,5 +145,6 @@ def grid(domain: tuple[float, float], points: int) -> Grid:
         D2=ref.D2 / h**2,
         cumulative=-h * ref.cumulative,
         quadrature=h * ref.quadrature,
+        to_coefficients=ref.to_coefficients,
         _ref=ref,
     )
