@@ -328,10 +328,8 @@ def _to_mid_velocity(covariance, values, free, solution):
     and its error is propagated through ``dm/dt = m_A - m_B`` (holding the others).
     """
     i = free.index("mid-velocity")
-    mid = np.array([solution.case.gap / 2])
-    m = float(solution.velocity(mid)[0])
-    m_a = float(solution.members[0].velocity(mid)[0])
-    m_b = float(solution.members[1].velocity(mid)[0])
+    m = float(solution.velocity(np.array([solution.case.gap / 2]))[0])
+    m_a, m_b = solution.extreme_mid_velocities
     A = np.eye(len(free))
     A[i, i] = m_a - m_b
     values = dict(values)

@@ -175,7 +175,7 @@ def solve_plane_shear(
     # Same grid as phi (refined if the shear-rate shape needs it): no interpolation.
     shapes = solve_linear(shape_problem, ends, tol=tol, initial_points=points)
     for shape in shapes:  # lambda > 0 keeps every shape one-signed; check, never assume
-        if np.min(shape.w) < -1e-9 * np.max(np.abs(shape.w)):
+        if shape.w.min() < -1e-9 * np.abs(shape.w).max():
             raise ConvergenceError(
                 "the shear rate of an extreme member changes sign inside the layer "
                 "(lambda(y) is not positive): no admissible velocity",
@@ -183,7 +183,8 @@ def solve_plane_shear(
             )
     members = tuple(
         VelocityMember(
-            shape, *case.velocity_from_shape(shape, shape.integral, shape.running_integral)
+            shape,
+            *case.velocity_from_shape(float(shape.w[0]), shape.integral, shape.running_integral),
         )
         for shape in shapes
     )

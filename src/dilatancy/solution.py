@@ -10,6 +10,7 @@ from __future__ import annotations
 import os
 from collections.abc import Callable
 from dataclasses import dataclass, field, replace
+from functools import cached_property
 from pathlib import Path
 from typing import Any
 
@@ -140,14 +141,21 @@ class PlaneShearSolution:
         :attr:`phi_second_derivative` it is what (2.9) needs to evaluate the stress."""
         return self._mix("third_derivative", y)
 
-    @property
-    def mid_velocity_range(self) -> tuple[float, float] | None:
-        """Admissible ``u(W/2)/u_w`` of the no-gravity family (None with gravity)."""
+    @cached_property
+    def extreme_mid_velocities(self) -> tuple[float, float] | None:
+        """``u(W/2)/u_w`` of the two extreme members (no gravity; None with gravity):
+        all the shear at the moving wall, then at the stationary wall."""
         if len(self.members) == 1:
             return None
         mid = np.array([self.case.gap / 2])
-        ends = [float(m.velocity(mid)[0]) for m in self.members]
-        return min(ends), max(ends)
+        m_a, m_b = (float(m.velocity(mid)[0]) for m in self.members)
+        return m_a, m_b
+
+    @property
+    def mid_velocity_range(self) -> tuple[float, float] | None:
+        """Admissible ``u(W/2)/u_w`` of the no-gravity family (None with gravity)."""
+        ends = self.extreme_mid_velocities
+        return None if ends is None else (min(ends), max(ends))
 
     def fraction_of(self, mid_velocity: float) -> float:
         """The family coordinate ``t`` of the member with ``u(W/2)/u_w = mid_velocity``.
@@ -155,8 +163,9 @@ class PlaneShearSolution:
         Raises :class:`ParameterError` outside the admissible range (where the shear
         rate would change sign), with the range in the message.
         """
-        mid = np.array([self.case.gap / 2])
-        m_a, m_b = (float(m.velocity(mid)[0]) for m in self.members)
+        if self.extreme_mid_velocities is None:
+            raise ParameterError("the velocity is unique with gravity: there is no family")
+        m_a, m_b = self.extreme_mid_velocities
         lo, hi = min(m_a, m_b), max(m_a, m_b)
         slack = RANGE_SLACK * max(1.0, hi - lo)
         if not lo - slack <= mid_velocity <= hi + slack:
@@ -174,9 +183,8 @@ class PlaneShearSolution:
             raise ParameterError("the velocity is unique with gravity: there is no family")
         if not 0 <= fraction <= 1:
             raise ParameterError(f"fraction must be in [0, 1], got {fraction!r}")
-        mid = np.array([self.case.gap / 2])
-        m = fraction * self.members[0].velocity(mid)[0]
-        m += (1 - fraction) * self.members[1].velocity(mid)[0]
+        m_a, m_b = self.extreme_mid_velocities
+        m = fraction * m_a + (1 - fraction) * m_b
         return replace(
             self,
             case=self.case.replace(mid_velocity=float(m)),

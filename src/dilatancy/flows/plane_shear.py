@@ -316,12 +316,11 @@ class PlaneShear:
             e0, e1 = np.exp(-y / d), np.exp(-(W - y) / d)
             return plateau + (phi0 - plateau) * e0 + (phi1 - plateau) * e1
 
-        # P: the layer average of p_c = Pi - ell^2 Pi' phi'' (2.9b) over the guess.
-        y = np.linspace(0.0, W, 101)
-        curvature = (phi0 - plateau) * np.exp(-y / d) + (phi1 - plateau) * np.exp(-(W - y) / d)
-        P0, P1, _ = Pi.pressure_and_derivatives(guess(y))
-        p_c = P0 - ell**2 * P1 * curvature / d**2
-        return guess, np.array([float(np.trapezoid(p_c, y) / W)])
+        # P: the layer average of p_c = Pi - ell^2 Pi' phi'' (2.9b) over the guess, whose
+        # curvature is (phi - plateau)/d^2 (trapezoidal rule on 101 points).
+        phi = guess(np.linspace(0.0, W, 101))
+        p_c = Pi.pressure(phi) - (ell / d) ** 2 * Pi.pressure_derivative(phi) * (phi - plateau)
+        return guess, np.array([(p_c.sum() - 0.5 * (p_c[0] + p_c[-1])) / 100.0])
 
     def critical_pressure(self, phi: Callable[[Array], Array], running_integral, constants):
         """``p_c(y)`` from a volume-fraction solution: ``P`` (no gravity) or
@@ -377,17 +376,19 @@ class PlaneShear:
     BAND_AT_STATIONARY_WALL = (0.0, 1.0)
 
     def velocity_from_shape(
-        self, s: Callable[[Array], Array], s_integral: float, s_running_integral
+        self, s_at_moving_wall: float, s_integral: float, s_running_integral
     ) -> tuple[Callable[[Array], Array], float]:
         """``u(y)`` and the amplitude ``c`` of ``u' = c s`` from the slip conditions (3.2a).
 
-        Slip at the moving wall, ``u(0) = 1 + K c s(0)``, and at the far end either slip
-        at ``y = W`` (``u(W) = -K c s(W)``) or ``u(y_b) = 0`` at the base; both give
+        ``s_at_moving_wall`` is ``s(0)``, ``s_integral`` ``integral_0^L s`` and
+        ``s_running_integral(y)`` ``integral_0^y s``.  Slip at the moving wall,
+        ``u(0) = 1 + K c s(0)``, and at the far end either slip at ``y = W``
+        (``u(W) = -K c s(W)``) or ``u(y_b) = 0`` at the base; both give
         ``c (integral_0^L s + K) = -1`` because ``s`` vanishes at one end.
         """
         K = self.slip
         c = -1.0 / (s_integral + K)
-        u0 = 1.0 + K * c * float(s(np.array([0.0]))[0])
+        u0 = 1.0 + K * c * s_at_moving_wall
         return (lambda y: u0 + c * s_running_integral(y)), c
 
     def velocity_coefficient(

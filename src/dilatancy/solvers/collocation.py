@@ -84,11 +84,7 @@ class CollocationSolution:
             return values.copy()
         if y.shape == (own.size - 2,) and np.array_equal(y, own[1:-1]):
             return values[1:-1].copy()
-        if y.size == 1:
-            node = np.flatnonzero(own == y.ravel()[0])
-            if node.size:
-                return values[node[:1]].reshape(y.shape)
-        return self.grid.interpolation_matrix(y) @ values
+        return (self.grid.interpolation_matrix(y.ravel()) @ values).reshape(y.shape)
 
     def __call__(self, y: ArrayLike) -> Array:
         """``w`` at ``y`` (points of the domain), shape (m,)."""
@@ -137,14 +133,15 @@ def _next_points(g: Grid, w: Array, tol: float, max_points: int) -> int:
     return int(min(max_points, max(int(1.25 * points) + 1, min(estimate, 4 * points))))
 
 
-def _solve_linear(J: Array, rhs: Array, rnorm: float) -> Array:
+def _solve_linear(J: Array, rhs: Array, rnorm: float, overwrite: bool = False) -> Array:
     """Solve ``J x = rhs`` by LU (LAPACK gesv), refusing a singular ``J``.
 
     Singularity is judged from the pivots: ``min |U_ii| / max |U_ii|`` below
     :data:`_PIVOT_RATIO_MIN` (a cheap lower bound on ill-conditioning; collocation
-    matrices of the sizes used here stay far above it).
+    matrices of the sizes used here stay far above it).  ``overwrite`` lets LAPACK
+    factorise ``J`` in place (it must then be Fortran-ordered, and is destroyed).
     """
-    lu, _, x, info = _gesv(J, rhs)
+    lu, _, x, info = _gesv(J, rhs, overwrite_a=overwrite)
     pivots = np.abs(lu.diagonal())
     ratio = float(pivots.min() / pivots.max()) if info == 0 else 0.0
     if not ratio > _PIVOT_RATIO_MIN:
@@ -195,11 +192,13 @@ class _Discretisation:
             "running_integral": g.cumulative[1:-1],
         }
         self.rows = _end_rows(g)
-        self.J = np.zeros((n + k, n + k))
+        # Fortran order: LAPACK factorises it without a transposing copy.
+        self.J = np.zeros((n + k, n + k), order="F")
         self.block = self.J[: n - 2, :n]
         # J[i, i + 1], i < n - 2 (the collocation point of row i), as a strided view.
-        self.diagonal = self.J.reshape(-1)[1 : (n - 2) * (n + k + 1) : n + k + 1]
+        self.diagonal = self.J.reshape(-1, order="F")[n + k : (n - 1) * (n + k) : n + k + 1]
         self._condition_partials: object = None
+        self._condition_rows = np.zeros((2 + k, n))
 
     def fields(self, w: Array) -> FieldValues:
         operators = self.operators
@@ -242,8 +241,9 @@ class _Discretisation:
             J[: n - 2, n:] = dR_dp
         c_partials, dg_dp = problem.conditions_jacobian(ends, p)
         if c_partials is not self._condition_partials:  # constant partials: assemble once
-            J[n - 2 :, :n] = sum(np.outer(c_partials[name], self.rows[name]) for name in c_partials)
-            self._condition_partials = c_partials
+            rows = sum(c[:, None] * self.rows[name] for name, c in c_partials.items())
+            self._condition_rows, self._condition_partials = rows, c_partials
+        J[n - 2 :, :n] = self._condition_rows
         if problem.parameters:
             J[n - 2 :, n:] = dg_dp
         return np.concatenate([R, problem.conditions(ends, p)]), J
@@ -266,7 +266,7 @@ def _newton(
     previous_step = np.inf  # relative size of the last update
     undamped = False  # whether the last update was a full Newton step
     for iteration in range(1, max_iterations + 1):
-        step = _solve_linear(J, -r, rnorm)
+        step = _solve_linear(J, -r, rnorm, overwrite=True)
         dw, dp = step[:n], step[n:]
         scale_w = float(np.abs(w).max()) or 1.0
         relative_step = float(np.abs(dw).max()) / scale_w
@@ -427,7 +427,7 @@ def solve_linear(
         rhs[: n - 2] = -r0[: n - 2, None]
         rhs[n - 2 :] = values.T - r0[n - 2 :, None]
         x = _solve_linear(J, rhs, 0.0)
-        residuals = np.max(np.abs(J @ x - rhs), axis=0)  # J does not depend on (w, p)
+        residuals = np.abs(J @ x - rhs).max(axis=0)  # J does not depend on (w, p)
         solutions = []
         for j in range(values.shape[0]):
             w, p = x[:n, j], x[n:, j]

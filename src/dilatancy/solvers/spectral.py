@@ -43,11 +43,15 @@ def barycentric_matrix(x: Array, w: Array, t: Array) -> Array:
     """
     diff = np.asarray(t, dtype=float)[:, None] - x[None, :]
     exact = diff == 0
+    if not exact.any():
+        M = w / diff
+        M /= M.sum(axis=1, keepdims=True)
+        return M
     diff[exact] = 1.0
-    M = w[None, :] / diff
+    M = w / diff
     M /= M.sum(axis=1, keepdims=True)
     rows = exact.any(axis=1)
-    M[rows] = exact[rows].astype(float)
+    M[rows] = exact[rows]
     return M
 
 
