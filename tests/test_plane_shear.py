@@ -1,6 +1,8 @@
 """Steady plane shear: closed forms, refinement, an independent formulation, balances,
 symmetry, the no-gravity family and every error path."""
 
+import inspect
+
 import numpy as np
 import pytest
 
@@ -234,7 +236,8 @@ def test_wall_phi_near_the_interior_uses_few_points():
     sol = solve_plane_shear(
         PlaneShear(gap=40, slip=1.0, friction_ratio=0.3, mean_phi=0.585, wall_phi=0.584)
     )
-    assert sol.convergence["phi"]["points"] == 73  # the first grid
+    first_grid = inspect.signature(solve).parameters["initial_points"].default
+    assert sol.convergence["phi"]["points"] == first_grid
     assert sol.convergence["phi"]["newton_iterations"] <= 3
 
 

@@ -182,10 +182,7 @@ def solve_plane_shear(
                 shape.residual,
             )
     members = tuple(
-        VelocityMember(
-            shape,
-            *case.velocity_from_shape(float(shape.w[0]), shape.integral, shape.running_integral),
-        )
+        VelocityMember(shape, *case.velocity_from_shape(float(shape.w[0]), shape.integral))
         for shape in shapes
     )
     convergence["u"] = _info(max(shapes, key=lambda sol: sol.points))

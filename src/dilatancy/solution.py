@@ -64,15 +64,19 @@ class VelocityMember:
     ----------
     shape : CollocationSolution
         The shape ``s`` (``u' = c s``).
-    velocity : callable
-        ``u/u_w`` at ``y``.
+    wall_velocity : float
+        ``u(0)/u_w``, from the slip condition at the moving wall.
     amplitude : float
         ``c``, from the slip conditions.
     """
 
     shape: Any
-    velocity: Field
+    wall_velocity: float
     amplitude: float
+
+    def velocity(self, y: ArrayLike) -> Array:
+        """``u/u_w`` at ``y``."""
+        return self.wall_velocity + self.amplitude * self.shape.running_integral(y)
 
     def shear(self, y: ArrayLike) -> Array:
         """``du/dy``."""
@@ -147,9 +151,17 @@ class PlaneShearSolution:
         all the shear at the moving wall, then at the stationary wall."""
         if len(self.members) == 1:
             return None
-        mid = np.array([self.case.gap / 2])
-        m_a, m_b = (float(m.velocity(mid)[0]) for m in self.members)
-        return m_a, m_b
+        a, b = self.members
+        g = a.shape.grid
+        if b.shape.grid is not g:
+            mid = np.array([self.case.gap / 2])
+            return float(a.velocity(mid)[0]), float(b.velocity(mid)[0])
+        # One interpolation row of the running integral, applied to both shapes.
+        row = g.interpolation_matrix(np.array([self.case.gap / 2]))[0] @ g.cumulative
+        return (
+            float(a.wall_velocity + a.amplitude * (row @ a.shape.w)),
+            float(b.wall_velocity + b.amplitude * (row @ b.shape.w)),
+        )
 
     @property
     def mid_velocity_range(self) -> tuple[float, float] | None:

@@ -376,20 +376,19 @@ class PlaneShear:
     BAND_AT_STATIONARY_WALL = (0.0, 1.0)
 
     def velocity_from_shape(
-        self, s_at_moving_wall: float, s_integral: float, s_running_integral
-    ) -> tuple[Callable[[Array], Array], float]:
-        """``u(y)`` and the amplitude ``c`` of ``u' = c s`` from the slip conditions (3.2a).
+        self, s_at_moving_wall: float, s_integral: float
+    ) -> tuple[float, float]:
+        """``u(0)`` and the amplitude ``c`` of ``u' = c s`` from the slip conditions (3.2a);
+        then ``u(y) = u(0) + c integral_0^y s``.
 
-        ``s_at_moving_wall`` is ``s(0)``, ``s_integral`` ``integral_0^L s`` and
-        ``s_running_integral(y)`` ``integral_0^y s``.  Slip at the moving wall,
-        ``u(0) = 1 + K c s(0)``, and at the far end either slip at ``y = W``
-        (``u(W) = -K c s(W)``) or ``u(y_b) = 0`` at the base; both give
+        ``s_at_moving_wall`` is ``s(0)`` and ``s_integral`` ``integral_0^L s``.  Slip at
+        the moving wall, ``u(0) = 1 + K c s(0)``, and at the far end either slip at
+        ``y = W`` (``u(W) = -K c s(W)``) or ``u(y_b) = 0`` at the base; both give
         ``c (integral_0^L s + K) = -1`` because ``s`` vanishes at one end.
         """
         K = self.slip
         c = -1.0 / (s_integral + K)
-        u0 = 1.0 + K * c * s_at_moving_wall
-        return (lambda y: u0 + c * s_running_integral(y)), c
+        return 1.0 + K * c * s_at_moving_wall, c
 
     def velocity_coefficient(
         self, phi: Callable[[Array], Array], p_c: Callable[[Array], Array]

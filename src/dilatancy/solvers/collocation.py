@@ -122,7 +122,10 @@ def _next_points(g: Grid, w: Array, tol: float, max_points: int) -> int:
     k = np.arange(c.size)
     half = slice(c.size // 2, None)
     logs = np.log10(np.maximum(envelope[half], 1e-300))
-    slope = np.polyfit(k[half], logs, 1)[0] if c.size > 8 else 0.0
+    slope = 0.0
+    if c.size > 8:  # least-squares slope of log10(envelope) against k
+        dk = k[half] - k[half].mean()
+        slope = float(dk @ (logs - logs.mean()) / (dk @ dk))
     if slope < -1e-3:
         needed = c.size + (math.log10(TAIL_SAFETY * tol) - 0.5 - logs[-1]) / slope
         estimate = int(math.ceil(1.2 * needed / 8.0) * 8) + 1
@@ -198,7 +201,8 @@ class _Discretisation:
         # J[i, i + 1], i < n - 2 (the collocation point of row i), as a strided view.
         self.diagonal = self.J.reshape(-1, order="F")[n + k : (n - 1) * (n + k) : n + k + 1]
         self._condition_partials: object = None
-        self._condition_rows = np.zeros((2 + k, n))
+        self._uniform_partials: list | None = None
+        self._base_diagonal = np.zeros(n - 2)
 
     def fields(self, w: Array) -> FieldValues:
         operators = self.operators
@@ -217,33 +221,42 @@ class _Discretisation:
         """The residual, shape (N+1+k,), and the Jacobian, shape (N+1+k, N+1+k), at ``(w, p)``.
 
         The Jacobian is a buffer reused between calls: use it before the next call.
+        When the partials in ``w'``, ``w''`` and the running integral are the same
+        floats as in the previous call, only the diagonal (the partial in ``w``) is
+        rewritten.
         """
         problem, J, block, n = self.problem, self.J, self.block, self.grid.size
         ends = _EndValues(self.grid, w)
         R, partials, dR_dp = problem.equation_jacobian(self.y, self.fields(w), p)
-        first = True
-        for name, op in self.operators.items():
-            coefficient = partials.get(name)
-            if coefficient is None:
-                continue
-            if isinstance(coefficient, np.ndarray):
-                coefficient = coefficient[:, None]
+        operator_partials = [(name, partials.get(name)) for name in self.operators]
+        uniform = all(not isinstance(c, np.ndarray) for _, c in operator_partials)
+        if not (uniform and operator_partials == self._uniform_partials):
+            first = True
+            for name, coefficient in operator_partials:
+                op = self.operators[name]
+                if coefficient is None:
+                    continue
+                if isinstance(coefficient, np.ndarray):
+                    coefficient = coefficient[:, None]
+                if first:
+                    np.multiply(op, coefficient, out=block)
+                    first = False
+                else:
+                    block += op * coefficient
             if first:
-                np.multiply(op, coefficient, out=block)
-                first = False
-            else:
-                block += op * coefficient
-        if first:
-            block[:] = 0.0
+                block[:] = 0.0
+            self._base_diagonal = self.diagonal.copy()
+            self._uniform_partials = operator_partials if uniform else None
         if "w" in partials:
-            self.diagonal += partials["w"]
+            np.add(self._base_diagonal, partials["w"], out=self.diagonal)
+        else:
+            self.diagonal[:] = self._base_diagonal
         if problem.parameters:
             J[: n - 2, n:] = dR_dp
         c_partials, dg_dp = problem.conditions_jacobian(ends, p)
         if c_partials is not self._condition_partials:  # constant partials: assemble once
-            rows = sum(c[:, None] * self.rows[name] for name, c in c_partials.items())
-            self._condition_rows, self._condition_partials = rows, c_partials
-        J[n - 2 :, :n] = self._condition_rows
+            J[n - 2 :, :n] = sum(c[:, None] * self.rows[name] for name, c in c_partials.items())
+            self._condition_partials = c_partials
         if problem.parameters:
             J[n - 2 :, n:] = dg_dp
         return np.concatenate([R, problem.conditions(ends, p)]), J
@@ -266,7 +279,7 @@ def _newton(
     previous_step = np.inf  # relative size of the last update
     undamped = False  # whether the last update was a full Newton step
     for iteration in range(1, max_iterations + 1):
-        step = _solve_linear(J, -r, rnorm, overwrite=True)
+        step = _solve_linear(J, -r, rnorm)
         dw, dp = step[:n], step[n:]
         scale_w = float(np.abs(w).max()) or 1.0
         relative_step = float(np.abs(dw).max()) / scale_w
@@ -350,7 +363,7 @@ def solve(
     guess: Guess,
     parameters: ArrayLike = (),
     tol: float = 1e-10,
-    initial_points: int = 73,
+    initial_points: int = 65,
     max_points: int = 1025,
     max_iterations: int = 50,
 ) -> CollocationSolution:
