@@ -24,22 +24,26 @@ from dilatancy.presets import figure2_cases, figure3_cases
 from dilatancy.solvers.reference import solve_with_solve_bvp
 
 
-def best_time(function, repeats: int, inner: int) -> float:
-    """Best over ``repeats`` of the mean time of ``inner`` calls, in seconds."""
-    function()
-    best = np.inf
+def best_times(functions, inners, repeats: int) -> list[float]:
+    """Best over ``repeats`` rounds of the mean time of ``inner`` calls of each function, in
+    seconds.  The functions are timed in turn within each round, so that a slow spell of
+    the machine affects them alike (the ratio is what the benchmark reports)."""
+    for function in functions:
+        function()
+    best = [np.inf] * len(functions)
     for _ in range(repeats):
-        start = time.perf_counter()
-        for _ in range(inner):
-            function()
-        best = min(best, (time.perf_counter() - start) / inner)
+        for i, (function, inner) in enumerate(zip(functions, inners, strict=True)):
+            start = time.perf_counter()
+            for _ in range(inner):
+                function()
+            best[i] = min(best[i], (time.perf_counter() - start) / inner)
     return best
 
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--tol", type=float, default=1e-8)
-    parser.add_argument("--repeats", type=int, default=5)
+    parser.add_argument("--repeats", type=int, default=7)
     parser.add_argument("--smoke", action="store_true", help="one case, one repeat")
     args = parser.parse_args(argv)
 
@@ -68,16 +72,18 @@ def main(argv: list[str] | None = None) -> int:
         phi_gap = np.max(np.abs(ours.phi(y) - theirs.sol(y)[0]))
         # Both must meet the tolerance they were given and agree with each other.
         ok &= err_ours <= args.tol and err_theirs <= args.tol and phi_gap <= 10 * args.tol
-        t_ours = best_time(lambda c=case: solve_plane_shear(c, tol=args.tol), args.repeats, 20)
-        t_theirs = best_time(lambda c=case: solve_with_solve_bvp(c, tol=args.tol), args.repeats, 2)
+        neighbour = solve_plane_shear(case.replace(slip=1.01 * case.slip), tol=args.tol)
+        t_ours, t_theirs, t_warm = best_times(
+            [
+                lambda c=case: solve_plane_shear(c, tol=args.tol),
+                lambda c=case: solve_with_solve_bvp(c, tol=args.tol),
+                lambda c=case, w=neighbour: solve_plane_shear(c, tol=args.tol, warm_start=w),
+            ],
+            [20, 2, 20],
+            args.repeats,
+        )
         ratio = t_theirs / t_ours
         ratios.append(ratio)
-        neighbour = solve_plane_shear(case.replace(slip=1.01 * case.slip), tol=args.tol)
-        t_warm = best_time(
-            lambda c=case, w=neighbour: solve_plane_shear(c, tol=args.tol, warm_start=w),
-            args.repeats,
-            20,
-        )
         print(
             f"{name:22s} {1e3 * t_ours:14.3f} {err_ours:8.1e} {1e3 * t_theirs:15.3f} "
             f"{err_theirs:8.1e} {theirs.x.size:6d} {ratio:7.1f} {1e3 * t_warm:10.3f}"

@@ -46,6 +46,9 @@ __all__ = ["PlaneShear"]
 
 Array = NDArray[np.float64]
 
+#: 101 uniform points on [0, 1]: the trapezoidal rule of the starting pressure.
+_UNIT_POINTS = np.linspace(0.0, 1.0, 101)
+
 
 def _finite(name: str, value: float) -> float:
     try:
@@ -318,7 +321,7 @@ class PlaneShear:
 
         # P: the layer average of p_c = Pi - ell^2 Pi' phi'' (2.9b) over the guess, whose
         # curvature is (phi - plateau)/d^2 (trapezoidal rule on 101 points).
-        phi = guess(np.linspace(0.0, W, 101))
+        phi = guess(W * _UNIT_POINTS)
         p_c = Pi.pressure(phi) - (ell / d) ** 2 * Pi.pressure_derivative(phi) * (phi - plateau)
         return guess, np.array([(p_c.sum() - 0.5 * (p_c[0] + p_c[-1])) / 100.0])
 

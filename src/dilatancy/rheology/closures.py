@@ -131,14 +131,26 @@ class NottJackson1992:
     def pressure_and_derivatives(
         self, phi: ArrayLike
     ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
-        """``(Pi, Pi', Pi'')`` with shared subexpressions, each shaped as ``phi``."""
+        """``(Pi, Pi', Pi'')`` with shared subexpressions, each shaped as ``phi``.
+
+        With ``a = phi - phi_min`` and ``b = phi_max - phi``: ``Pi'/Pi = 2/a + 5/b`` and
+        ``Pi''/Pi = 2/a^2 + 20/(a b) + 30/b^2 = (Pi'/Pi)^2 - 2/a^2 + 5/b^2``.
+        """
         phi = np.asarray(phi, dtype=float)
         a, b = phi - self.phi_min, self.phi_max - phi
-        scaled = self.alpha / b**5
-        P0 = scaled * a * a
-        P1 = scaled * a * (2 * b + 5 * a) / b
-        P2 = scaled * (2 * b * b + 20 * a * b + 30 * a * a) / (b * b)
-        return P0, P1, P2
+        ia, ib = 1.0 / a, 1.0 / b
+        ib2 = ib * ib
+        P0 = a * a
+        P0 *= ib2
+        P0 *= ib2
+        P0 *= ib
+        P0 *= self.alpha
+        g1 = 2.0 * ia
+        g1 += 5.0 * ib
+        g2 = g1 * g1
+        g2 -= 2.0 * ia * ia
+        g2 += 5.0 * ib2
+        return P0, P0 * g1, P0 * g2
 
     def volume_fraction(self, p_c: ArrayLike) -> NDArray[np.float64]:
         """Inverse ``Pi^-1(p_c)`` for ``p_c > 0``, same shape as ``p_c``.

@@ -281,11 +281,11 @@ def _newton(
     for iteration in range(1, max_iterations + 1):
         step = _solve_linear(J, -r, rnorm)
         dw, dp = step[:n], step[n:]
-        scale_w = float(np.abs(w).max()) or 1.0
-        relative_step = float(np.abs(dw).max()) / scale_w
+        size = np.abs(step)
+        relative_step = float(size[:n].max()) / (float(np.abs(w).max()) or 1.0)
         if k:
             scale_p = np.maximum(np.abs(p), 1e-300)
-            relative_step = max(relative_step, float((np.abs(dp) / scale_p).max()))
+            relative_step = max(relative_step, float((size[n:] / scale_p).max()))
         # Stop after this step when it is below tol (relative to w and to each constant);
         # when quadratic convergence predicts the next one well below tol
         # (s_next ~ s^3 / s_prev^2); or when the steps have stopped shrinking at a small
