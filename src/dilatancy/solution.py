@@ -22,6 +22,7 @@ from scipy.optimize import brentq
 from dilatancy.errors import ParameterError
 from dilatancy.flows.plane_shear import PlaneShear
 from dilatancy.io import write_csv, write_netcdf
+from dilatancy.solvers.spectral import running_integral_row
 
 __all__ = ["CSV_COLUMNS", "PlaneShearSolution", "VelocityMember"]
 
@@ -156,8 +157,8 @@ class PlaneShearSolution:
         if b.shape.grid is not g:
             mid = np.array([self.case.gap / 2])
             return float(a.velocity(mid)[0]), float(b.velocity(mid)[0])
-        # One interpolation row of the running integral, applied to both shapes.
-        row = g.interpolation_matrix(np.array([self.case.gap / 2]))[0] @ g.cumulative
+        # One row of the running integral to the mid-plane, applied to both shapes.
+        row = running_integral_row(g.domain, g.size, self.case.gap / 2)
         return (
             float(a.wall_velocity + a.amplitude * (row @ a.shape.w)),
             float(b.wall_velocity + b.amplitude * (row @ b.shape.w)),

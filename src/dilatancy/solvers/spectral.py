@@ -16,7 +16,7 @@ import numpy as np
 from numpy.polynomial import chebyshev as cheb
 from numpy.typing import ArrayLike, NDArray
 
-__all__ = ["Grid", "barycentric_matrix", "chebyshev_coefficients", "grid"]
+__all__ = ["Grid", "barycentric_matrix", "chebyshev_coefficients", "grid", "running_integral_row"]
 
 Array = NDArray[np.float64]
 
@@ -152,3 +152,14 @@ def grid(domain: tuple[float, float], points: int) -> Grid:
         to_coefficients=ref.to_coefficients,
         _ref=ref,
     )
+
+
+@lru_cache(maxsize=256)
+def running_integral_row(domain: tuple[float, float], points: int, y: float) -> Array:
+    """Row ``r``, shape (N+1,), with ``r @ f = integral_a^y f dy`` for values ``f`` on the
+    grid ``grid(domain, points)`` (cached: a quantity evaluated at one point in every
+    solve, such as the mid-plane velocity)."""
+    g = grid(domain, points)
+    row = g.interpolation_matrix(np.array([float(y)]))[0] @ g.cumulative
+    row.setflags(write=False)
+    return row
