@@ -84,6 +84,8 @@ class CollocationSolution:
             return values.copy()
         if y.shape == (own.size - 2,) and np.array_equal(y, own[1:-1]):
             return values[1:-1].copy()
+        if y.size == 1 and (y == own[0] or y == own[-1]):  # an end point (a wall)
+            return values[[0 if y == own[0] else -1]].reshape(y.shape)
         return (self.grid.interpolation_matrix(y.ravel()) @ values).reshape(y.shape)
 
     def __call__(self, y: ArrayLike) -> Array:
