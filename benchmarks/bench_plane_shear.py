@@ -3,12 +3,13 @@
 Both solve the figure-2 and figure-3 cases of Dsouza & Nott (2020) cold (the same starting
 profile, no warm start) at the same tolerance.  Each result's accuracy is measured
 against a reference solve at tol = 1e-13 (max |u - u_ref| and |phi - phi_ref| over the
-layer), the two are checked to agree, and the time of each is the best of several
-repeats.  The last line is ``speedup_vs_solve_bvp: X``, the smallest ratio over the cases
-(cold solves).  For sweeps and fits the ``warm`` column times a solve warm-started from a
-neighbouring case (slip 1 % larger), for information.
+layer), the two are checked to agree, and the time of each is its best over several
+rounds in which the solvers are timed in turn.  The last line is
+``speedup_vs_solve_bvp: X``, the smallest ratio over the cases (cold solves).  For
+sweeps and fits the ``warm`` column times a solve warm-started from a neighbouring case
+(slip 1 % larger), for information.
 
-    python benchmarks/bench_plane_shear.py [--tol 1e-8] [--repeats 5] [--smoke]
+    python benchmarks/bench_plane_shear.py [--tol 1e-8] [--repeats 7] [--smoke]
 """
 
 from __future__ import annotations
