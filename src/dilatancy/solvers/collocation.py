@@ -138,15 +138,15 @@ def _next_points(g: Grid, w: Array, tol: float, max_points: int) -> int:
     return int(min(max_points, max(int(1.25 * points) + 1, min(estimate, 4 * points))))
 
 
-def _solve_linear(J: Array, rhs: Array, rnorm: float, overwrite: bool = False) -> Array:
+def _solve_linear(J: Array, rhs: Array, rnorm: float) -> Array:
     """Solve ``J x = rhs`` by LU (LAPACK gesv), refusing a singular ``J``.
 
     Singularity is judged from the pivots: ``min |U_ii| / max |U_ii|`` below
     :data:`_PIVOT_RATIO_MIN` (a cheap lower bound on ill-conditioning; collocation
-    matrices of the sizes used here stay far above it).  ``overwrite`` lets LAPACK
-    factorise ``J`` in place (it must then be Fortran-ordered, and is destroyed).
+    matrices of the sizes used here stay far above it).  ``J`` is left intact (LAPACK
+    factorises a copy, cheaply when ``J`` is Fortran-ordered).
     """
-    lu, _, x, info = _gesv(J, rhs, overwrite_a=overwrite)
+    lu, _, x, info = _gesv(J, rhs)
     pivots = np.abs(lu.diagonal())
     ratio = float(pivots.min() / pivots.max()) if info == 0 else 0.0
     if not ratio > _PIVOT_RATIO_MIN:
