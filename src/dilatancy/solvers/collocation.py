@@ -109,11 +109,16 @@ class CollocationSolution:
         return float(self.grid.quadrature @ self.w)
 
 
-def _tail(g: Grid, w: Array) -> float:
-    """Largest of the last few Chebyshev coefficients of ``w`` relative to ``max |w|``."""
+def _tail(g: Grid, w: Array) -> Array:
+    """Largest of the last few Chebyshev coefficients of ``w`` relative to ``max |w|``.
+
+    ``w`` has shape (N+1,) or (N+1, m) (``m`` fields on the grid); the result has shape
+    () or (m,).
+    """
     k = max(3, g.size // 16)
-    scale = float(np.abs(w).max()) or 1.0
-    return float(np.abs(g.to_coefficients[-k:] @ w).max() / scale)
+    scale = np.abs(w).max(axis=0)
+    scale = np.where(scale > 0, scale, 1.0)
+    return np.abs(g.to_coefficients[-k:] @ w).max(axis=0) / scale
 
 
 def _next_points(g: Grid, w: Array, tol: float, max_points: int) -> int:
@@ -345,7 +350,7 @@ def solve_at(
     w0 = np.asarray(guess(g.y), dtype=float).reshape(g.size)
     p0 = np.asarray(parameters, dtype=float).reshape(problem.parameters)
     w, p, rnorm, iterations = _newton(problem, g, w0, p0, tol, max_iterations)
-    tail = _tail(g, w)
+    tail = float(_tail(g, w))
     return CollocationSolution(
         problem, g, w, p, rnorm, iterations, tail, [(g.size, iterations, tail)]
     )
@@ -443,13 +448,13 @@ def solve_linear(
         rhs[n - 2 :] = values.T - r0[n - 2 :, None]
         x = _solve_linear(J, rhs, 0.0)
         residuals = np.abs(J @ x - rhs).max(axis=0)  # J does not depend on (w, p)
-        solutions = []
-        for j in range(values.shape[0]):
-            w, p = x[:n, j], x[n:, j]
-            tail = _tail(g, w)
-            solutions.append(
-                CollocationSolution(problem, g, w, p, float(residuals[j]), 1, tail, [(n, 1, tail)])
+        tails = _tail(g, x[:n])
+        solutions = [
+            CollocationSolution(
+                problem, g, x[:n, j], x[n:, j], float(residuals[j]), 1, float(t), [(n, 1, float(t))]
             )
+            for j, t in enumerate(tails)
+        ]
         worst = max(solutions, key=lambda sol: sol.coefficient_tail)
         history.append((n, 1, worst.coefficient_tail))
         if worst.coefficient_tail <= TAIL_SAFETY * tol:
