@@ -16,6 +16,7 @@ import xarray as xr
 
 from dilatancy.cli import main
 from dilatancy.dem import preset
+from dilatancy.dem.deck import FLOW_DENSITY
 from dilatancy.dem.pipeline import export_run, run_plane_shear
 
 pytest.importorskip("lammps")
@@ -45,6 +46,32 @@ def test_smoke_profile_format_and_metadata(smoke_run):
     assert summary["top_wall"]["normal_stress"] > 0
     assert 0 < summary["mean_phi_measured"] < 0.62
     assert summary["inertia_number_local_median"] > 0
+
+
+def test_wall_forces_close_the_momentum_balance_of_the_layer(smoke_run):
+    """The x-momentum of the flowing spheres (from the dumps) changes by the impulse of the
+    forces the two walls exert (from walls*.txt, averaged over every step of each sample
+    interval): an independent check of the wall-force measurement."""
+    out, _ = smoke_run
+    derived = json.loads((out / "config.json").read_text())["derived"]
+    interval = derived["sample_interval"] * derived["timestep"]
+    force_on_flow = {}
+    for path in out.glob("walls*.txt"):
+        for row in np.atleast_2d(np.loadtxt(path)):
+            force_on_flow[int(row[0])] = -(row[1] + row[4])  # minus (top + bottom), x
+    momentum = {}
+    for path in (out / "raw").glob("dump.*.txt"):
+        atoms = np.loadtxt(path, skiprows=9)  # id type radius x y z vx vy vz
+        flow = atoms[:, 1] <= 3
+        mass = FLOW_DENSITY * 4.0 / 3.0 * np.pi * atoms[flow, 2] ** 3
+        momentum[int(path.name.split(".")[1])] = float(np.sum(mass * atoms[flow, 6]))
+    steps = sorted(momentum)
+    assert set(steps[1:]) <= set(force_on_flow)
+    impulse = sum(force_on_flow[step] for step in steps[1:]) * interval
+    change = momentum[steps[-1]] - momentum[steps[0]]
+    total_mass = FLOW_DENSITY * derived["particles"] * np.pi / 6  # order of magnitude
+    assert abs(change) > 0.05 * total_mass * derived["wall_speed"]  # the layer was set moving
+    assert impulse == pytest.approx(change, rel=0.05)
 
 
 def test_resume_after_losing_the_last_segment_reproduces_the_run(smoke_run, tmp_path):

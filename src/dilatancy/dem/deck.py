@@ -20,8 +20,15 @@ import numpy as np
 
 from dilatancy.dem.config import DIAMETERS, NUMBER_FRACTIONS, DemPlaneShear
 
-__all__ = ["initial_configuration", "segment_deck", "setup_deck", "single_run_deck"]
+__all__ = [
+    "FLOW_DENSITY",
+    "initial_configuration",
+    "segment_deck",
+    "setup_deck",
+    "single_run_deck",
+]
 
+FLOW_DENSITY = 1.0  # the unit of mass: rho_p d_p^3 = 1
 WALL_DENSITY = 10.0
 LOOSE_SPACING = 1.2  # lattice spacing of the initial loose packing, > the largest diameter
 
@@ -56,7 +63,7 @@ def initial_configuration(config: DemPlaneShear) -> str:
         x = (i + 0.5) * ax + jitter[0]
         z = (k + 0.5) * az + jitter[2]
         y = bottom_plane + 0.6 + j * LOOSE_SPACING + jitter[1]
-        atoms.append((int(kind), DIAMETERS[kind - 1], 1.0, float(x), float(y), float(z)))
+        atoms.append((int(kind), DIAMETERS[kind - 1], FLOW_DENSITY, float(x), float(y), float(z)))
     wx, wz = round(L / dw), round(D / dw)
     for wall_type, y in ((4, 0.0), (5, top_plane + dw / 2)):
         for i in range(wx):
@@ -165,22 +172,42 @@ def setup_deck(config: DemPlaneShear, data_file: str, restart_out: str) -> str:
     return "\n".join(lines) + "\n"
 
 
+def _wall_forces(config: DemPlaneShear) -> tuple[list[str], list[str]]:
+    """Commands and output columns for the force of the flow on each wall (3 + 3 values).
+
+    The sums of the wall spheres' per-atom forces, i.e. of the contact forces the pair
+    style applied this step (wall-wall pairs are excluded).  The bottom wall has no fix
+    that touches its forces; neither has the top wall at a fixed gap (``fix move`` ignores
+    forces); the pushed top wall's forces are rewritten by ``aveforce`` and ``setforce``,
+    so its column is the total ``aveforce`` saw before changing them.  (``compute
+    group/group``, which re-evaluates the pairs, is not used: in a sheared quick cell with
+    ``gran/hertz/history`` its wall forces came out 4-7 % low in the normal and up to 20 %
+    low in the shear direction against these sums, and violated the x-momentum balance of
+    the layer, which these sums close.)
+    """
+    lines = ["compute bottom_force bottom reduce sum fx fy fz"]
+    if config.normal_stress_wall:
+        lines += [f"variable top_f{axis} equal f_top_push[{i}]" for i, axis in enumerate("xyz", 1)]
+        top = [f"v_top_f{axis}" for axis in "xyz"]
+    else:
+        lines.append("compute top_force top reduce sum fx fy fz")
+        top = [f"c_top_force[{i}]" for i in (1, 2, 3)]
+    return lines, top + [f"c_bottom_force[{i}]" for i in (1, 2, 3)]
+
+
 def _sampling(config: DemPlaneShear, walls_file: str, dump_dir: str) -> list[str]:
     n = config.sample_interval
-    every = max(1, n // 10)
-    while n % every:
-        every -= 1
+    every = 1  # the wall forces fluctuate at the contact time: average every step
+    force_lines, force_columns = _wall_forces(config)
     return [
-        "compute top_force top group/group flow",
-        "compute bottom_force bottom group/group flow",
+        *force_lines,
         "variable top_y equal xcm(top,y)",
-        f"fix wall_output all ave/time {every} {n // every} {n} c_top_force[1] c_top_force[2] "
-        f"c_top_force[3] c_bottom_force[1] c_bottom_force[2] c_bottom_force[3] v_top_y "
-        f"file {walls_file}",
+        f"fix wall_output all ave/time {every} {n // every} {n} {' '.join(force_columns)} "
+        f"v_top_y file {walls_file}",
         f"dump profile_dump all custom {n} {dump_dir}/dump.*.txt id type radius x y z vx vy vz",
         "dump_modify profile_dump sort id",
         f"thermo {n}",
-        "thermo_style custom step time ke c_top_force[1] c_top_force[2]",
+        f"thermo_style custom step time ke {force_columns[0]} {force_columns[1]}",
     ]
 
 
