@@ -7,10 +7,12 @@ import os
 import tempfile
 from collections.abc import Callable
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
-import xarray as xr
+
+if TYPE_CHECKING:  # xarray is imported by the code that builds datasets
+    import xarray as xr
 
 __all__ = ["atomic_write", "read_profile_csv", "write_csv", "write_json", "write_netcdf"]
 

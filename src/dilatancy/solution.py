@@ -12,17 +12,18 @@ from collections.abc import Callable
 from dataclasses import dataclass, field, replace
 from functools import cached_property
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
-import xarray as xr
 from numpy.typing import ArrayLike, NDArray
-from scipy.optimize import brentq
 
 from dilatancy.errors import ParameterError
 from dilatancy.flows.plane_shear import PlaneShear
 from dilatancy.io import write_csv, write_netcdf
 from dilatancy.solvers.spectral import running_integral_row
+
+if TYPE_CHECKING:  # imported where used: a solve needs neither
+    import xarray as xr
 
 __all__ = ["CSV_COLUMNS", "PlaneShearSolution", "VelocityMember"]
 
@@ -246,6 +247,8 @@ class PlaneShearSolution:
             return np.nan
         i = below[0]
         excess = lambda t: abs(float(self.shear(np.array([t]))[0])) - target  # noqa: E731
+        from scipy.optimize import brentq
+
         return float(brentq(excess, y[i - 1], y[i], xtol=1e-12 * L, rtol=1e-14))
 
     def fields(self, y: ArrayLike) -> dict[str, Array]:
@@ -278,6 +281,8 @@ class PlaneShearSolution:
         """The fields on ``points`` uniform points from 0 to W inclusive, as a Dataset."""
         if int(points) != points or points < 2:
             raise ParameterError(f"points must be an integer >= 2, got {points!r}")
+        import xarray as xr
+
         y = np.linspace(0.0, self.case.gap, int(points))
         values = self.fields(y)
         data = {
