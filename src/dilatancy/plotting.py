@@ -1,7 +1,8 @@
 """Plots of plane-shear profiles in the layout of Dsouza & Nott (2020), figures 2 and 3.
 
-The only module that imports matplotlib (lazily, with the non-interactive Agg backend),
-so importing :mod:`dilatancy` never does.
+The only module that imports matplotlib (lazily, and only its object-oriented
+:class:`~matplotlib.figure.Figure`, never pyplot or an interactive backend), so importing
+:mod:`dilatancy` never does.
 """
 
 from __future__ import annotations
@@ -9,11 +10,12 @@ from __future__ import annotations
 import os
 from collections.abc import Mapping
 from pathlib import Path
-from typing import Any
-
-import xarray as xr
+from typing import TYPE_CHECKING, Any
 
 from dilatancy.io import atomic_write
+
+if TYPE_CHECKING:
+    import xarray as xr
 
 __all__ = ["plot_fit", "plot_profiles", "save_figure"]
 
@@ -52,12 +54,10 @@ def plot_profiles(
     -------
     matplotlib.figure.Figure
     """
-    import matplotlib
+    from matplotlib.figure import Figure
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    fig, (ax_phi, ax_u) = plt.subplots(1, 2, figsize=(9, 4.5), sharey=True)
+    fig = Figure(figsize=(9, 4.5))
+    ax_phi, ax_u = fig.subplots(1, 2, sharey=True)
     for key, ds in profiles.items():
         style = STYLES.get(key, {})
         ax_phi.plot(ds["phi"], ds["y"], label=labels.get(key, key), **style)
@@ -80,26 +80,17 @@ def plot_profiles(
 
 
 def save_figure(fig: Any, path: str | os.PathLike[str]) -> Path:
-    """Save a figure as PNG atomically and close it."""
-    import matplotlib.pyplot as plt
-
-    try:
-        return atomic_write(path, lambda tmp: fig.savefig(tmp, format="png", dpi=150))
-    finally:
-        plt.close(fig)
+    """Save a figure as PNG atomically."""
+    return atomic_write(path, lambda tmp: fig.savefig(tmp, format="png", dpi=150))
 
 
 def plot_fit(data: Mapping[str, Any], model: xr.Dataset, title: str) -> Any:
     """Data (with error bars when given) against the fitted model: u(y) and phi(y)."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    from matplotlib.figure import Figure
 
     panels = ["u", "phi"] if "phi" in data else ["u"]
-    fig, axes = plt.subplots(
-        1, len(panels), figsize=(4.5 * len(panels), 4.5), sharey=True, squeeze=False
-    )
+    fig = Figure(figsize=(4.5 * len(panels), 4.5))
+    axes = fig.subplots(1, len(panels), sharey=True, squeeze=False)
     labels = {"u": r"velocity $u_x/u_w$", "phi": r"volume fraction $\phi$"}
     for ax, name in zip(axes[0], panels, strict=True):
         ax.errorbar(
