@@ -11,7 +11,7 @@ the observed decay rate), so the truncation error is spectrally small and report
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -182,11 +182,22 @@ class _EndValues(dict):
         return value
 
 
-def _end_rows(g: Grid) -> dict[str, Array]:
+def _set_condition_rows(J: Array, g: Grid, partials: Mapping[str, Array]) -> None:
+    """Write ``sum_name partials[name] (d end value / d w)`` into the condition rows of ``J``
+    (the last ``2 + k`` rows, first ``N + 1`` columns)."""
     n = g.size
-    e_a, e_b = np.zeros(n), np.zeros(n)
-    e_a[0] = e_b[-1] = 1.0
-    return {"w_a": e_a, "w_b": e_b, "dw_a": g.D[0], "dw_b": g.D[-1], "integral": g.quadrature}
+    rows = J[n - 2 :, :n]
+    rows[:] = 0.0
+    for name, c in partials.items():
+        if name == "w_a":  # d w(a) / d w: the first unit vector
+            rows[:, 0] += c
+        elif name == "w_b":
+            rows[:, -1] += c
+        elif name in ("dw_a", "dw_b", "integral"):
+            row = {"dw_a": g.D[0], "dw_b": g.D[-1], "integral": g.quadrature}[name]
+            rows += c[:, None] * row
+        else:
+            raise KeyError(f"{name!r} is not an end value (one of {', '.join(END_VALUES)})")
 
 
 class _Discretisation:
@@ -201,7 +212,6 @@ class _Discretisation:
             "d2w": g.D2[1:-1],
             "running_integral": g.cumulative[1:-1],
         }
-        self.rows = _end_rows(g)
         # Fortran order: LAPACK factorises it without a transposing copy.
         self.J = np.zeros((n + k, n + k), order="F")
         self.block = self.J[: n - 2, :n]
@@ -262,7 +272,7 @@ class _Discretisation:
             J[: n - 2, n:] = dR_dp
         c_partials, dg_dp = problem.conditions_jacobian(ends, p)
         if c_partials is not self._condition_partials:  # constant partials: assemble once
-            J[n - 2 :, :n] = sum(c[:, None] * self.rows[name] for name, c in c_partials.items())
+            _set_condition_rows(J, self.grid, c_partials)
             self._condition_partials = c_partials
         if problem.parameters:
             J[n - 2 :, n:] = dg_dp
