@@ -14,6 +14,8 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any, NoReturn
 
+import numpy as np
+
 from dilatancy import presets
 from dilatancy.errors import DilatancyError, ParameterError
 from dilatancy.options import (
@@ -289,7 +291,7 @@ def _fit(args: argparse.Namespace) -> None:
         for k, v in result.values.items()
     )
     plot = args.plot or args.output.with_suffix(".png")
-    model = result.solution.to_dataset(401)
+    model = result.solution.fields(np.linspace(0.0, result.solution.case.gap, 401))
     save_figure(plot_fit(result.data, model, f"{args.profile.name}: {summary}"), plot)
     print(f"{summary}; chi2/dof = {result.chi2:.4g}/{result.dof}")
     print(f"wrote {args.output} and {plot}")

@@ -84,8 +84,13 @@ def save_figure(fig: Any, path: str | os.PathLike[str]) -> Path:
     return atomic_write(path, lambda tmp: fig.savefig(tmp, format="png", dpi=150))
 
 
-def plot_fit(data: Mapping[str, Any], model: xr.Dataset, title: str) -> Any:
-    """Data (with error bars when given) against the fitted model: u(y) and phi(y)."""
+def plot_fit(data: Mapping[str, Any], model: Mapping[str, Any], title: str) -> Any:
+    """Data (with error bars when given) against the fitted model: u(y) and phi(y).
+
+    ``data`` and ``model`` map ``"y"``, ``"u"`` (and ``"phi"``) to arrays, e.g. a profile
+    read by :func:`dilatancy.fitting.read_profile` and
+    :meth:`dilatancy.PlaneShearSolution.fields`.
+    """
     from matplotlib.figure import Figure
 
     panels = ["u", "phi"] if "phi" in data else ["u"]
@@ -109,5 +114,6 @@ def plot_fit(data: Mapping[str, Any], model: xr.Dataset, title: str) -> Any:
     axes[0][0].invert_yaxis()
     axes[0][-1].legend(fontsize="small")
     fig.suptitle(title, fontsize="medium")
-    fig.tight_layout()
+    # Fixed margins (tight_layout costs a fifth of a second, a fifth of the whole command).
+    fig.subplots_adjust(left=0.6 / fig.get_figwidth(), right=0.98, bottom=0.12, top=0.88)
     return fig
