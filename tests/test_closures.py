@@ -47,6 +47,10 @@ def test_domain_is_checked_not_clipped():
     Pi.check_volume_fraction([0.51, 0.62])
     with pytest.raises(ParameterError, match="p_c"):
         Pi.volume_fraction(-1.0)
+    # So large (small) that phi rounds onto phi_max (phi_min): an error, never the end value.
+    for extreme in (1e100, 1e-40, [1.0, 1e100]):
+        with pytest.raises(ParameterError, match="double precision"):
+            Pi.volume_fraction(extreme)
 
 
 @pytest.mark.parametrize(

@@ -178,13 +178,20 @@ class NottJackson1992:
         b = np.where(loose >= 0.5 * D, np.minimum(b, loose), b)
         s = np.log(b)
         target = np.log(p_c / alpha)
-        for _ in range(50):
-            e = np.exp(s)
-            g = 2.0 * np.log(D - e) - 5.0 * s - target
-            step = g / (-2.0 * e / (D - e) - 5.0)
-            s = s - step
-            if np.all(np.abs(step) <= 4 * np.finfo(float).eps * np.maximum(1.0, np.abs(s))):
-                return self.phi_max - np.exp(s)
-        raise ParameterError(  # not reached for finite p_c > 0: never return a guess
-            f"inverting Pi(phi) did not converge (last step {np.max(np.abs(step)):.1e})"
-        )
+        with np.errstate(divide="ignore", invalid="ignore"):  # judged below, not warned
+            for _ in range(50):
+                e = np.exp(s)
+                g = 2.0 * np.log(D - e) - 5.0 * s - target
+                step = g / (-2.0 * e / (D - e) - 5.0)
+                s = s - step
+                if np.all(np.abs(step) <= 4 * np.finfo(float).eps * np.maximum(1.0, np.abs(s))):
+                    break
+            phi = self.phi_max - np.exp(s)
+        inside = np.isfinite(phi) & (phi > self.phi_min) & (phi < self.phi_max)
+        if not np.all(inside):  # p_c so small or large that phi rounds onto an end
+            bad = float(p_c[~inside].ravel()[0]) if p_c.ndim else float(p_c)
+            raise ParameterError(
+                f"p_c = {bad:g} is beyond what double precision resolves of Pi^-1 "
+                f"(phi within rounding of phi_min or phi_max)"
+            )
+        return phi
