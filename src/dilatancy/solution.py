@@ -20,7 +20,6 @@ from numpy.typing import ArrayLike, NDArray
 from dilatancy.errors import ParameterError
 from dilatancy.flows.plane_shear import PlaneShear
 from dilatancy.io import write_csv, write_netcdf
-from dilatancy.solvers.spectral import running_integral_row
 
 if TYPE_CHECKING:  # imported where used: a solve needs neither
     import xarray as xr
@@ -153,17 +152,9 @@ class PlaneShearSolution:
         all the shear at the moving wall, then at the stationary wall."""
         if len(self.members) == 1:
             return None
-        a, b = self.members
-        g = a.shape.grid
-        if b.shape.grid is not g:
-            mid = np.array([self.case.gap / 2])
-            return float(a.velocity(mid)[0]), float(b.velocity(mid)[0])
-        # One row of the running integral to the mid-plane, applied to both shapes.
-        row = running_integral_row(g.domain, g.size, self.case.gap / 2)
-        return (
-            float(a.wall_velocity + a.amplitude * (row @ a.shape.w)),
-            float(b.wall_velocity + b.amplitude * (row @ b.shape.w)),
-        )
+        mid = np.array([self.case.gap / 2])
+        m_a, m_b = (float(m.velocity(mid)[0]) for m in self.members)
+        return m_a, m_b
 
     @property
     def mid_velocity_range(self) -> tuple[float, float] | None:

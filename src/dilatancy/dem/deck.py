@@ -197,12 +197,12 @@ def _wall_forces(config: DemPlaneShear) -> tuple[list[str], list[str]]:
 
 def _sampling(config: DemPlaneShear, walls_file: str, dump_dir: str) -> list[str]:
     n = config.sample_interval
-    every = 1  # the wall forces fluctuate at the contact time: average every step
     force_lines, force_columns = _wall_forces(config)
     return [
         *force_lines,
         "variable top_y equal xcm(top,y)",
-        f"fix wall_output all ave/time {every} {n // every} {n} {' '.join(force_columns)} "
+        # Every step averaged: the wall forces fluctuate on the contact time.
+        f"fix wall_output all ave/time 1 {n} {n} {' '.join(force_columns)} "
         f"v_top_y file {walls_file}",
         f"dump profile_dump all custom {n} {dump_dir}/dump.*.txt id type radius x y z vx vy vz",
         "dump_modify profile_dump sort id",

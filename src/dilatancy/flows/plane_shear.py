@@ -323,7 +323,7 @@ class PlaneShear:
         # curvature is (phi - plateau)/d^2 (trapezoidal rule on 101 points).
         phi = guess(W * _UNIT_POINTS)
         p_c = Pi.pressure(phi) - (ell / d) ** 2 * Pi.pressure_derivative(phi) * (phi - plateau)
-        return guess, np.array([(p_c.sum() - 0.5 * (p_c[0] + p_c[-1])) / 100.0])
+        return guess, np.array([(p_c.sum() - 0.5 * (p_c[0] + p_c[-1])) / (p_c.size - 1)])
 
     def critical_pressure(self, phi: Callable[[Array], Array], running_integral, constants):
         """``p_c(y)`` from a volume-fraction solution: ``P`` (no gravity) or

@@ -21,7 +21,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from dilatancy.errors import ConvergenceError
 from dilatancy.solvers.problem import END_VALUES, FieldValues, SecondOrderProblem
-from dilatancy.solvers.spectral import Grid, grid
+from dilatancy.solvers.spectral import Grid, grid, running_integral_row
 
 __all__ = ["CollocationSolution", "solve", "solve_at", "solve_linear"]
 
@@ -100,7 +100,15 @@ class CollocationSolution:
         return self._at(values, y)
 
     def running_integral(self, y: ArrayLike) -> Array:
-        """``integral_a^y w dy`` at ``y``, shape (m,)."""
+        """``integral_a^y w dy`` at ``y``, shape (m,).
+
+        At a single point (the mid-plane, say) through a cached row of the operator.
+        """
+        y = np.asarray(y, dtype=float)
+        if y.size == 1:
+            g = self.grid
+            row = running_integral_row(g.domain, g.size, float(y.ravel()[0]))
+            return np.full(y.shape, row @ self.w)
         return self._at(self.grid.cumulative @ self.w, y)
 
     @property
