@@ -8,6 +8,7 @@ without a traceback.
 from __future__ import annotations
 
 import argparse
+import re
 import signal
 import sys
 from collections.abc import Sequence
@@ -56,6 +57,8 @@ def _add_options(
             parser.add_argument(
                 f"--{name}", action="store_const", const=True, default=None, help=text
             )
+        elif kind is str:
+            parser.add_argument(f"--{name}", default=None, metavar="FILE", help=text)
         elif values_as_text:
             parser.add_argument(f"--{name}", default=None, metavar="X|A:B:N|A,B,..", help=text)
         else:
@@ -75,6 +78,35 @@ def _add_dem_options(parser: argparse.ArgumentParser) -> None:
         else:
             kind = int if f.type in ("int", int) else float
             parser.add_argument(name, type=kind, default=None, metavar="X", help=text)
+
+
+def _add_calibration_options(parser: argparse.ArgumentParser) -> None:
+    from dataclasses import fields
+
+    from dilatancy.dem.calibration import CALIBRATION_HELP, DemCalibration
+
+    for f in fields(DemCalibration):
+        if f.name not in CALIBRATION_HELP:
+            continue
+        name = "--" + f.name.replace("_", "-")
+        text = CALIBRATION_HELP[f.name]
+        if f.name in ("pressures", "inertia_numbers"):
+            parser.add_argument(name, default=None, metavar="A,B,..", help=text)
+        else:
+            kind = int if f.type in ("int", int) else float
+            parser.add_argument(name, type=kind, default=None, metavar="X", help=text)
+
+
+def _number_list(option: str, text: str) -> tuple[float, ...]:
+    try:
+        values = tuple(float(v) for v in text.split(",") if v.strip())
+    except ValueError:
+        raise ParameterError(
+            f"--{option} must be numbers separated by commas, got {text!r}"
+        ) from None
+    if not values:
+        raise ParameterError(f"--{option} needs at least one value")
+    return values
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -160,6 +192,23 @@ def build_parser() -> argparse.ArgumentParser:
         default=None,
         metavar="DIR",
         help="write the LAMMPS deck and a SLURM job script instead of running",
+    )
+    dca = dem_sub.add_parser(
+        "calibrate",
+        help="homogeneous shear at controlled pressure: measure phi(p, I), mu(I), fit the closure",
+    )
+    dca.add_argument("--preset", choices=["smoke", "quick"], required=True)
+    _add_calibration_options(dca)
+    dca.add_argument(
+        "--output",
+        type=Path,
+        required=True,
+        metavar="DIR",
+        help="run directory (DIR/closure.toml, calibration.csv, calibration.png)",
+    )
+    dca.add_argument("--np", type=int, default=1, metavar="N", help="MPI ranks (default 1)")
+    dca.add_argument(
+        "--resume", action="store_true", help="continue a killed calibration in --output"
     )
     dco = dem_sub.add_parser("collect", help="profiles from the raw output of DEM runs")
     dco.add_argument(
@@ -257,6 +306,9 @@ def _sweep(args: argparse.Namespace) -> None:
         if kind is bool:
             fixed[name] = True
             continue
+        if kind is str:
+            fixed[name] = value
+            continue
         values = parse_values(name, value)
         if values.size == 1 and ":" not in value:
             fixed[name] = float(values[0])
@@ -305,6 +357,9 @@ def _dem(args: argparse.Namespace) -> None:
     from dilatancy.dem.config import DemPlaneShear
     from dilatancy.dem.pipeline import export_run, progress_bar, run_plane_shear
 
+    if args.dem_command == "calibrate":
+        _dem_calibrate(args)
+        return
     if args.dem_command == "collect":
         if len(args.directories) == 1:
             directory = args.directories[0]
@@ -343,6 +398,61 @@ def _dem(args: argparse.Namespace) -> None:
     print(
         f"wrote {args.output / 'profile.csv'}: {state}, "
         f"{summary['strain_averaged']:.3g} strain units averaged"
+    )
+
+
+def _dem_calibrate(args: argparse.Namespace) -> None:
+    from dataclasses import fields
+
+    from dilatancy.dem.calibration import (
+        CALIBRATION_HELP,
+        DemCalibration,
+        calibration_preset,
+        run_calibration,
+        write_calibration,
+    )
+    from dilatancy.dem.pipeline import progress_bar
+
+    overrides: dict[str, Any] = {}
+    for f in fields(DemCalibration):
+        value = getattr(args, f.name, None) if f.name in CALIBRATION_HELP else None
+        if value is None:
+            continue
+        if f.name in ("pressures", "inertia_numbers"):
+            value = _number_list(f.name.replace("_", "-"), value)
+        overrides[f.name] = value
+    try:
+        config = calibration_preset(args.preset, **overrides)
+    except ParameterError as exc:  # name the options as typed
+        message = str(exc)
+        for name in sorted(CALIBRATION_HELP, key=len, reverse=True):
+            message = re.sub(rf"(?<![-\w]){name}\b", "--" + name.replace("_", "-"), message)
+        raise ParameterError(message) from None
+    if args.np < 1:
+        raise ParameterError(f"--np must be >= 1, got {args.np}")
+    results = run_calibration(
+        config, args.output, ranks=args.np, resume=args.resume, progress=progress_bar()
+    )
+    report = write_calibration(results, config, args.output)
+    closure = report["closure"]
+    form = closure["form"]
+    fit = report["fits"][form]
+    values = ", ".join(
+        f"{k} = {closure[k]:.4g} +- {closure['stderr'].get(k, float('nan')):.2g}"
+        for k in closure
+        if k not in ("form", "stderr")
+    )
+    verdict = "acceptable" if fit["acceptable"] else "NOT acceptable"
+    print(f"closure {form}: {values}; chi2/dof = {fit['chi2']:.3g}/{fit['dof']} ({verdict})")
+    others = [k for k in report["fits"] if k != form and "chi2" in report["fits"][k]]
+    for k in others:
+        other = report["fits"][k]
+        state = "acceptable" if other["acceptable"] else "not acceptable"
+        print(f"  also fitted {k}: chi2/dof = {other['chi2']:.3g}/{other['dof']} ({state})")
+    steady = report["calibration"]["steady_cases"]
+    print(
+        f"wrote {args.output / 'closure.toml'} ({steady} of {len(results)} cases steady), "
+        "calibration.csv, calibration.png"
     )
 
 

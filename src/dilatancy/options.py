@@ -5,14 +5,17 @@ from __future__ import annotations
 
 import re
 import tomllib
+from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
+from dilatancy.closure_file import read_closure_file
 from dilatancy.errors import ParameterError
 from dilatancy.flows.plane_shear import PlaneShear
-from dilatancy.rheology.closures import NottJackson1992
+from dilatancy.rheology.closures import CriticalStateClosure, NottJackson1992
 
 __all__ = [
+    "CLOSURE_PARAMETERS",
     "OUTPUT_OPTIONS",
     "PLANE_SHEAR_OPTIONS",
     "case_from_options",
@@ -40,7 +43,13 @@ PLANE_SHEAR_OPTIONS: dict[str, tuple[type, str]] = {
     "phi-min": (float, "phi_min of the closure (3.5) (default 0.50, inferred)"),
     "phi-max": (float, "phi_max of the closure (3.5) (default 0.63, inferred)"),
     "alpha": (float, "alpha of the closure (3.5) in rho_p g d_p (default 4e-7)"),
+    "closure": (
+        str,
+        "closure.toml of 'dilatancy dem calibrate' (instead of --alpha, --phi-min, --phi-max)",
+    ),
 }
+#: The options that set the closure's parameters directly.
+CLOSURE_PARAMETERS = ("alpha", "phi-min", "phi-max")
 OUTPUT_OPTIONS: dict[str, tuple[type, str]] = {
     "points": (int, "output points, uniform in y from 0 to W inclusive (>= 2; default 201)"),
 }
@@ -66,6 +75,13 @@ def read_case_file(path: Path) -> dict[str, Any]:
         if key not in known:
             raise ParameterError(f"--case: unknown option {key!r} in {path}")
         kind = known[key][0]
+        if kind is str:
+            if not isinstance(value, str):
+                raise ParameterError(f"--case: {key} must be a string (a path) in {path}")
+            if key == "closure":  # a relative path is relative to the case file
+                value = str(Path(path).parent / value) if not Path(value).is_absolute() else value
+            out[key] = value
+            continue
         if kind is bool:
             if not isinstance(value, bool):
                 raise ParameterError(f"--case: {key} must be true or false in {path}")
@@ -77,10 +93,23 @@ def read_case_file(path: Path) -> dict[str, Any]:
     return out
 
 
-def closure_from_options(options: dict[str, Any]) -> NottJackson1992:
-    """The closure (3.5) with ``alpha``, ``phi-min``, ``phi-max`` from ``options``."""
-    names = ("alpha", "phi-min", "phi-max")
-    return NottJackson1992(**{field_name(k): options[k] for k in names if k in options})
+def closure_from_options(options: Mapping[str, Any]) -> CriticalStateClosure:
+    """The closure of ``options``: read from ``closure`` (a ``closure.toml``), or (3.5)
+    with ``alpha``, ``phi-min``, ``phi-max`` (defaults for those not given).
+
+    Raises
+    ------
+    ParameterError
+        If both ``closure`` and one of the (3.5) parameters are given, or the file is bad.
+    """
+    direct = [k for k in CLOSURE_PARAMETERS if k in options]
+    if "closure" in options:
+        if direct:
+            raise ParameterError(
+                f"--closure and --{direct[0]} exclude each other: the file sets the closure"
+            )
+        return read_closure_file(options["closure"])
+    return NottJackson1992(**{field_name(k): options[k] for k in direct})
 
 
 def case_from_options(options: dict[str, Any]) -> PlaneShear:
@@ -92,7 +121,7 @@ def case_from_options(options: dict[str, Any]) -> PlaneShear:
     fields = {
         field_name(k): v
         for k, v in options.items()
-        if k in PLANE_SHEAR_OPTIONS and k not in ("alpha", "phi-min", "phi-max")
+        if k in PLANE_SHEAR_OPTIONS and k not in (*CLOSURE_PARAMETERS, "closure")
     }
     for flag in ("gravity", "constant-phi"):
         fields[field_name(flag)] = bool(options.get(flag, False))

@@ -17,7 +17,7 @@ from dilatancy.io import atomic_write
 if TYPE_CHECKING:
     import xarray as xr
 
-__all__ = ["plot_fit", "plot_profiles", "save_figure"]
+__all__ = ["plot_calibration", "plot_fit", "plot_profiles", "save_figure"]
 
 #: Line styles per curve key, following the paper (solid model curves, red dash-dot for
 #: the variants, black dotted for the fully rough wall).
@@ -116,4 +116,102 @@ def plot_fit(data: Mapping[str, Any], model: Mapping[str, Any], title: str) -> A
     fig.suptitle(title, fontsize="medium")
     # Fixed margins (tight_layout costs a fifth of a second, a fifth of the whole command).
     fig.subplots_adjust(left=0.6 / fig.get_figwidth(), right=0.98, bottom=0.12, top=0.88)
+    return fig
+
+
+def plot_calibration(
+    cases: list[Mapping[str, Any]],
+    quasi_static: list[Mapping[str, float]],
+    fits: Mapping[str, Any],
+    friction: Any,
+) -> Any:
+    """Calibration of the closure: (a) ``phi`` against ``p`` per inertia number with the
+    quasi-static limit and the fitted closures, (b) ``mu`` against ``I`` with the linear
+    friction law.
+
+    Parameters
+    ----------
+    cases : list of mappings
+        Steady cases (``pressure_yy``, ``phi``, ``phi_err``, ``mu``, ``mu_err``,
+        ``inertia_number``, ``inertia_number_measured``).
+    quasi_static : list of mappings
+        ``pressure``, ``phi``, ``phi_err`` per pressure (``I -> 0``).
+    fits : mapping of str to :class:`~dilatancy.closure_fit.ClosureFit`
+        Fitted closures by form.
+    friction : :class:`~dilatancy.closure_fit.LinearFit`
+        ``mu = mu_s + b_mu I``.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
+    import numpy as np
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(10, 4.2))
+    ax_phi, ax_mu = fig.subplots(1, 2)
+    for inertia in sorted({c["inertia_number"] for c in cases}, reverse=True):
+        group = [c for c in cases if c["inertia_number"] == inertia]
+        ax_phi.errorbar(
+            [c["pressure_yy"] for c in group],
+            [c["phi"] for c in group],
+            yerr=[c["phi_err"] for c in group],
+            fmt="o",
+            ms=4,
+            capsize=2,
+            label=f"DEM, I = {inertia:g}",
+        )
+    ax_phi.errorbar(
+        [q["pressure"] for q in quasi_static],
+        [q["phi"] for q in quasi_static],
+        yerr=[q["phi_err"] for q in quasi_static],
+        fmt="ks",
+        ms=5,
+        mfc="none",
+        capsize=2,
+        label="I -> 0 (extrapolated)",
+    )
+    pressures = np.array([q["pressure"] for q in quasi_static])
+    grid = np.geomspace(pressures.min() / 1.5, pressures.max() * 1.5, 200)
+    styles = {"nott-jackson-1992": "-", "power-law": "--"}
+    for form, fit in fits.items():
+        try:
+            phi = fit.closure().volume_fraction(grid)
+        except Exception:  # a fitted closure whose domain ends inside the plotted range
+            continue
+        ax_phi.plot(
+            grid,
+            phi,
+            "k" + styles.get(form, ":"),
+            lw=1,
+            label=f"{form}: chi2/dof = {fit.chi2:.3g}/{fit.dof}",
+        )
+    ax_phi.set_xscale("log")
+    ax_phi.set_xlabel("p = P_yy")
+    ax_phi.set_ylabel("phi")
+    ax_phi.set_title("(a) critical state phi(p)")
+    ax_phi.legend(fontsize=7)
+    inertia = np.array([c["inertia_number_measured"] for c in cases])
+    ax_mu.errorbar(
+        inertia,
+        [c["mu"] for c in cases],
+        yerr=[c["mu_err"] for c in cases],
+        fmt="o",
+        ms=4,
+        capsize=2,
+        label="DEM (all pressures)",
+    )
+    line = np.linspace(0.0, inertia.max() * 1.1, 50)
+    ax_mu.plot(
+        line,
+        friction.intercept + friction.slope * line,
+        "k-",
+        lw=1,
+        label=f"mu = {friction.intercept:.3f} + {friction.slope:.3g} I",
+    )
+    ax_mu.set_xlabel("I")
+    ax_mu.set_ylabel("mu = tau / P_yy")
+    ax_mu.set_title("(b) friction")
+    ax_mu.legend(fontsize=7)
+    fig.subplots_adjust(left=0.08, right=0.98, bottom=0.13, top=0.9, wspace=0.28)
     return fig

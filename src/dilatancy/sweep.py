@@ -126,7 +126,7 @@ def run_sweep(
     if not axes:
         raise ParameterError("a sweep needs at least one swept option")
     for name in axes:
-        if name not in PLANE_SHEAR_OPTIONS or PLANE_SHEAR_OPTIONS[name][0] is bool:
+        if name not in PLANE_SHEAR_OPTIONS or PLANE_SHEAR_OPTIONS[name][0] is not float:
             raise ParameterError(f"cannot sweep {name!r}: not a numeric plane-shear option")
         if name in base:
             raise ParameterError(f"--{name} is both fixed and swept")

@@ -32,13 +32,55 @@ from typing import Any
 
 from dilatancy.errors import ParameterError
 
-__all__ = ["OPTION_HELP", "PRESETS", "DemPlaneShear", "preset"]
+__all__ = ["OPTION_HELP", "PRESETS", "DemPlaneShear", "contact_parameters", "preset"]
 
 #: Particle diameters (in d_p) and their number fractions (figure 1 of the paper).
 DIAMETERS = (0.9, 1.0, 1.1)
 NUMBER_FRACTIONS = (0.3, 0.4, 0.3)
 #: Mean particle volume, pi/6 <d^3>.
 MEAN_VOLUME = math.pi / 6 * sum(f * d**3 for d, f in zip(DIAMETERS, NUMBER_FRACTIONS, strict=True))
+
+
+def contact_parameters(pressure: float, overlap: float, restitution: float) -> dict[str, float]:
+    """Contact parameters of ``pair_style gran/hertz/history`` and the time step.
+
+    ``K_n``: a contact of two unit spheres (``R_eff = 1/4``) carrying ``pressure d_p^2``
+    overlaps by ``overlap``: ``K_n sqrt(R_eff) delta^(3/2) = p``.  Linearised there
+    (stiffness ``k = 1.5 K_n sqrt(R_eff delta)``, mass ``m_eff = pi/12``), the damping
+    ``gamma_n`` gives the restitution ``e = exp(-pi zeta / sqrt(1 - zeta^2))``, and the
+    contact time is ``t_c = pi / sqrt(k/m_eff - (c/2m_eff)^2)``; the time step is
+    ``t_c / 50``.
+
+    Parameters
+    ----------
+    pressure : float
+        The working pressure (stress unit), > 0.
+    overlap : float
+        Target overlap / d_p at that pressure.
+    restitution : float
+        Normal restitution coefficient at that overlap, in (0, 1).
+
+    Returns
+    -------
+    dict
+        ``kn``, ``kt``, ``gamma_n``, ``gamma_t``, ``contact_time``, ``timestep``.
+    """
+    r_eff, m_eff, delta, p = 0.25, math.pi / 12, overlap, pressure
+    kn = p / (math.sqrt(r_eff) * delta**1.5)
+    k = 1.5 * kn * math.sqrt(r_eff * delta)
+    log_e = math.log(restitution)
+    zeta = -log_e / math.sqrt(math.pi**2 + log_e**2)
+    c = 2 * zeta * math.sqrt(m_eff * k)  # c = m_eff gamma_n sqrt(R_eff delta)
+    gamma_n = c / (m_eff * math.sqrt(r_eff * delta))
+    t_c = math.pi / math.sqrt(k / m_eff - (c / (2 * m_eff)) ** 2)
+    return {
+        "kn": kn,
+        "kt": 2.0 / 7.0 * kn,
+        "gamma_n": gamma_n,
+        "gamma_t": 0.5 * gamma_n,
+        "contact_time": t_c,
+        "timestep": t_c / 50.0,
+    }
 
 
 @dataclass(frozen=True)
@@ -195,30 +237,9 @@ class DemPlaneShear:
 
     @property
     def contact(self) -> dict[str, float]:
-        """Contact parameters of ``pair_style gran/hertz/history`` and the time step.
-
-        ``K_n``: a contact of two unit spheres (``R_eff = 1/4``) carrying ``p d_p^2``
-        overlaps by ``overlap``: ``K_n sqrt(R_eff) delta^(3/2) = p``.  Linearised there
-        (stiffness ``k = 1.5 K_n sqrt(R_eff delta)``, mass ``m_eff = pi/12``), the damping
-        ``gamma_n`` gives the restitution ``e = exp(-pi zeta / sqrt(1 - zeta^2))``, and the
-        contact time is ``t_c = pi / sqrt(k/m_eff - (c/2m_eff)^2)``.
-        """
-        r_eff, m_eff, delta, p = 0.25, math.pi / 12, self.overlap, self.pressure
-        kn = p / (math.sqrt(r_eff) * delta**1.5)
-        k = 1.5 * kn * math.sqrt(r_eff * delta)
-        log_e = math.log(self.restitution)
-        zeta = -log_e / math.sqrt(math.pi**2 + log_e**2)
-        c = 2 * zeta * math.sqrt(m_eff * k)  # c = m_eff gamma_n sqrt(R_eff delta)
-        gamma_n = c / (m_eff * math.sqrt(r_eff * delta))
-        t_c = math.pi / math.sqrt(k / m_eff - (c / (2 * m_eff)) ** 2)
-        return {
-            "kn": kn,
-            "kt": 2.0 / 7.0 * kn,
-            "gamma_n": gamma_n,
-            "gamma_t": 0.5 * gamma_n,
-            "contact_time": t_c,
-            "timestep": t_c / 50.0,
-        }
+        """Contact parameters of ``pair_style gran/hertz/history`` and the time step
+        (:func:`contact_parameters` at the working pressure)."""
+        return contact_parameters(self.pressure, self.overlap, self.restitution)
 
     @property
     def steps_per_strain(self) -> int:

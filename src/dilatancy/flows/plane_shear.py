@@ -33,7 +33,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable, Mapping
-from dataclasses import dataclass, field, fields, replace
+from dataclasses import dataclass, field, fields, is_dataclass, replace
 
 import numpy as np
 from numpy.typing import NDArray
@@ -207,8 +207,10 @@ class PlaneShear:
                 continue
             out[f.name] = getattr(self, f.name)
         out["closure"] = type(self.closure).__name__
-        for name in ("alpha", "phi_min", "phi_max"):
-            if hasattr(self.closure, name):
+        if is_dataclass(self.closure):
+            out.update({f.name: getattr(self.closure, f.name) for f in fields(self.closure)})
+        else:
+            for name in ("phi_min", "phi_max"):
                 out[name] = getattr(self.closure, name)
         return out
 

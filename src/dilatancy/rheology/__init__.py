@@ -1,6 +1,6 @@
 """The constitutive model, usable without any solver: closures, local and non-local stress."""
 
-from dilatancy.rheology.closures import CriticalStateClosure, NottJackson1992
+from dilatancy.rheology.closures import CriticalStateClosure, NottJackson1992, PowerLawClosure
 from dilatancy.rheology.local import (
     flow_rule,
     shear_rate_of,
@@ -15,6 +15,7 @@ __all__ = [
     "CriticalStateClosure",
     "NonlocalStress",
     "NottJackson1992",
+    "PowerLawClosure",
     "bulk_plastic_modulus",
     "flow_rule",
     "nonlocal_stress",

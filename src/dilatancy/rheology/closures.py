@@ -16,7 +16,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from dilatancy.errors import ParameterError
 
-__all__ = ["CriticalStateClosure", "NottJackson1992"]
+__all__ = ["CriticalStateClosure", "NottJackson1992", "PowerLawClosure"]
 
 
 @runtime_checkable
@@ -193,5 +193,110 @@ class NottJackson1992:
             raise ParameterError(
                 f"p_c = {bad:g} is beyond what double precision resolves of Pi^-1 "
                 f"(phi within rounding of phi_min or phi_max)"
+            )
+        return phi
+
+
+@dataclass(frozen=True)
+class PowerLawClosure:
+    """A critical-state line of soft (finite-stiffness) frictional spheres.
+
+    ``Pi(phi) = alpha (phi - phi_c)^beta`` for ``phi > phi_c``: the pressure vanishes at the
+    critical volume fraction of rigid grains, ``phi_c``, and grows as a power of the
+    compaction beyond it that elastic contacts allow (Hertz contacts, overlap
+    ``delta ~ p^(2/3)``, suggest ``beta ~ 3/2``).  Unlike (3.5) it has no divergence: the
+    DEM packings it describes may exceed the ``phi_max`` of (3.5).  It is the alternative
+    ``dilatancy dem calibrate`` offers when (3.5) does not fit the measured
+    ``phi(p, I -> 0)``.
+
+    Parameters
+    ----------
+    alpha : float
+        Pressure scale, in the stress unit, > 0.
+    phi_c : float
+        Critical volume fraction of rigid grains (``Pi`` vanishes there), in (0, 1).
+    beta : float
+        Exponent, > 0.
+    phi_max : float
+        Upper end of the domain (a geometric bound, not a fit parameter): ``Pi`` is used
+        only below it.  Default 0.7405, the close packing of equal spheres.
+    """
+
+    alpha: float
+    phi_c: float
+    beta: float
+    phi_max: float = 0.7405
+
+    def __post_init__(self) -> None:
+        for name in ("alpha", "phi_c", "beta", "phi_max"):
+            value = getattr(self, name)
+            if not np.isfinite(value):
+                raise ParameterError(f"{name} must be a finite number, got {value!r}")
+        if self.alpha <= 0:
+            raise ParameterError(f"alpha must be > 0, got {self.alpha!r}")
+        if self.beta <= 0:
+            raise ParameterError(f"beta must be > 0, got {self.beta!r}")
+        if not 0 < self.phi_c < self.phi_max < 1:
+            raise ParameterError(
+                "phi_c and phi_max must satisfy 0 < phi_c < phi_max < 1, "
+                f"got phi_c={self.phi_c!r}, phi_max={self.phi_max!r}"
+            )
+
+    @property
+    def phi_min(self) -> float:
+        """Lower end of the domain: ``phi_c``."""
+        return self.phi_c
+
+    def check_volume_fraction(self, phi: ArrayLike, name: str = "phi") -> None:
+        """Raise :class:`ParameterError` unless ``phi_c < phi < phi_max`` everywhere."""
+        values = np.asarray(phi, dtype=float)
+        inside = (values > self.phi_c) & (values < self.phi_max)
+        if not np.all(inside):
+            bad = float(values[~inside].ravel()[0])
+            raise ParameterError(
+                f"{name} must be in ({self.phi_c:g}, {self.phi_max:g}) "
+                f"(phi_c, phi_max of the power-law closure), got {bad!r}"
+            )
+
+    def pressure(self, phi: ArrayLike) -> NDArray[np.float64]:
+        """``Pi(phi) = alpha (phi - phi_c)^beta``, same shape as ``phi``."""
+        return self.pressure_and_derivatives(phi)[0]
+
+    def pressure_derivative(self, phi: ArrayLike) -> NDArray[np.float64]:
+        """``Pi' = beta Pi / (phi - phi_c)``."""
+        return self.pressure_and_derivatives(phi)[1]
+
+    def pressure_second_derivative(self, phi: ArrayLike) -> NDArray[np.float64]:
+        """``Pi'' = beta (beta - 1) Pi / (phi - phi_c)^2``."""
+        return self.pressure_and_derivatives(phi)[2]
+
+    def pressure_and_derivatives(
+        self, phi: ArrayLike
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+        """``(Pi, Pi', Pi'')``, each shaped as ``phi``."""
+        a = np.asarray(phi, dtype=float) - self.phi_c
+        P0 = self.alpha * a**self.beta
+        P1 = self.beta * P0 / a
+        return P0, P1, (self.beta - 1.0) * P1 / a
+
+    def volume_fraction(self, p_c: ArrayLike) -> NDArray[np.float64]:
+        """Inverse ``phi = phi_c + (p_c / alpha)^(1/beta)`` for ``p_c > 0``.
+
+        Raises
+        ------
+        ParameterError
+            If a ``p_c`` is not finite and positive, or its ``phi`` is not below
+            ``phi_max``.
+        """
+        p_c = np.asarray(p_c, dtype=float)
+        if np.any(~np.isfinite(p_c)) or np.any(p_c <= 0):
+            raise ParameterError("p_c must be finite and > 0 to invert Pi(phi)")
+        phi = self.phi_c + (p_c / self.alpha) ** (1.0 / self.beta)
+        inside = (phi > self.phi_c) & (phi < self.phi_max)
+        if not np.all(inside):
+            bad = float(p_c[~inside].ravel()[0]) if p_c.ndim else float(p_c)
+            raise ParameterError(
+                f"p_c = {bad:g} gives phi outside ({self.phi_c:g}, {self.phi_max:g}) "
+                "(the domain of the power-law closure)"
             )
         return phi

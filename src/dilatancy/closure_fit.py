@@ -1,0 +1,267 @@
+"""Fits of the critical-state closure and of the friction law to homogeneous-shear data.
+
+The data are steady states of homogeneous simple shear at controlled normal stress ``p``
+and inertia number ``I`` (``dilatancy dem calibrate``): ``phi(p, I)`` and
+``mu(p, I) = tau / p`` with standard errors.  The model is rate-independent: its closure
+``p_c = Pi(phi)`` (3.5) is the quasi-static critical state, the limit ``I -> 0``.  Three
+steps:
+
+1. **Quasi-static limit.**  At each pressure, ``phi = phi_qs - b I`` (the linear dilatancy
+   law, valid for ``I << 0.1``) fitted by weighted least squares over the measured ``I``
+   gives ``phi_qs(p)`` with its standard error (from the data errors).
+2. **Closure.**  ``phi_qs(p) = Pi^-1(p)`` fitted for (3.5) (``alpha``, ``phi_min``,
+   ``phi_max``) and for the power law ``Pi = alpha (phi - phi_c)^beta``
+   (:class:`~dilatancy.rheology.closures.PowerLawClosure`), each by weighted least squares
+   in ``phi`` (the pressure is imposed, so its error is small).  A fit is *acceptable* when
+   the probability of a chi-square at least as large is above 1 %.
+3. **Friction.**  ``mu = mu_s + b_mu I`` over all cases (the linear part of mu(I), which is
+   all that ``I <= 1e-2`` resolves).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from dilatancy.errors import ParameterError
+from dilatancy.rheology.closures import NottJackson1992, PowerLawClosure
+
+__all__ = [
+    "ACCEPTABLE_PROBABILITY",
+    "ClosureFit",
+    "LinearFit",
+    "fit_closure",
+    "fit_friction_law",
+    "quasi_static_limit",
+]
+
+Array = NDArray[np.float64]
+
+#: A fit is acceptable when P(chi2 >= observed) exceeds this.
+ACCEPTABLE_PROBABILITY = 0.01
+
+CLOSURE_FORMS = {
+    "nott-jackson-1992": ("alpha", "phi_min", "phi_max"),
+    "power-law": ("alpha", "phi_c", "beta"),
+}
+
+
+@dataclass(frozen=True)
+class LinearFit:
+    """``value = intercept + slope x`` by weighted least squares, errors from the data."""
+
+    intercept: float
+    intercept_err: float
+    slope: float
+    slope_err: float
+    chi2: float
+    dof: int
+
+
+def _linear_fit(x: Array, y: Array, err: Array) -> LinearFit:
+    """Weighted straight line; standard errors from the data errors (not rescaled)."""
+    x, y, err = (np.asarray(a, dtype=float) for a in (x, y, err))
+    if x.size < 2 or np.unique(x).size < 2:
+        raise ParameterError("a linear extrapolation needs at least two distinct values")
+    if np.any(~(err > 0)):
+        raise ParameterError("the errors of a weighted fit must be > 0")
+    w = 1.0 / err**2
+    A = np.column_stack([np.ones_like(x), x]) * np.sqrt(w)[:, None]
+    coef, *_ = np.linalg.lstsq(A, y * np.sqrt(w), rcond=None)
+    cov = np.linalg.inv(A.T @ A)
+    chi2 = float(np.sum(w * (y - coef[0] - coef[1] * x) ** 2))
+    return LinearFit(
+        float(coef[0]),
+        float(math.sqrt(cov[0, 0])),
+        float(coef[1]),
+        float(math.sqrt(cov[1, 1])),
+        chi2,
+        int(x.size - 2),
+    )
+
+
+def quasi_static_limit(cases: Sequence[Mapping[str, Any]]) -> list[dict[str, float]]:
+    """``phi_qs(p)``: at each pressure, ``phi`` extrapolated linearly in ``I`` to ``I = 0``.
+
+    Parameters
+    ----------
+    cases : sequence of mappings
+        With keys ``pressure``, ``inertia_number_measured``, ``phi``, ``phi_err``.
+
+    Returns
+    -------
+    list of dict
+        Per pressure (ascending): ``pressure`` (the mean measured ``P_yy``), ``phi``,
+        ``phi_err``, ``slope`` (``d phi / d I``), ``slope_err``, ``chi2``, ``dof``.
+    """
+    by_pressure: dict[float, list[Mapping[str, Any]]] = {}
+    for case in cases:
+        by_pressure.setdefault(float(case["pressure"]), []).append(case)
+    out = []
+    for p in sorted(by_pressure):
+        group = by_pressure[p]
+        if len(group) < 2:
+            raise ParameterError(
+                f"pressure {p:g} has one inertia number: the quasi-static limit needs two or more"
+            )
+        fit = _linear_fit(
+            np.array([c["inertia_number_measured"] for c in group]),
+            np.array([c["phi"] for c in group]),
+            np.array([c["phi_err"] for c in group]),
+        )
+        measured = float(np.mean([c.get("pressure_yy", p) for c in group]))
+        out.append(
+            {
+                "pressure": measured,
+                "phi": fit.intercept,
+                "phi_err": fit.intercept_err,
+                "slope": fit.slope,
+                "slope_err": fit.slope_err,
+                "chi2": fit.chi2,
+                "dof": fit.dof,
+            }
+        )
+    return out
+
+
+@dataclass(frozen=True)
+class ClosureFit:
+    """A closure fitted to ``phi_qs(p)``."""
+
+    form: str
+    values: dict[str, float]
+    stderr: dict[str, float]
+    correlation: Array
+    chi2: float
+    dof: int
+    probability: float  # P(chi2 >= observed) for dof degrees of freedom
+    rms: float  # of the phi residuals
+    fixed: dict[str, float] = field(default_factory=dict)
+    at_bound: tuple[str, ...] = ()  # parameters that ended on a bound of the fit
+
+    @property
+    def acceptable(self) -> bool:
+        """Chi-square probability above :data:`ACCEPTABLE_PROBABILITY`, no parameter at a
+        bound (a form pushed to the edge of its domain does not describe the data)."""
+        return self.dof > 0 and self.probability > ACCEPTABLE_PROBABILITY and not self.at_bound
+
+    def closure(self) -> NottJackson1992 | PowerLawClosure:
+        if self.form == "nott-jackson-1992":
+            return NottJackson1992(**self.values)
+        return PowerLawClosure(**self.values)
+
+
+def _make(form: str, values: Mapping[str, float]) -> NottJackson1992 | PowerLawClosure:
+    return NottJackson1992(**values) if form == "nott-jackson-1992" else PowerLawClosure(**values)
+
+
+def fit_closure(
+    points: Sequence[Mapping[str, float]],
+    form: str = "nott-jackson-1992",
+    fixed: Mapping[str, float] | None = None,
+) -> ClosureFit:
+    """Fit a closure to quasi-static points ``{pressure, phi, phi_err}``.
+
+    The residuals are ``(Pi^-1(p) - phi) / phi_err``.  (3.5) is fitted in ``ln alpha``,
+    ``phi_min`` and ``phi_max`` (``phi_min`` below every ``phi``, ``phi_max`` above);
+    the power law in ``ln alpha``, ``phi_c`` (below every ``phi``) and ``beta``.
+    ``fixed`` holds parameters not fitted (e.g. ``{"phi_min": 0.5}``).  Standard errors
+    from the data errors, not rescaled by the reduced chi-square.
+
+    Raises
+    ------
+    ParameterError
+        For an unknown form, or fewer points than free parameters.
+    """
+    from scipy.optimize import least_squares
+    from scipy.stats import chi2 as chi2_distribution
+
+    if form not in CLOSURE_FORMS:
+        known = ", ".join(CLOSURE_FORMS)
+        raise ParameterError(f"closure form must be one of {known}, got {form!r}")
+    fixed = dict(fixed or {})
+    names = [n for n in CLOSURE_FORMS[form] if n not in fixed]
+    for n in fixed:
+        if n not in CLOSURE_FORMS[form]:
+            raise ParameterError(f"{form} has no parameter {n!r} to fix")
+    p = np.array([q["pressure"] for q in points], dtype=float)
+    phi = np.array([q["phi"] for q in points], dtype=float)
+    err = np.array([q["phi_err"] for q in points], dtype=float)
+    if p.size < len(names):
+        raise ParameterError(f"{p.size} points cannot fit {len(names)} closure parameters")
+    lo_phi, hi_phi = float(phi.min()), float(phi.max())
+    if form == "nott-jackson-1992":
+        start = {"phi_min": min(0.5, lo_phi - 0.05), "phi_max": hi_phi + 0.01}
+        start.update({k: v for k, v in fixed.items() if k != "alpha"})
+        mid = int(np.argmin(np.abs(np.log(p) - np.log(p).mean())))
+        shape = NottJackson1992(1.0, start["phi_min"], start["phi_max"]).pressure(phi[mid])
+        start["alpha"] = float(fixed.get("alpha", p[mid] / shape))
+        bounds = {
+            "alpha": (-60.0, 20.0),
+            "phi_min": (0.2, lo_phi - 1e-4),
+            "phi_max": (hi_phi + 1e-5, 0.7405),
+        }
+    else:
+        start = {"phi_c": lo_phi - 0.01, "beta": 1.5}
+        start.update({k: v for k, v in fixed.items() if k != "alpha"})
+        mid = int(np.argmin(np.abs(np.log(p) - np.log(p).mean())))
+        start["alpha"] = float(fixed.get("alpha", p[mid] / (phi[mid] - start["phi_c"]) ** 1.5))
+        bounds = {"alpha": (-20.0, 60.0), "phi_c": (0.3, lo_phi - 1e-5), "beta": (0.05, 20.0)}
+
+    def unpack(x: Array) -> dict[str, float]:
+        values = dict(fixed)
+        for n, v in zip(names, x, strict=True):
+            values[n] = float(math.exp(v)) if n == "alpha" else float(v)
+        return values
+
+    def residual(x: Array) -> Array:
+        try:
+            model = _make(form, unpack(x)).volume_fraction(p)
+        except ParameterError:
+            return np.full(p.size, 1e6)
+        return (model - phi) / err
+
+    x0 = np.array([math.log(start[n]) if n == "alpha" else start[n] for n in names])
+    lo = np.array([bounds[n][0] for n in names])
+    hi = np.array([bounds[n][1] for n in names])
+    x0 = np.clip(x0, lo + 1e-9 * (hi - lo), hi - 1e-9 * (hi - lo))
+    result = least_squares(residual, x0, bounds=(lo, hi), x_scale="jac", xtol=1e-14, ftol=1e-14)
+    values = unpack(result.x)
+    J = result.jac
+    cov = np.linalg.pinv(J.T @ J)
+    sd = np.sqrt(np.diag(cov))
+    stderr = {}
+    for n, s in zip(names, sd, strict=True):
+        stderr[n] = float(values[n] * s) if n == "alpha" else float(s)  # d alpha = alpha d ln
+    with np.errstate(invalid="ignore", divide="ignore"):
+        correlation = cov / np.outer(sd, sd)
+    chi2 = float(np.sum(result.fun**2))
+    dof = int(p.size - len(names))
+    probability = float(chi2_distribution.sf(chi2, dof)) if dof > 0 else float("nan")
+    rms = float(np.sqrt(np.mean((result.fun * err) ** 2)))
+    span = hi - lo
+    at_bound = tuple(
+        n
+        for n, x, a, b, w in zip(names, result.x, lo, hi, span, strict=True)
+        if min(x - a, b - x) <= 1e-6 * w
+    )
+    return ClosureFit(
+        form, values, stderr, correlation, chi2, dof, probability, rms, dict(fixed), at_bound
+    )
+
+
+def fit_friction_law(cases: Sequence[Mapping[str, Any]]) -> LinearFit:
+    """``mu = mu_s + b_mu I`` over all cases (weighted by ``mu_err``).
+
+    Returns a :class:`LinearFit` whose ``intercept`` is ``mu_s`` and ``slope`` is ``b_mu``.
+    """
+    return _linear_fit(
+        np.array([c["inertia_number_measured"] for c in cases]),
+        np.array([c["mu"] for c in cases]),
+        np.array([c["mu_err"] for c in cases]),
+    )

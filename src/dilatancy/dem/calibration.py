@@ -1,0 +1,773 @@
+"""Homogeneous simple shear at controlled pressure: the calibration of the closure.
+
+The particles of the plane-shear runs (spheres of 0.9, 1.0, 1.1 ``d_p``, the same contact
+law and stiffness) are sheared without walls, in a triclinic periodic cell deformed at a
+constant shear rate (Lees-Edwards conditions: LAMMPS ``fix deform/pressure`` with ``xy
+erate`` and ``remap v``), while the cell height ``L_y`` is adjusted to hold the normal
+stress ``P_yy`` at its target (``y pressure``, a proportional controller).  Pressure and
+shear rate fixed set the inertia number ``I = gdot d_p sqrt(rho_p / P_yy)``.  Each case
+(one pressure, one inertia number) is sheared in segments of one strain unit (a restart
+file after each, resumable) until the volume fraction and the stress ratio are steady
+over ``strain_average`` strain units; then ``phi``, ``mu = tau / P_yy``, the mean pressure
+and the coordination number are averaged, with block standard errors.
+
+Units as in :mod:`dilatancy.dem.config`: ``d_p``, ``rho_p = 1``, stresses in the unit of
+``working_pressure`` (the contact stiffness gives ``overlap`` at the working pressure, as
+in the plane-shear run the calibration is meant for).  The cases of one pressure are run
+from the highest inertia number down, each starting from the last state of the one
+before (a shorter transient); the first from an isotropic compression to the pressure.
+
+Why ``P_yy`` and not the mean pressure: in simple shear the model's stress (2.9a) is
+``-p I`` plus a pure shear, so ``sigma_yy = -p``; the walls of a plane-shear run measure
+``sigma_yy``.  The DEM has small normal-stress differences: both pressures are reported.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import re
+import sys
+from dataclasses import asdict, dataclass, field, fields, replace
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from dilatancy.dem.config import DIAMETERS, NUMBER_FRACTIONS, contact_parameters
+from dilatancy.dem.lammps import DemError, lammps_version, run_lammps
+from dilatancy.dem.pipeline import Progress
+from dilatancy.dem.steady import block_average, steady_start
+from dilatancy.errors import ParameterError
+from dilatancy.io import atomic_write, write_json
+
+__all__ = [
+    "CALIBRATION_PRESETS",
+    "CaseResult",
+    "DemCalibration",
+    "calibration_preset",
+    "collect_case",
+    "run_calibration",
+    "write_calibration",
+]
+
+Array = NDArray[np.float64]
+
+LOOSE_SPACING = 1.2  # lattice spacing of the initial gas, > the largest diameter
+#: Bins of the velocity profile across the cell (a check that the shear stays homogeneous).
+PROFILE_BINS = 5
+THERMO_LINE = re.compile(r"^\s*(\d+)\s+[-0-9.eE+]+")
+
+
+@dataclass(frozen=True)
+class DemCalibration:
+    """A set of homogeneous-shear runs over pressures and inertia numbers.
+
+    Parameters
+    ----------
+    pressures : tuple of float
+        Target normal stresses ``P_yy`` (stress unit), each > 0.
+    inertia_numbers : tuple of float
+        Inertia numbers, each in (0, 0.5); run from the largest down.
+    particles : int
+        Number of spheres in the periodic cell (>= 50).
+    working_pressure : float
+        Pressure at which the contact stiffness gives ``overlap`` (stress unit).  Use the
+        working pressure of the plane-shear run the closure is meant for.
+    friction, restitution, overlap : float
+        Contact friction, normal restitution and overlap / d_p at the working pressure
+        (defaults as in the plane-shear runs: 0.5, 0.7, 0.005).
+    strain_steady : float
+        Largest strain allowed for the transient before averaging starts anyway (the
+        case is then reported as not steady).
+    strain_average : float
+        Strain units averaged at steady state.
+    samples_per_strain : int
+        Samples (each an average over every time step since the last) per strain unit.
+    blocks : int
+        Blocks of the standard errors.
+    phi_tolerance, mu_tolerance : float
+        Steady when the means of ``phi`` and ``mu`` over each strain unit of the averaging
+        span stay within these of their common mean.
+    seed : int
+        Random seed of the initial configuration.
+    """
+
+    pressures: tuple[float, ...] = (0.25, 0.5, 1.0, 2.0, 4.0)
+    inertia_numbers: tuple[float, ...] = (1e-2, 3e-3, 1e-3)
+    particles: int = 1000
+    working_pressure: float = 1.0
+    friction: float = 0.5
+    restitution: float = 0.7
+    overlap: float = 0.005
+    strain_steady: float = 3.0
+    strain_average: float = 3.0
+    samples_per_strain: int = 20
+    blocks: int = 3
+    phi_tolerance: float = 0.002
+    mu_tolerance: float = 0.03
+    seed: int = 20200217
+    strain_segment: float = field(default=1.0)
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "pressures", tuple(float(p) for p in self.pressures))
+        object.__setattr__(self, "inertia_numbers", tuple(float(i) for i in self.inertia_numbers))
+        if not self.pressures:
+            raise ParameterError("pressures must list at least one pressure")
+        for p in self.pressures:
+            if not (math.isfinite(p) and p > 0):
+                raise ParameterError(f"pressures must be finite and > 0, got {p!r}")
+        if len(set(self.pressures)) != len(self.pressures):
+            raise ParameterError("pressures must not repeat a value")
+        if not self.inertia_numbers:
+            raise ParameterError("inertia_numbers must list at least one inertia number")
+        for i in self.inertia_numbers:
+            if not (math.isfinite(i) and 0 < i < 0.5):
+                raise ParameterError(f"inertia_numbers must be in (0, 0.5), got {i!r}")
+        if len(set(self.inertia_numbers)) != len(self.inertia_numbers):
+            raise ParameterError("inertia_numbers must not repeat a value")
+        if int(self.particles) != self.particles or self.particles < 50:
+            raise ParameterError(f"particles must be an integer >= 50, got {self.particles!r}")
+        for name in ("working_pressure", "overlap", "strain_average", "strain_segment"):
+            value = getattr(self, name)
+            if not (math.isfinite(value) and value > 0):
+                raise ParameterError(f"{name} must be a finite number > 0, got {value!r}")
+        if self.strain_steady < 0:
+            raise ParameterError(f"strain_steady must be >= 0, got {self.strain_steady!r}")
+        if self.overlap >= 0.05:
+            raise ParameterError(f"overlap must be < 0.05 (d_p), got {self.overlap!r}")
+        if not 0 <= self.friction <= 10:
+            raise ParameterError(f"friction must be in [0, 10], got {self.friction!r}")
+        if not 0 < self.restitution < 1:
+            raise ParameterError(f"restitution must be in (0, 1), got {self.restitution!r}")
+        if int(self.samples_per_strain) != self.samples_per_strain or self.samples_per_strain < 4:
+            raise ParameterError("samples_per_strain must be an integer >= 4")
+        if int(self.blocks) != self.blocks or self.blocks < 2:
+            raise ParameterError("blocks must be an integer >= 2")
+        for name in ("phi_tolerance", "mu_tolerance"):
+            if not getattr(self, name) > 0:
+                raise ParameterError(f"{name} must be > 0")
+
+    # ------------------------------------------------------------ derived values
+    @property
+    def contact(self) -> dict[str, float]:
+        """Contact law: the same stiffness and damping as the plane-shear run."""
+        return contact_parameters(self.working_pressure, self.overlap, self.restitution)
+
+    def overlap_at(self, pressure: float) -> float:
+        """Typical overlap / d_p at ``pressure`` (Hertz: ``delta ~ p^(2/3)``)."""
+        return self.overlap * (pressure / self.working_pressure) ** (2.0 / 3.0)
+
+    def timestep(self, pressure: float) -> float:
+        """1/50 of the contact time at ``pressure``: the working contact law linearised at
+        the overlap of that pressure (``k = 1.5 K_n sqrt(R_eff delta)``, damping
+        ``c = m_eff gamma_n sqrt(R_eff delta)``, ``R_eff = 1/4``, ``m_eff = pi/12``)."""
+        c, r_eff, m_eff = self.contact, 0.25, math.pi / 12
+        root = math.sqrt(r_eff * self.overlap_at(pressure))
+        k, damping = 1.5 * c["kn"] * root, m_eff * c["gamma_n"] * root
+        return math.pi / math.sqrt(k / m_eff - (damping / (2 * m_eff)) ** 2) / 50.0
+
+    @staticmethod
+    def shear_rate(pressure: float, inertia_number: float) -> float:
+        """``gdot = I sqrt(p / rho_p) / d_p``."""
+        return inertia_number * math.sqrt(pressure)
+
+    def steps_per_strain(self, pressure: float, inertia_number: float) -> int:
+        return math.ceil(
+            1.0 / (self.shear_rate(pressure, inertia_number) * self.timestep(pressure))
+        )
+
+    def sample_interval(self, pressure: float, inertia_number: float) -> int:
+        return max(1, self.steps_per_strain(pressure, inertia_number) // self.samples_per_strain)
+
+    def segment_steps(self, pressure: float, inertia_number: float) -> int:
+        n = self.sample_interval(pressure, inertia_number)
+        per = max(1, round(self.strain_segment * self.samples_per_strain))
+        return per * n
+
+    def cases(self) -> list[tuple[float, float]]:
+        """``(pressure, inertia_number)`` in run order: per pressure, I from high to low."""
+        ordered = sorted(self.inertia_numbers, reverse=True)
+        return [(p, i) for p in self.pressures for i in ordered]
+
+    def inputs(self) -> dict[str, Any]:
+        record = asdict(self)
+        record["pressures"] = list(self.pressures)
+        record["inertia_numbers"] = list(self.inertia_numbers)
+        return record
+
+    def replace(self, **changes: Any) -> DemCalibration:
+        return replace(self, **changes)
+
+
+#: One-line help per input, for the command line.
+CALIBRATION_HELP: dict[str, str] = {
+    "pressures": "target normal stresses P_yy, comma-separated (stress unit)",
+    "inertia_numbers": "inertia numbers, comma-separated, each in (0, 0.5)",
+    "particles": "spheres in the periodic cell",
+    "working_pressure": "pressure where the stiffness gives --overlap (the plane-shear one)",
+    "friction": "contact friction coefficient (default 0.5)",
+    "restitution": "normal restitution coefficient (default 0.7)",
+    "overlap": "overlap / d_p at the working pressure (default 0.005)",
+    "strain_steady": "most strain allowed for the transient of each case",
+    "strain_average": "strain units averaged at steady state",
+    "samples_per_strain": "samples per strain unit",
+    "blocks": "blocks for the standard errors",
+    "phi_tolerance": "steady when phi over each strain unit stays within this",
+    "mu_tolerance": "steady when mu over each strain unit stays within this",
+    "seed": "random seed of the initial configurations",
+}
+
+CALIBRATION_PRESETS: dict[str, dict[str, Any]] = {
+    # Tests the pipeline, not the physics: 120 spheres, fast shear, eight short cases.
+    "smoke": {
+        "pressures": (0.5, 1.0, 2.0, 4.0),
+        "inertia_numbers": (0.05, 0.02),
+        "particles": 120,
+        "overlap": 0.01,
+        "strain_steady": 0.0,
+        "strain_average": 1.0,
+        "strain_segment": 0.5,
+        "samples_per_strain": 8,
+        "blocks": 2,
+    },
+    # Five pressures over a factor 100 (overlaps 0.1 % to 2.3 % of d_p), three inertia
+    # numbers to extrapolate to I -> 0: about an hour on 2 cores.
+    "quick": {
+        "pressures": (0.1, 0.3, 1.0, 3.0, 10.0),
+        "inertia_numbers": (1e-2, 3e-3, 1e-3),
+        "particles": 1000,
+    },
+}
+
+
+def calibration_preset(name: str, **overrides: Any) -> DemCalibration:
+    """A calibration preset with overrides (any :class:`DemCalibration` field)."""
+    if name not in CALIBRATION_PRESETS:
+        raise ParameterError(
+            f"preset must be one of {', '.join(CALIBRATION_PRESETS)}, got {name!r}"
+        )
+    known = {f.name for f in fields(DemCalibration)}
+    for key in overrides:
+        if key not in known:
+            raise ParameterError(f"unknown calibration option {key!r}")
+    return DemCalibration(**{**CALIBRATION_PRESETS[name], **overrides})
+
+
+# ---------------------------------------------------------------------- LAMMPS input
+def case_name(pressure: float, inertia_number: float) -> str:
+    return f"p{pressure:g}_I{inertia_number:g}"
+
+
+def particle_volume(config: DemCalibration) -> float:
+    """Total volume of the spheres, pi/6 sum d^3 (with the diameters of the data file)."""
+    counts = _counts(config)
+    return math.pi / 6 * sum(n * d**3 for n, d in zip(counts, DIAMETERS, strict=True))
+
+
+def _counts(config: DemCalibration) -> list[int]:
+    counts = [round(f * config.particles) for f in NUMBER_FRACTIONS]
+    counts[1] += config.particles - sum(counts)
+    return counts
+
+
+def initial_configuration(config: DemCalibration, seed: int) -> str:
+    """A LAMMPS data file: the spheres on a jittered loose cubic lattice, triclinic box."""
+    rng = np.random.default_rng(seed)
+    kinds = np.repeat([1, 2, 3], _counts(config))
+    rng.shuffle(kinds)
+    n = math.ceil(config.particles ** (1 / 3))
+    size = n * LOOSE_SPACING
+    lines = [
+        "dilatancy homogeneous shear: initial configuration",
+        "",
+        f"{config.particles} atoms",
+        "3 atom types",
+        "",
+        f"0.0 {size!r} xlo xhi",
+        f"0.0 {size!r} ylo yhi",
+        f"0.0 {size!r} zlo zhi",
+        "0.0 0.0 0.0 xy xz yz",
+        "",
+        "Atoms # sphere",
+        "",
+    ]
+    for m, kind in enumerate(kinds):
+        i, j, k = m % n, (m // n) % n, m // (n * n)
+        jitter = rng.uniform(-0.05, 0.05, 3)
+        x, y, z = ((np.array([i, j, k]) + 0.5) * LOOSE_SPACING + jitter).tolist()
+        lines.append(f"{m + 1} {kind} {DIAMETERS[kind - 1]!r} 1.0 {x!r} {y!r} {z!r}")
+    return "\n".join(lines) + "\n"
+
+
+def _preamble(config: DemCalibration, pressure: float) -> list[str]:
+    c = config.contact
+    return [
+        "neighbor 0.3 bin",
+        "neigh_modify delay 0 every 1 check yes",
+        "comm_modify vel yes",
+        f"timestep {config.timestep(pressure)!r}",
+        f"pair_style gran/hertz/history {c['kn']!r} {c['kt']!r} {c['gamma_n']!r} "
+        f"{c['gamma_t']!r} {config.friction!r} 1",
+        "pair_coeff * *",
+        "fix integrate all nve/sphere",
+    ]
+
+
+def preparation_deck(config: DemCalibration, pressure: float, restart_out: str) -> str:
+    """Compress the gas isotropically to ``pressure`` (friction on), then relax."""
+    rate = math.sqrt(pressure)  # 1 / (time unit d_p sqrt(rho_p / p))
+    dt = config.timestep(pressure)
+    steps = math.ceil(60.0 / rate / dt)
+    lines = [
+        "# dilatancy homogeneous shear: isotropic compression to the pressure",
+        "units lj",
+        "atom_style sphere",
+        "dimension 3",
+        "boundary p p p",
+        "newton off",
+        "read_data data.initial",
+        *_preamble(config, pressure),
+        f"fix damping all viscous {0.5 * rate!r}",
+        # Proportional control of each box length (normalised error): slow enough for the
+        # stiff packing (gain x modulus / p well below the inverse crossing time).
+        f"fix compress all deform/pressure 1 x pressure {pressure!r} {0.005 * rate!r} "
+        f"y pressure {pressure!r} {0.005 * rate!r} z pressure {pressure!r} {0.005 * rate!r} "
+        f"couple xyz normalize/pressure yes max/rate {0.01 * rate!r} remap x",
+        "thermo 2000",
+        "thermo_style custom step time ke press vol",
+        f"run {steps}",
+        f"write_restart {restart_out}",
+    ]
+    return "\n".join(lines) + "\n"
+
+
+def segment_deck(
+    config: DemCalibration,
+    pressure: float,
+    inertia_number: float,
+    restart_in: str,
+    restart_out: str,
+    k: int,
+) -> str:
+    """Shear one segment at (pressure, I) from ``restart_in``; samples to ``*.k.txt``."""
+    gdot = config.shear_rate(pressure, inertia_number)
+    n = config.sample_interval(pressure, inertia_number)
+    gain = 0.5 * gdot  # normalised error: the cell height relaxes within a small strain
+    lines = [
+        "# dilatancy homogeneous shear: one segment at controlled P_yy",
+        "units lj",
+        "atom_style sphere",
+        "dimension 3",
+        "newton off",
+        f"read_restart {restart_in}",
+        "reset_timestep 0",
+        *_preamble(config, pressure),
+        "compute fluctuation all temp/deform",
+        "compute stress all pressure fluctuation",
+        f"fix shear all deform/pressure 1 xy erate {gdot!r} y pressure {pressure!r} "
+        f"{gain!r} normalize/pressure yes max/rate {0.2 * gdot!r} remap v flip yes",
+        "fix_modify shear temp fluctuation press stress",
+        "variable box_volume equal vol",
+        "variable box_height equal ly",
+        "compute contacts all contact/atom",
+        "compute coordination all reduce ave c_contacts",
+        # Every step averaged: stresses and the box fluctuate on the contact time.
+        f"fix samples all ave/time 1 {n} {n} c_stress[1] c_stress[2] c_stress[3] "
+        f"c_stress[4] c_stress[5] c_stress[6] v_box_volume v_box_height "
+        f"file samples.{k}.txt",
+        f"fix coordination all ave/time {n} 1 {n} c_coordination file coordination.{k}.txt",
+        f"compute layers all chunk/atom bin/1d y lower {1.0 / PROFILE_BINS!r} units reduced",
+        f"fix velocity_profile all ave/chunk 1 {n} {n} layers vx file profile.{k}.txt",
+        f"thermo {n}",
+        "thermo_style custom step time c_stress[2] c_stress[4] vol",
+        f"run {config.segment_steps(pressure, inertia_number)}",
+        f"write_restart {restart_out}",
+    ]
+    return "\n".join(lines) + "\n"
+
+
+# ---------------------------------------------------------------------- reading and analysis
+@dataclass(frozen=True)
+class CaseResult:
+    """Steady averages of one case, with block standard errors."""
+
+    pressure: float  # target P_yy
+    inertia_number: float  # nominal, from the target
+    phi: float
+    phi_err: float
+    mu: float  # -P_xy / P_yy
+    mu_err: float
+    pressure_yy: float
+    pressure_yy_err: float
+    pressure_mean: float
+    pressure_mean_err: float
+    coordination: float
+    coordination_err: float
+    inertia_number_measured: float
+    shear_homogeneity: float  # largest |u_bin - u_linear| / (gdot L_y) over the bins
+    steady: bool
+    strain_total: float
+    strain_averaged: float
+
+    def as_dict(self) -> dict[str, Any]:
+        return asdict(self)
+
+
+def _table(paths: list[Path]) -> dict[int, Array]:
+    rows: dict[int, Array] = {}
+    for path in paths:
+        for line in path.read_text().splitlines():
+            if line.startswith("#") or not line.strip():
+                continue
+            values = np.array(line.split(), dtype=float)
+            rows[int(values[0])] = values[1:]
+    return rows
+
+
+def _segment_files(directory: Path, stem: str, segments: int) -> list[Path]:
+    return [directory / f"{stem}.{k}.txt" for k in range(1, segments + 1)]
+
+
+def _profiles(directory: Path, segments: int) -> list[Array]:
+    """Per sample, the mean vx of each of the PROFILE_BINS layers (ave/chunk output)."""
+    out = []
+    for path in _segment_files(directory, "profile", segments):
+        lines = [t for t in path.read_text().splitlines() if t and not t.startswith("#")]
+        i = 0
+        while i < len(lines):
+            head = lines[i].split()
+            count = int(head[1])
+            block = np.array([lines[i + 1 + j].split() for j in range(count)], dtype=float)
+            out.append(block[:, 3])
+            i += 1 + count
+    return out
+
+
+def read_case(
+    directory: Path, config: DemCalibration, pressure: float, inertia_number: float, segments: int
+) -> dict[str, Array]:
+    """Time series of a case over its finished segments, in strain order."""
+    if segments < 1:
+        raise DemError(f"{directory}: no finished segment")
+    steps_per_segment = config.segment_steps(pressure, inertia_number)
+    columns: dict[str, list] = {k: [] for k in ("strain", "stress", "volume", "height", "z")}
+    profiles = _profiles(directory, segments)
+    for k in range(1, segments + 1):
+        samples = _table([directory / f"samples.{k}.txt"])
+        contacts = _table([directory / f"coordination.{k}.txt"])
+        for step in sorted(samples):
+            if step not in contacts:
+                continue
+            row = samples[step]
+            columns["strain"].append(
+                ((k - 1) * steps_per_segment + step)
+                * config.timestep(pressure)
+                * config.shear_rate(pressure, inertia_number)
+            )
+            columns["stress"].append(row[0:6])
+            columns["volume"].append(row[6])
+            columns["height"].append(row[7])
+            columns["z"].append(contacts[step][0])
+    series = {k: np.asarray(v, dtype=float) for k, v in columns.items()}
+    n = series["strain"].size
+    series["profile"] = np.asarray(profiles[:n], dtype=float)
+    return series
+
+
+def collect_case(
+    directory: Path, config: DemCalibration, pressure: float, inertia_number: float, segments: int
+) -> CaseResult:
+    """Steady averages of a case (over the last ``strain_average`` units if never steady)."""
+    s = read_case(directory, config, pressure, inertia_number, segments)
+    stress = s["stress"]
+    phi = particle_volume(config) / s["volume"]
+    p_yy = stress[:, 1]
+    mu = -stress[:, 3] / p_yy
+    start = _steady_start(phi, mu, config)
+    steady = start is not None
+    per_strain = int(config.samples_per_strain)
+    wanted = round(config.strain_average * per_strain)
+    first = start if steady else max(0, phi.size - wanted)
+    window = slice(first, None)
+    n = phi[window].size
+    blocks = int(min(config.blocks, max(2, n // 2)))
+    if n < 2 * blocks:
+        raise DemError(f"{directory}: only {n} samples to average (need {2 * blocks})")
+    p_mean = stress[:, 0:3].mean(axis=1)
+    values = np.column_stack([phi, mu, p_yy, p_mean, s["z"]])[window]
+    mean, err = block_average(values, blocks)
+    gdot = config.shear_rate(pressure, inertia_number)
+    # Homogeneity of the shear: layer velocities against the imposed linear profile.
+    profile = s["profile"][window].mean(axis=0)
+    height = float(s["height"][window].mean())
+    centres = (np.arange(PROFILE_BINS) + 0.5) / PROFILE_BINS * height
+    linear = gdot * (centres - centres.mean())
+    homogeneity = float(np.max(np.abs(profile - profile.mean() - linear)) / (gdot * height))
+    return CaseResult(
+        pressure=pressure,
+        inertia_number=inertia_number,
+        phi=float(mean[0]),
+        phi_err=float(err[0]),
+        mu=float(mean[1]),
+        mu_err=float(err[1]),
+        pressure_yy=float(mean[2]),
+        pressure_yy_err=float(err[2]),
+        pressure_mean=float(mean[3]),
+        pressure_mean_err=float(err[3]),
+        coordination=float(mean[4]),
+        coordination_err=float(err[4]),
+        inertia_number_measured=float(gdot / math.sqrt(mean[2])),
+        shear_homogeneity=homogeneity,
+        steady=steady,
+        strain_total=float(s["strain"][-1]),
+        strain_averaged=float(s["strain"][-1] - s["strain"][first]),
+    )
+
+
+def _steady_start(phi: Array, mu: Array, config: DemCalibration) -> int | None:
+    windows = math.ceil(config.strain_average - 1e-9)
+    return steady_start(
+        np.column_stack([phi, mu]),
+        int(config.samples_per_strain),
+        np.array([config.phi_tolerance, config.mu_tolerance]),
+        min_windows=max(2, windows),
+    )
+
+
+# ---------------------------------------------------------------------- running
+def _write_text(path: Path, text: str) -> None:
+    atomic_write(path, lambda tmp: tmp.write_text(text, encoding="utf-8"))
+
+
+def load_calibration(directory: Path) -> DemCalibration:
+    path = directory / "config.json"
+    if not path.exists():
+        raise DemError(f"{directory} is not a calibration directory (no config.json)")
+    inputs = json.loads(path.read_text())["inputs"]
+    return DemCalibration(**inputs)
+
+
+def _case_finished(directory: Path, config: DemCalibration, p: float, i: float, done: int) -> bool:
+    strain = done * config.strain_segment
+    if strain >= config.strain_steady + config.strain_average - 1e-9:
+        return True
+    if strain < config.strain_average - 1e-9:
+        return False
+    s = read_case(directory, config, p, i, done)
+    phi = particle_volume(config) / s["volume"]
+    return _steady_start(phi, -s["stress"][:, 3] / s["stress"][:, 1], config) is not None
+
+
+def run_calibration(
+    config: DemCalibration,
+    output: str | Path,
+    ranks: int = 1,
+    resume: bool = False,
+    progress: Progress | None = None,
+) -> list[CaseResult]:
+    """Run (or resume) every case of ``config`` in ``output``; return their steady results.
+
+    Layout: ``config.json``, ``manifest.json`` (finished stages, written atomically after
+    each), and per case ``cases/p<P>_I<I>/`` with its decks, restart files, sample files
+    and ``result.json``.  A killed run resumes from the last finished segment.
+    """
+    out = Path(output)
+    manifest_path = out / "manifest.json"
+    if resume:
+        if not manifest_path.exists():
+            raise DemError(f"--resume: {out} holds no calibration to resume (no manifest.json)")
+        if load_calibration(out) != config:
+            raise DemError(f"--resume: the options differ from those of the run in {out}")
+        manifest = json.loads(manifest_path.read_text())
+    else:
+        if manifest_path.exists():
+            raise DemError(f"{out} already holds a calibration: use --resume, or another --output")
+        out.mkdir(parents=True, exist_ok=True)
+        write_json(
+            {"inputs": config.inputs(), "lammps_version": lammps_version(), **config.contact},
+            out / "config.json",
+        )
+        manifest = {"cases": {}}
+        write_json(manifest, manifest_path)
+    cases = config.cases()
+    total = len(cases) * (config.strain_steady + config.strain_average)
+    done_total = sum(
+        len(manifest["cases"].get(case_name(p, i), {}).get("segments", [])) * config.strain_segment
+        for p, i in cases
+    )
+    started_at = done_total
+    results = []
+    previous: dict[float, Path] = {}
+    for p, i in cases:
+        name = case_name(p, i)
+        directory = out / "cases" / name
+        directory.mkdir(parents=True, exist_ok=True)
+        state = manifest["cases"].setdefault(name, {"prepared": False, "segments": []})
+        _discard_unfinished(directory, len(state["segments"]))
+        if not state["prepared"]:
+            if p in previous:  # start from the last state of the faster case
+                state["start"] = f"{previous[p].parent.name}/{previous[p].name}"
+                (directory / "start.restart").write_bytes(previous[p].read_bytes())
+            else:
+                seed = config.seed + 7919 * config.pressures.index(p)
+                _write_text(directory / "data.initial", initial_configuration(config, seed))
+                _write_text(directory / "prepare.in", preparation_deck(config, p, "start.restart"))
+                run_lammps(directory / "prepare.in", directory, ranks, log="log.prepare")
+            state["prepared"] = True
+            write_json(manifest, manifest_path)
+        steps = config.segment_steps(p, i)
+        while not _case_finished(directory, config, p, i, len(state["segments"])):
+            k = len(state["segments"]) + 1
+            restart_in = "start.restart" if k == 1 else f"segment.{k - 1}.restart"
+            deck = f"segment.{k}.in"
+            _write_text(
+                directory / deck, segment_deck(config, p, i, restart_in, f"segment.{k}.restart", k)
+            )
+            base = done_total
+
+            def on_line(line: str, base: float = base, steps: int = steps) -> None:
+                match = THERMO_LINE.match(line)
+                if match and progress is not None:
+                    done = base + int(match.group(1)) / steps * config.strain_segment
+                    progress(done, total, started_at)
+
+            run_lammps(directory / deck, directory, ranks, log=f"log.segment.{k}", on_line=on_line)
+            state["segments"].append(k)
+            write_json(manifest, manifest_path)
+            done_total += config.strain_segment
+        segments = len(state["segments"])
+        result = collect_case(directory, config, p, i, segments)
+        write_json(result.as_dict(), directory / "result.json")
+        results.append(result)
+        previous[p] = directory / f"segment.{segments}.restart"
+    if progress is not None:
+        sys.stderr.write("\n")
+    return results
+
+
+def _discard_unfinished(directory: Path, done: int) -> None:
+    """Remove what a killed segment wrote after the last finished one."""
+    for path in directory.glob("*.txt"):
+        match = re.fullmatch(r"\w+\.(\d+)\.txt", path.name)
+        if match and int(match.group(1)) > done:
+            path.unlink()
+
+
+# ---------------------------------------------------------------------- the closure
+CASE_COLUMNS = [
+    "pressure",
+    "inertia_number",
+    "phi",
+    "phi_err",
+    "mu",
+    "mu_err",
+    "pressure_yy",
+    "pressure_yy_err",
+    "pressure_mean",
+    "pressure_mean_err",
+    "coordination",
+    "coordination_err",
+    "inertia_number_measured",
+    "shear_homogeneity",
+    "steady",
+    "strain_total",
+    "strain_averaged",
+]
+
+
+def write_calibration(
+    results: list[CaseResult], config: DemCalibration, directory: str | Path
+) -> dict[str, Any]:
+    """Fit the closure and the friction law to the cases; write ``calibration.csv``,
+    ``closure.toml`` and ``calibration.png`` in ``directory``.  Returns the report.
+
+    The closure written is (3.5) when its fit is acceptable (see
+    :mod:`dilatancy.closure_fit`), else the power law if that is, else the better of the
+    two by chi-square, marked ``acceptable = false``.
+    """
+    from dilatancy.closure_file import write_closure_file
+    from dilatancy.closure_fit import fit_closure, fit_friction_law, quasi_static_limit
+
+    out = Path(directory)
+    cases = [r.as_dict() for r in results]
+    rows = [",".join(CASE_COLUMNS)]
+    rows += [",".join(repr(float(c[k])) for k in CASE_COLUMNS) for c in cases]
+    atomic_write(out / "calibration.csv", lambda t: t.write_text("\n".join(rows) + "\n"))
+    points = quasi_static_limit(cases)
+    fits = {}
+    for form in ("nott-jackson-1992", "power-law"):
+        try:
+            fits[form] = fit_closure(points, form)
+        except ParameterError as exc:
+            fits[form] = exc
+    usable = {k: f for k, f in fits.items() if not isinstance(f, Exception)}
+    if not usable:
+        raise DemError(f"no closure could be fitted: {fits['nott-jackson-1992']}")
+    chosen = next(
+        (k for k in ("nott-jackson-1992", "power-law") if k in usable and usable[k].acceptable),
+        None,
+    )
+    if chosen is None:
+        chosen = min(usable, key=lambda k: usable[k].chi2 / max(usable[k].dof, 1))
+    fit = usable[chosen]
+    friction = fit_friction_law(cases)
+    meta = json.loads((out / "config.json").read_text()) if (out / "config.json").exists() else {}
+    report: dict[str, Any] = {
+        "closure": {"form": chosen, **fit.values, "stderr": fit.stderr},
+        "fits": {
+            k: (
+                {"error": str(f)}
+                if isinstance(f, Exception)
+                else {
+                    **f.values,
+                    "stderr": f.stderr,
+                    "correlation": f.correlation.tolist(),
+                    "chi2": f.chi2,
+                    "dof": f.dof,
+                    "probability": f.probability,
+                    "rms_phi": f.rms,
+                    "at_bound": list(f.at_bound),
+                    "acceptable": f.acceptable,
+                }
+            )
+            for k, f in fits.items()
+        },
+        "friction": {
+            "law": "mu = mu_s + b_mu I",
+            "mu_s": friction.intercept,
+            "mu_s_err": friction.intercept_err,
+            "b_mu": friction.slope,
+            "b_mu_err": friction.slope_err,
+            "chi2": friction.chi2,
+            "dof": friction.dof,
+        },
+        "calibration": {
+            "stress_unit": "the working pressure's unit (rho_p g d_p with gravity)",
+            "pressure_measured": "P_yy (normal stress on the shear planes)",
+            "lammps_version": meta.get("lammps_version", "unknown"),
+            **{k: v for k, v in config.inputs().items()},
+            "kn": config.contact["kn"],
+            "kt": config.contact["kt"],
+            "gamma_n": config.contact["gamma_n"],
+            "steady_cases": sum(bool(c["steady"]) for c in cases),
+            "cases": len(cases),
+        },
+        "quasi_static": points,
+        "data": cases,
+    }
+    comment = (
+        "Critical-state closure p_c = Pi(phi) calibrated by dilatancy dem calibrate:\n"
+        "homogeneous simple shear at controlled P_yy, phi extrapolated linearly to I -> 0.\n"
+        f"Chosen form: {chosen} (chi2 {fit.chi2:.3g} for {fit.dof} dof, "
+        f"P = {fit.probability:.3g}; acceptable: {fit.acceptable})."
+    )
+    write_closure_file(report, out / "closure.toml", comment)
+    try:
+        from dilatancy.plotting import plot_calibration, save_figure
+    except ImportError:  # matplotlib is optional
+        pass
+    else:
+        save_figure(plot_calibration(cases, points, usable, friction), out / "calibration.png")
+    return report

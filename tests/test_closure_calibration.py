@@ -1,0 +1,173 @@
+"""Calibrated closures: the power-law closure, fits of closures to synthetic critical-state
+data with known answers, closure.toml, and ``--closure`` on the solver commands."""
+
+import math
+
+import numpy as np
+import pytest
+
+from dilatancy import NottJackson1992, ParameterError, PlaneShear, solve_plane_shear
+from dilatancy.cli import main
+from dilatancy.closure_file import read_closure_file, write_closure_file
+from dilatancy.closure_fit import fit_closure, fit_friction_law, quasi_static_limit
+from dilatancy.rheology.closures import CriticalStateClosure, PowerLawClosure
+
+SOFT = PowerLawClosure(alpha=1200.0, phi_c=0.587, beta=1.4)
+
+
+def test_power_law_derivatives_inverse_and_domain():
+    assert isinstance(SOFT, CriticalStateClosure)
+    phi = np.linspace(0.5875, 0.70, 40)
+    h = 1e-6 * (phi - SOFT.phi_c)
+    for derivative, function in (
+        (SOFT.pressure_derivative, SOFT.pressure),
+        (SOFT.pressure_second_derivative, SOFT.pressure_derivative),
+    ):
+        fd = (function(phi + h) - function(phi - h)) / (2 * h)
+        np.testing.assert_allclose(derivative(phi), fd, rtol=1e-7)
+    P0, P1, P2 = SOFT.pressure_and_derivatives(phi)
+    np.testing.assert_array_equal(P0, SOFT.pressure(phi))
+    np.testing.assert_array_equal(P1, SOFT.pressure_derivative(phi))
+    np.testing.assert_array_equal(P2, SOFT.pressure_second_derivative(phi))
+    np.testing.assert_allclose(SOFT.volume_fraction(P0), phi, rtol=0, atol=1e-15)
+    with pytest.raises(ParameterError, match="wall_phi must be in"):
+        SOFT.check_volume_fraction(0.58, "wall_phi")
+    with pytest.raises(ParameterError, match="p_c must be finite"):
+        SOFT.volume_fraction(-1.0)
+    with pytest.raises(ParameterError, match="outside"):
+        SOFT.volume_fraction(1e6)
+    with pytest.raises(ParameterError, match="beta must be > 0"):
+        PowerLawClosure(1.0, 0.58, 0.0)
+
+
+def _points(closure, pressures, err, seed=3):
+    rng = np.random.default_rng(seed)
+    phi = closure.volume_fraction(pressures) + rng.normal(0.0, err, pressures.size)
+    return [{"pressure": p, "phi": f, "phi_err": err} for p, f in zip(pressures, phi, strict=True)]
+
+
+def test_closure_fit_recovers_known_parameters_within_errors():
+    """Synthetic phi(p) drawn from (3.5) and from the power law, with noise of known size:
+    each form recovers its parameters within 4 standard errors and passes its chi-square
+    test; the wrong form fails it."""
+    pressures = np.geomspace(0.5, 60.0, 8)
+    truth_nj = NottJackson1992(4e-7, 0.5, 0.63)
+    points = _points(truth_nj, pressures, 2e-4)
+    nj = fit_closure(points, "nott-jackson-1992", fixed={"phi_min": 0.5})
+    assert nj.acceptable
+    for name in ("alpha", "phi_max"):
+        assert abs(nj.values[name] - getattr(truth_nj, name)) < 4 * nj.stderr[name]
+    assert not fit_closure(points, "power-law").acceptable
+
+    points = _points(SOFT, np.geomspace(0.1, 10.0, 8), 2e-4)
+    soft = fit_closure(points, "power-law")
+    assert soft.acceptable and soft.dof == 5
+    for name in ("alpha", "phi_c", "beta"):
+        assert abs(soft.values[name] - getattr(SOFT, name)) < 4 * soft.stderr[name]
+    assert not fit_closure(points, "nott-jackson-1992").acceptable
+
+
+def test_closure_fit_without_noise_is_exact():
+    points = _points(SOFT, np.geomspace(0.1, 10.0, 5), 1e-4, seed=None)
+    for q, p in zip(points, np.geomspace(0.1, 10.0, 5), strict=True):
+        q["phi"] = float(SOFT.volume_fraction(p))
+    fit = fit_closure(points, "power-law")
+    assert fit.chi2 < 1e-12
+    assert fit.values["beta"] == pytest.approx(1.4, rel=1e-6)
+    with pytest.raises(ParameterError, match="cannot fit 3"):
+        fit_closure(points[:2], "power-law")
+    with pytest.raises(ParameterError, match="closure form must be one of"):
+        fit_closure(points, "exponential")
+
+
+def test_quasi_static_limit_and_friction_law_on_linear_data():
+    """phi = phi_qs(p) - 0.3 I and mu = 0.36 + 0.8 I exactly: the extrapolation returns
+    phi_qs and the slope, the friction law its two constants, both with chi2 = 0."""
+    cases = []
+    for p, phi_qs in ((0.1, 0.590), (1.0, 0.598), (10.0, 0.612)):
+        for inertia in (1e-2, 3e-3, 1e-3):
+            cases.append(
+                {
+                    "pressure": p,
+                    "pressure_yy": p,
+                    "inertia_number_measured": inertia,
+                    "phi": phi_qs - 0.3 * inertia,
+                    "phi_err": 1e-4,
+                    "mu": 0.36 + 0.8 * inertia,
+                    "mu_err": 1e-3,
+                }
+            )
+    limit = quasi_static_limit(cases)
+    np.testing.assert_allclose([q["phi"] for q in limit], [0.590, 0.598, 0.612], atol=1e-13)
+    np.testing.assert_allclose([q["slope"] for q in limit], -0.3, atol=1e-9)
+    assert all(q["phi_err"] > 0 and q["chi2"] < 1e-12 for q in limit)
+    friction = fit_friction_law(cases)
+    assert friction.intercept == pytest.approx(0.36, abs=1e-12)
+    assert friction.slope == pytest.approx(0.8, abs=1e-9)
+    with pytest.raises(ParameterError, match="one inertia number"):
+        quasi_static_limit(cases[:1])
+
+
+CASE = ["--gap", "40", "--slip", "1.65", "--friction-ratio", "0.33", "--wall-phi", "0.59"]
+
+
+def _write(path, closure, form):
+    table = {"form": form}
+    table.update({k: getattr(closure, k) for k in closure.__dataclass_fields__})
+    return write_closure_file({"closure": table, "data": [{"p": 1.0}]}, path, "test")
+
+
+def test_closure_file_round_trip_and_command_line(tmp_path, capsys):
+    """A closure.toml of (3.5) gives bit-for-bit the profile of the same --alpha/--phi-*;
+    a power-law file solves through the same commands; bad files are one-line errors."""
+    nj = _write(tmp_path / "nj.toml", NottJackson1992(3e-7, 0.52, 0.635), "nott-jackson-1992")
+    assert read_closure_file(nj) == NottJackson1992(3e-7, 0.52, 0.635)
+    direct, via_file = tmp_path / "a.csv", tmp_path / "b.csv"
+    args = [*CASE, "--mean-phi", "0.60"]
+    closure_args = ["--alpha", "3e-7", "--phi-min", "0.52", "--phi-max", "0.635"]
+    assert main(["plane-shear", *args, *closure_args, "--output", str(direct)]) == 0
+    assert main(["plane-shear", *args, "--closure", str(nj), "--output", str(via_file)]) == 0
+    assert direct.read_bytes() == via_file.read_bytes()
+
+    soft = _write(tmp_path / "soft.toml", SOFT, "power-law")
+    out = tmp_path / "soft.csv"
+    assert main(["plane-shear", *args, "--closure", str(soft), "--output", str(out)]) == 0
+    case = PlaneShear(
+        gap=40, slip=1.65, friction_ratio=0.33, wall_phi=0.59, mean_phi=0.60, closure=SOFT
+    )
+    solution = solve_plane_shear(case)
+    data = np.loadtxt(out, delimiter=",", skiprows=1)
+    np.testing.assert_allclose(data[:, 2], solution.fields(data[:, 0])["phi"], atol=1e-12)
+    # (2.9b) on the solution: p_c = Pi(phi) - ell^2 Pi'(phi) phi'' is the uniform P.
+    y = np.linspace(0, 40, 201)
+    f = solution.fields(y)
+    assert math.isfinite(f["p_c"][0]) and np.ptp(f["p_c"]) < 1e-9 * f["p_c"][0]
+
+    (tmp_path / "bad.toml").write_text('[closure]\nform = "power-law"\nalpha = 1.0\n')
+    (tmp_path / "case.toml").write_text('closure = "nj.toml"\ngap = 40\n')
+    for extra, message in (
+        (["--closure", str(nj), "--alpha", "1e-6"], "exclude each other"),
+        (["--closure", str(tmp_path / "none.toml")], "cannot read"),
+        (["--closure", str(tmp_path / "bad.toml")], "lacks phi_c, beta"),
+    ):
+        capsys.readouterr()
+        assert main(["plane-shear", *args, *extra, "--output", str(tmp_path / "x.csv")]) == 1
+        err = capsys.readouterr().err
+        assert err.startswith("dilatancy: error: --closure") or "--closure" in err
+        assert message in err and err.count("\n") == 1
+    # A case file's closure path is relative to the case file.
+    assert (
+        main(
+            [
+                "plane-shear",
+                *args[2:],
+                "--case",
+                str(tmp_path / "case.toml"),
+                "--output",
+                str(tmp_path / "c.csv"),
+            ]
+        )
+        == 0
+    )
+    assert (tmp_path / "c.csv").read_bytes() == via_file.read_bytes()
+    assert not (tmp_path / "x.csv").exists()

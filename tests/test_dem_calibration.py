@@ -1,0 +1,104 @@
+"""``dilatancy dem calibrate`` end to end on the smoke preset (LAMMPS from PyPI):
+homogeneous shear at controlled P_yy, the steady averages, resume, closure.toml."""
+
+import json
+import math
+import tomllib
+
+import numpy as np
+import pytest
+
+from dilatancy.cli import main
+from dilatancy.closure_file import read_closure_file
+from dilatancy.dem.calibration import (
+    DemCalibration,
+    calibration_preset,
+    initial_configuration,
+    particle_volume,
+    segment_deck,
+)
+
+pytest.importorskip("lammps")
+
+
+@pytest.fixture(scope="module")
+def smoke(tmp_path_factory):
+    out = tmp_path_factory.mktemp("calibration") / "smoke"
+    assert main(["dem", "calibrate", "--preset", "smoke", "--output", str(out)]) == 0
+    return out
+
+
+def test_smoke_calibration_outputs(smoke):
+    config = calibration_preset("smoke")
+    data = np.genfromtxt(smoke / "calibration.csv", delimiter=",", names=True)
+    assert data.size == len(config.pressures) * len(config.inertia_numbers)
+    # The controller holds P_yy at its target; the shear rate is the imposed one.
+    np.testing.assert_allclose(data["pressure_yy"], data["pressure"], rtol=0.2)
+    np.testing.assert_allclose(
+        data["inertia_number_measured"],
+        data["inertia_number"] * np.sqrt(data["pressure"] / data["pressure_yy"]),
+        rtol=1e-12,
+    )
+    assert np.all((data["phi"] > 0.5) & (data["phi"] < 0.66))
+    assert np.all((data["mu"] > 0.1) & (data["mu"] < 0.7))
+    assert np.all((data["coordination"] > 2) & (data["coordination"] < 8))
+    assert np.all(data["phi_err"] > 0)
+    report = tomllib.loads((smoke / "closure.toml").read_text())
+    assert set(report["fits"]) == {"nott-jackson-1992", "power-law"}
+    assert report["calibration"]["lammps_version"].startswith("LAMMPS")
+    assert len(report["data"]) == data.size and len(report["quasi_static"]) == 4
+    closure = read_closure_file(smoke / "closure.toml")
+    assert closure.phi_min < min(q["phi"] for q in report["quasi_static"])
+    assert (smoke / "calibration.png").stat().st_size > 1000
+
+
+def test_volume_fraction_is_particle_volume_over_box(smoke):
+    """phi of a sample from the box volume LAMMPS wrote, against the spheres of the data
+    file (an independent count of the particle volume)."""
+    config = calibration_preset("smoke")
+    case = smoke / "cases" / "p1_I0.05"
+    text = (case / "data.initial").read_text().splitlines()
+    start = text.index("Atoms # sphere") + 2
+    diameters = np.array([float(line.split()[2]) for line in text[start:] if line.strip()])
+    assert np.pi / 6 * np.sum(diameters**3) == pytest.approx(particle_volume(config), rel=1e-12)
+    result = json.loads((case / "result.json").read_text())
+    rows = np.loadtxt(case / "samples.2.txt", ndmin=2)
+    phi = particle_volume(config) / rows[:, 7]
+    assert abs(result["phi"] - phi.mean()) < 0.02
+
+
+def test_resume_is_idempotent_and_rejects_changed_options(smoke, capsys):
+    before = (smoke / "calibration.csv").read_text()
+    assert main(["dem", "calibrate", "--preset", "smoke", "--output", str(smoke), "--resume"]) == 0
+    assert (smoke / "calibration.csv").read_text() == before
+    capsys.readouterr()
+    code = main(
+        ["dem", "calibrate", "--preset", "smoke", "--output", str(smoke), "--resume", "--seed", "1"]
+    )
+    assert code == 1 and "options differ" in capsys.readouterr().err
+    assert main(["dem", "calibrate", "--preset", "smoke", "--output", str(smoke)]) == 1
+    assert "already holds a calibration" in capsys.readouterr().err
+
+
+def test_decks_and_bad_options(capsys):
+    config = DemCalibration(pressures=(2.0,), inertia_numbers=(1e-3,))
+    deck = segment_deck(config, 2.0, 1e-3, "a.restart", "b.restart", 1)
+    gdot = 1e-3 * math.sqrt(2.0)
+    assert f"xy erate {gdot!r}" in deck and "y pressure 2.0" in deck and "remap v" in deck
+    assert initial_configuration(config, 1).count("\n") > config.particles
+    # Time step: 1/50 of the contact time, shorter at higher pressure (Hertz stiffens).
+    assert (
+        config.timestep(4.0)
+        < config.timestep(1.0)
+        == pytest.approx(config.contact["timestep"], rel=1e-12)
+    )
+    for option, value, message in (
+        ("--pressures", "1,-2", "--pressures must be finite and > 0"),
+        ("--inertia-numbers", "0.7", "--inertia-numbers must be in (0, 0.5)"),
+        ("--pressures", "a", "numbers separated by commas"),
+        ("--particles", "10", "--particles must be an integer >= 50"),
+    ):
+        capsys.readouterr()
+        code = main(["dem", "calibrate", "--preset", "smoke", option, value, "--output", "x"])
+        err = capsys.readouterr().err
+        assert code == 1 and message in err and err.count("\n") == 1
