@@ -1,5 +1,7 @@
 """The command line: output formats, case files, figures, and one-line errors."""
 
+import os
+import stat
 import subprocess
 import sys
 
@@ -263,3 +265,17 @@ def test_importing_the_library_does_not_import_matplotlib():
     )
     proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert proc.stdout.strip() == "False"
+
+
+@pytest.mark.parametrize("umask, mode", [(0o022, 0o644), (0o077, 0o600), (0o002, 0o664)])
+def test_outputs_respect_the_umask(tmp_path, umask, mode):
+    """Files are written through a private temporary file, but end with the mode a plain
+    open() gives under the umask, like any Unix tool's output."""
+    from dilatancy.io import write_json
+
+    old = os.umask(umask)
+    try:
+        path = write_json({"a": 1}, tmp_path / "out.json")
+    finally:
+        os.umask(old)
+    assert stat.S_IMODE(path.stat().st_mode) == mode

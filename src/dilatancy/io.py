@@ -17,14 +17,25 @@ if TYPE_CHECKING:  # xarray is imported by the code that builds datasets
 __all__ = ["atomic_write", "read_profile_csv", "write_csv", "write_json", "write_netcdf"]
 
 
+def _umask() -> int:
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask
+
+
 def atomic_write(path: str | os.PathLike[str], writer: Callable[[Path], None]) -> Path:
-    """Call ``writer(tmp)`` on a temporary file beside ``path``, then rename it onto ``path``."""
+    """Call ``writer(tmp)`` on a temporary file beside ``path``, then rename it onto ``path``.
+
+    The file gets the mode a plain ``open`` would give it (``0666`` less the umask), not
+    the private ``0600`` of the temporary file.
+    """
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
     os.close(fd)
     try:
         writer(Path(tmp))
+        os.chmod(tmp, 0o666 & ~_umask())
         os.replace(tmp, path)
     except BaseException:
         Path(tmp).unlink(missing_ok=True)

@@ -147,6 +147,7 @@ def plot_calibration(
     """
     import numpy as np
     from matplotlib.figure import Figure
+    from matplotlib.ticker import NullFormatter
 
     fig = Figure(figsize=(10, 4.2))
     ax_phi, ax_mu = fig.subplots(1, 2)
@@ -187,6 +188,7 @@ def plot_calibration(
             label=f"{form}: chi2/dof = {fit.chi2:.3g}/{fit.dof}",
         )
     ax_phi.set_xscale("log")
+    ax_phi.xaxis.set_minor_formatter(NullFormatter())
     ax_phi.set_xlabel("p = P_yy")
     ax_phi.set_ylabel("phi")
     ax_phi.set_title("(a) critical state phi(p)")
