@@ -345,3 +345,46 @@ def test_fit_reports_parameters_at_a_bound():
     assert "friction-ratio" in fit.at_bound and fit.values["friction-ratio"] == pytest.approx(1.0)
     assert "slip" not in fit.at_bound
     assert fit.to_json()["at_bound"] == ["friction-ratio"]
+
+
+def test_fit_survives_trial_points_without_a_solution(monkeypatch):
+    """A trial point where the model fails (here: the first one past slip = 1.3, which the
+    fit must cross to reach the true 1.65) is a large residual, not the end of the fit:
+    the trust region shortens its step and still finds the truth."""
+    import dilatancy.fitting as fitting
+    from dilatancy.errors import ConvergenceError
+
+    data = synthetic(seed=2, noise_u=1e-9, noise_phi=1e-9)
+    solve = fitting.solve_plane_shear
+    failures = []
+
+    def flaky(case, **kwargs):
+        if case.slip > 1.3 and not failures:
+            failures.append(case.slip)
+            raise ConvergenceError("volume-fraction problem did not converge", 1.0)
+        return solve(case, **kwargs)
+
+    monkeypatch.setattr(fitting, "solve_plane_shear", flaky)
+    fit = fit_profile(
+        data,
+        {"gap": 40.0, "mean-phi": 0.585, "wall-phi": 0.56},
+        ["slip", "friction-ratio"],
+    )
+    assert len(failures) == 1
+    assert fit.values["slip"] == pytest.approx(1.65, rel=1e-6)
+    assert fit.values["friction-ratio"] == pytest.approx(0.33, rel=1e-6)
+
+
+def test_at_bound_includes_values_within_a_relative_1e6_of_a_bound():
+    from dilatancy.fitting import _at_bound
+
+    bounds = np.array([[1e-6, 1.0], [0.0, np.inf], [0.5, 0.63]])
+    theta = np.array([1.0003e-6, 2.0, 0.58])
+    assert _at_bound(["friction-ratio", "slip", "wall-phi"], theta, [0, 0, 0], bounds) == [
+        "friction-ratio"
+    ]
+    theta = np.array([0.3, 5e-7, 0.63 - 1e-8])
+    assert _at_bound(["friction-ratio", "slip", "wall-phi"], theta, [0, 0, 0], bounds) == [
+        "slip",
+        "wall-phi",
+    ]

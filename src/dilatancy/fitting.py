@@ -49,6 +49,11 @@ BOUNDS: dict[str, tuple[float | None, float | None]] = {
 }
 
 
+#: Residual norm of a trial point where the model has no solution, in units of the largest
+#: norm of a solved one.
+FAILED_TRIAL_FACTOR = 1e3
+
+
 def read_profile(path: str | os.PathLike[str]) -> dict[str, Array]:
     """Read a profile CSV with columns ``y,u`` and optionally ``phi, u_err, phi_err``."""
     try:
@@ -247,12 +252,25 @@ def fit_profile(
             for k in ("u", "phi")
         }
 
+    n_residuals = u.size * (2 if use_phi else 1)
+    state["largest"] = 0.0  # largest residual norm of a solved trial point
+
     def residuals(theta: Array) -> Array:
-        fields = predictions(model(theta))
+        try:
+            fields = predictions(model(theta))
+        except (ConvergenceError, ParameterError):
+            # A trial point where the model has no solution (e.g. the volume-fraction
+            # problem has none): a residual well above that of every solved point, so the
+            # trust region rejects the step and shortens it.
+            state["warm"] = None
+            norm = FAILED_TRIAL_FACTOR * max(state["largest"], 1.0)
+            return np.full(n_residuals, norm / math.sqrt(n_residuals))
         parts = [(fields["u"] - u) / u_err]
         if use_phi:
             parts.append((fields["phi"] - phi) / phi_err)
-        return np.concatenate(parts)
+        value = np.concatenate(parts)
+        state["largest"] = max(state["largest"], float(np.linalg.norm(value)))
+        return value
 
     model(start)  # the fixed options and the start are checked here, with their names
     result = least_squares(
@@ -295,9 +313,26 @@ def fit_profile(
         weighted=weighted,
         fixed={k: v for k, v in options.items() if k not in free},
         solution=solution,
-        at_bound=[name for name, a in zip(free, result.active_mask, strict=True) if a != 0],
+        at_bound=_at_bound(free, result.x, result.active_mask, bounds),
         data=dict(data),
     )
+
+
+def _at_bound(free: Sequence[str], theta: Array, active: Array, bounds: Array) -> list[str]:
+    """Free options on a bound: active in the solver, or within a relative 1e-6 of a
+    finite bound (relative to the width of the bounds, or to the bound itself, at least 1,
+    when the other bound is infinite)."""
+    out = []
+    for name, value, flag, (lo, hi) in zip(free, theta, active, bounds, strict=True):
+        near = False
+        for b in (lo, hi):
+            if not math.isfinite(b):
+                continue
+            scale = hi - lo if math.isfinite(hi - lo) else max(abs(b), 1.0)
+            near = near or abs(value - b) <= 1e-6 * scale
+        if flag != 0 or near:
+            out.append(name)
+    return out
 
 
 def _covariance(J: Array, free: Sequence[str]) -> Array:
