@@ -1,0 +1,267 @@
+"""Fit the model to DEM plane-shear profiles with the calibrated closure: docs/validation.md.
+
+Usage (from the repository root, after ``make demo`` or ``make test`` made .venv)::
+
+    .venv/bin/python docs/validation/analyse.py CALIBRATION_DIR RUN_DIR [RUN_DIR ...] \
+        --data docs/data
+
+Copies the small outputs of the runs (``calibration.csv``, ``closure.toml``,
+``calibration.png``; per run ``profile.csv``, ``summary.json``) into ``--data``, fits each
+profile with several models and writes ``--data/<run>/fits.json`` and the markdown tables
+of docs/validation.md to standard output.  Re-running it on the committed ``docs/data``
+(``--data docs/data`` with the directories inside it) refits the committed numbers.
+
+Models fitted to each profile (``--bin-width 2``: the model averaged over each DEM bin):
+
+* ``paper``: the closure (3.5) with the paper's alpha and the inferred 0.50 / 0.63,
+  ``ell = 10``;
+* ``calibrated``: the calibrated closure, ``ell = 10``;
+* ``calibrated, ell free``;
+* ``constant-phi``: phi uniform (the incompressible model, fitted to u only),
+  ``ell = 10`` and ``ell`` free.
+
+Free without gravity: ``slip``, ``friction-ratio``, ``wall-phi``, ``base-phi`` and
+``mid-velocity`` (the member of the family); with gravity ``slip``, ``friction-ratio``,
+``wall-phi``.  ``mean-phi`` (no gravity) and ``normal-stress`` (gravity) are the measured
+ones.  Stresses are never fitted, so the model's pressure and its ``mu_w/mu`` are
+predictions to compare with the DEM's wall stresses and the calibrated ``mu_s``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import shutil
+import sys
+import tomllib
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from dilatancy.closure_file import read_closure_file, write_closure_file
+from dilatancy.dem.config import DemPlaneShear
+from dilatancy.errors import DilatancyError
+from dilatancy.fitting import bin_average_points, fit_profile, read_profile
+from dilatancy.io import write_json
+
+BIN_WIDTH = 2.0
+
+
+def _scaled_closure(calibration: Path, factor: float, out: Path) -> Path:
+    """The calibrated closure with its stresses multiplied by ``factor`` (a run whose
+    working pressure is ``factor`` times the calibration's, at the same overlap)."""
+    data = tomllib.loads((calibration / "closure.toml").read_text())
+    table = dict(data["closure"])
+    table["alpha"] = table["alpha"] * factor
+    table.pop("stderr", None)
+    return write_closure_file(
+        {"closure": table, "scaled_by": factor},
+        out,
+        f"closure of {calibration}/closure.toml with stresses x {factor:g}",
+    )
+
+
+def _fit(data, options, free, label):
+    try:
+        fit = fit_profile(data, options, free, bin_width=BIN_WIDTH)
+    except DilatancyError as exc:
+        return {"model": label, "error": str(exc)}
+    solution = fit.solution
+    gap = float(options["gap"])
+    points, weights = bin_average_points(np.asarray(data["y"]), BIN_WIDTH, gap)
+    fields = solution.fields(points.ravel())
+    binned = {
+        k: (fields[k].reshape(points.shape) * weights).sum(axis=1) for k in ("u", "phi", "p_c")
+    }
+    u_res = (binned["u"] - data["u"]) / data["u_err"]
+    phi_res = (binned["phi"] - data["phi"]) / data["phi_err"]
+    at_wall = solution.fields(np.array([0.0, gap]))
+    return {
+        "model": label,
+        "free": list(free),
+        "values": fit.values,
+        "stderr": fit.stderr,
+        "at_bound": fit.at_bound,
+        "chi2": fit.chi2,
+        "dof": fit.dof,
+        "chi2_u": float(u_res @ u_res),
+        "chi2_phi": float(phi_res @ phi_res),
+        "rms_u": float(np.sqrt(np.mean((binned["u"] - data["u"]) ** 2))),
+        "rms_phi": float(np.sqrt(np.mean((binned["phi"] - data["phi"]) ** 2))),
+        "points": int(np.asarray(data["y"]).size),
+        "p_c_moving_wall": float(at_wall["p_c"][0]),
+        "p_c_far_wall": float(at_wall["p_c"][1]),
+    }
+
+
+def analyse_run(run: Path, calibration: Path, data_dir: Path) -> dict[str, Any]:
+    summary = json.loads((run / "summary.json").read_text())
+    inputs = summary["inputs"]
+    out = data_dir / run.name
+    if out.resolve() != run.resolve():
+        out.mkdir(parents=True, exist_ok=True)
+        for name in ("profile.csv", "summary.json"):
+            shutil.copy2(run / name, out / name)
+    data = read_profile(out / "profile.csv")
+    gravity = bool(inputs["gravity"])
+    top, bottom = summary["top_wall"], summary["bottom_wall"]
+    gap = float(summary["gap"])
+    working = DemPlaneShear(**inputs).pressure
+    closure = _scaled_closure(calibration, working, out / "closure.toml")
+    calibrated = read_closure_file(closure)
+    # The DEM's wall phi (first and last bin) as starting values, moved inside the domain.
+    lo = calibrated.phi_min + 1e-3
+    start_wall = max(float(data["phi"][0]), lo)
+    start_base = max(float(data["phi"][-1]), lo)
+    if gravity:
+        base = {
+            "gap": gap,
+            "gravity": True,
+            "normal-stress": top["normal_stress"],
+            "wall-phi": start_wall,
+        }
+        free = ["slip", "friction-ratio", "wall-phi"]
+    else:
+        base = {
+            "gap": gap,
+            "mean-phi": summary["mean_phi_measured"],
+            "wall-phi": start_wall,
+            "base-phi": start_base,
+        }
+        free = ["slip", "friction-ratio", "wall-phi", "base-phi", "mid-velocity"]
+    paper_start = {**base, "wall-phi": max(float(data["phi"][0]), 0.501)}
+    if not gravity:
+        paper_start["base-phi"] = max(float(data["phi"][-1]), 0.501)
+    fits = [
+        _fit(data, paper_start, free, "paper closure, ell = 10"),
+        _fit(data, {**base, "closure": str(closure)}, free, "calibrated, ell = 10"),
+        _fit(data, {**base, "closure": str(closure)}, [*free, "ell"], "calibrated, ell free"),
+    ]
+    u_only = {k: v for k, v in data.items() if k in ("y", "u", "u_err")}
+    constant = {k: v for k, v in base.items() if k not in ("wall-phi", "base-phi")}
+    if gravity:
+        constant["wall-phi"] = float(np.mean(data["phi"]))
+    const_free = [n for n in free if not n.endswith("phi")]
+    for label, extra in (("constant-phi, ell = 10", []), ("constant-phi, ell free", ["ell"])):
+        fit = _fit_u_only(u_only, data, {**constant, "constant-phi": True}, [*const_free, *extra])
+        fit["model"] = label
+        fits.append(fit)
+    mu_s = tomllib.loads((calibration / "closure.toml").read_text())["friction"]["mu_s"]
+    report = {
+        "run": run.name,
+        "gravity": gravity,
+        "wall_diameter": inputs["wall_diameter"],
+        "steady": summary["steady"],
+        "strain_averaged": summary["strain_averaged"],
+        "gap": gap,
+        "mean_phi_measured": summary["mean_phi_measured"],
+        "inertia_number_local_median": summary["inertia_number_local_median"],
+        "inertia_number_local_max": summary["inertia_number_local_max"],
+        "working_pressure": working,
+        "dem_normal_stress": [top["normal_stress"], bottom["normal_stress"]],
+        "dem_normal_stress_err": [top["normal_stress_err"], bottom["normal_stress_err"]],
+        "dem_wall_friction": [top["friction_ratio"], bottom["friction_ratio"]],
+        "dem_friction_ratio_over_mu_s": [
+            top["friction_ratio"] / mu_s,
+            bottom["friction_ratio"] / mu_s,
+        ],
+        "mu_s": mu_s,
+        "fits": fits,
+    }
+    write_json(report, out / "fits.json")
+    return report
+
+
+def _fit_u_only(u_only, data, options, free):
+    try:
+        fit = fit_profile(u_only, options, free, bin_width=BIN_WIDTH)
+    except DilatancyError as exc:
+        return {"error": str(exc)}
+    gap = float(options["gap"])
+    points, weights = bin_average_points(np.asarray(data["y"]), BIN_WIDTH, gap)
+    fields = fit.solution.fields(points.ravel())
+    u = (fields["u"].reshape(points.shape) * weights).sum(axis=1)
+    phi = (fields["phi"].reshape(points.shape) * weights).sum(axis=1)
+    u_res = (u - data["u"]) / data["u_err"]
+    phi_res = (phi - data["phi"]) / data["phi_err"]
+    at_wall = fit.solution.fields(np.array([0.0, gap]))
+    return {
+        "free": list(free),
+        "values": fit.values,
+        "stderr": fit.stderr,
+        "at_bound": fit.at_bound,
+        "chi2": fit.chi2,
+        "dof": fit.dof,
+        "chi2_u": float(u_res @ u_res),
+        "chi2_phi": float(phi_res @ phi_res),
+        "rms_u": float(np.sqrt(np.mean((u - data["u"]) ** 2))),
+        "rms_phi": float(np.sqrt(np.mean((phi - data["phi"]) ** 2))),
+        "points": int(np.asarray(data["y"]).size),
+        "p_c_moving_wall": float(at_wall["p_c"][0]),
+        "p_c_far_wall": float(at_wall["p_c"][1]),
+    }
+
+
+def _number(value: float, err: float | None = None) -> str:
+    if err is None or not math.isfinite(err):
+        return f"{value:.4g}"
+    return f"{value:.4g} +- {err:.2g}"
+
+
+def markdown(report: dict[str, Any]) -> str:
+    lines = [
+        f"### {report['run']}",
+        "",
+        f"gap {report['gap']:.3f}, measured mean phi {report['mean_phi_measured']:.4f}, "
+        f"steady: {report['steady']}, strain averaged {report['strain_averaged']:.3g}, "
+        f"local I median {report['inertia_number_local_median']:.2g} "
+        f"(max {report['inertia_number_local_max']:.2g}); DEM wall normal stress "
+        f"{report['dem_normal_stress'][0]:.4g} / {report['dem_normal_stress'][1]:.4g} "
+        f"(moving / fixed wall), wall friction tau/N = {report['dem_wall_friction'][0]:.3f}, "
+        f"so mu_w/mu = {report['dem_friction_ratio_over_mu_s'][0]:.3f} with the calibrated "
+        f"mu_s = {report['mu_s']:.3f}.",
+        "",
+        "| model | K | mu_w/mu | phi_0 | ell | chi2_u / n | chi2_phi / n | rms u | rms phi "
+        "| model p_c at wall | at bound |",
+        "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |",
+    ]
+    for fit in report["fits"]:
+        if "error" in fit:
+            lines.append(f"| {fit.get('model', '?')} | fit failed: {fit['error']} |")
+            continue
+        v, e = fit["values"], fit["stderr"]
+
+        def cell(name: str, default: str = "", v=v, e=e) -> str:
+            return _number(v[name], e.get(name)) if name in v else default
+
+        n = fit["points"]
+        lines.append(
+            f"| {fit['model']} | {cell('slip')} | {cell('friction-ratio')} "
+            f"| {cell('wall-phi', 'uniform')} | {cell('ell', '10')} "
+            f"| {fit['chi2_u'] / n:.3g} | {fit['chi2_phi'] / n:.3g} | {fit['rms_u']:.3g} "
+            f"| {fit['rms_phi']:.3g} | {fit['p_c_moving_wall']:.4g} "
+            f"| {', '.join(fit['at_bound']) or '-'} |"
+        )
+    return "\n".join(lines) + "\n"
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("calibration", type=Path)
+    parser.add_argument("runs", type=Path, nargs="+")
+    parser.add_argument("--data", type=Path, required=True)
+    args = parser.parse_args(argv)
+    target = args.data / "calibration"
+    if target.resolve() != args.calibration.resolve():
+        target.mkdir(parents=True, exist_ok=True)
+        for name in ("calibration.csv", "closure.toml", "calibration.png"):
+            shutil.copy2(args.calibration / name, target / name)
+    for run in args.runs:
+        sys.stdout.write(markdown(analyse_run(run, target, args.data)) + "\n")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
