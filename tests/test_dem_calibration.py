@@ -3,6 +3,11 @@ homogeneous shear at controlled P_yy, the steady averages, resume, closure.toml.
 
 import json
 import math
+import os
+import signal
+import subprocess
+import sys
+import time
 import tomllib
 
 import numpy as np
@@ -102,3 +107,43 @@ def test_decks_and_bad_options(capsys):
         code = main(["dem", "calibrate", "--preset", "smoke", option, value, "--output", "x"])
         err = capsys.readouterr().err
         assert code == 1 and message in err and err.count("\n") == 1
+
+
+def test_interrupt_keeps_finished_segments_and_resume_completes(tmp_path, smoke):
+    """Ctrl-C (SIGINT) during a calibration: exit 130 with one line, no LAMMPS left
+    running, and --resume ends with the same numbers as the uninterrupted run."""
+    out = tmp_path / "interrupted"
+    args = ["dem", "calibrate", "--preset", "smoke", "--output", str(out)]
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "dilatancy.cli", *args],
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    manifest = out / "manifest.json"
+    deadline = time.time() + 60
+    while time.time() < deadline:
+        text = manifest.read_text() if manifest.exists() else ""
+        if text and any(c["segments"] for c in json.loads(text)["cases"].values()):
+            break
+        time.sleep(0.05)
+    time.sleep(0.2)  # into the next segment or case: LAMMPS is running
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=30)
+    assert proc.returncode == 130
+    assert err.splitlines()[-1] == "dilatancy: error: interrupted"
+    assert "Traceback" not in err
+    assert not (out / "calibration.csv").exists()
+    running = [
+        pid for pid in os.listdir("/proc") if pid.isdigit() and _cwd(pid).startswith(str(out))
+    ]
+    assert running == []
+    assert main([*args, "--resume"]) == 0
+    assert (out / "calibration.csv").read_text() == (smoke / "calibration.csv").read_text()
+
+
+def _cwd(pid):
+    try:
+        return os.readlink(f"/proc/{pid}/cwd")
+    except OSError:
+        return ""

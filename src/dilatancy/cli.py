@@ -33,6 +33,7 @@ __all__ = ["build_parser", "main"]
 
 EXIT_USAGE = 2
 EXIT_FAILURE = 1
+EXIT_INTERRUPTED = 130  # 128 + SIGINT, as a shell reports it
 
 
 class _OneLineParser(argparse.ArgumentParser):
@@ -484,6 +485,11 @@ def main(argv: Sequence[str] | None = None) -> int:
     except DilatancyError as exc:
         print(f"dilatancy: error: {cli_message(str(exc))}", file=sys.stderr)
         return EXIT_FAILURE
+    except KeyboardInterrupt:
+        # Children (LAMMPS, workers) are stopped where they were started; finished work
+        # (DEM segments, restart files) is kept for --resume.
+        print("dilatancy: error: interrupted", file=sys.stderr)
+        return EXIT_INTERRUPTED
     return 0
 
 

@@ -140,38 +140,43 @@ def run_plane_shear(
         if progress is not None:
             progress(min(step / config.steps_per_strain, planned), planned, started_at)
 
-    if not manifest["prepared"]:
-        _write_text(
-            out / "setup.in", deck.setup_deck(config, "data.initial", "restart/prepared.restart")
-        )
-        run_lammps(out / "setup.in", out, ranks, log="log.setup")
-        manifest["prepared"] = True
-        write_json(manifest, manifest_path)
-    report(int(done_strain * config.steps_per_strain))
-    thermo = re.compile(r"^\s*(\d+)\s+[-0-9.eE+]+")
-    while not _finished(out, config, done_strain):
-        k = len(manifest["segments"]) + 1
-        restart_in = "restart/prepared.restart" if k == 1 else f"restart/segment.{k - 1}.restart"
-        name = f"segment.{k}.in"
-        _write_text(
-            out / name,
-            deck.segment_deck(
-                config, restart_in, f"restart/segment.{k}.restart", f"walls.{k}.txt", "raw"
-            ),
-        )
+    try:
+        if not manifest["prepared"]:
+            _write_text(
+                out / "setup.in",
+                deck.setup_deck(config, "data.initial", "restart/prepared.restart"),
+            )
+            run_lammps(out / "setup.in", out, ranks, log="log.setup")
+            manifest["prepared"] = True
+            write_json(manifest, manifest_path)
+        report(int(done_strain * config.steps_per_strain))
+        thermo = re.compile(r"^\s*(\d+)\s+[-0-9.eE+]+")
+        while not _finished(out, config, done_strain):
+            k = len(manifest["segments"]) + 1
+            restart_in = (
+                "restart/prepared.restart" if k == 1 else f"restart/segment.{k - 1}.restart"
+            )
+            name = f"segment.{k}.in"
+            _write_text(
+                out / name,
+                deck.segment_deck(
+                    config, restart_in, f"restart/segment.{k}.restart", f"walls.{k}.txt", "raw"
+                ),
+            )
 
-        def on_line(line: str) -> None:
-            match = thermo.match(line)
-            if match:
-                report(int(match.group(1)))
+            def on_line(line: str) -> None:
+                match = thermo.match(line)
+                if match:
+                    report(int(match.group(1)))
 
-        run_lammps(out / name, out, ranks, log=f"log.segment.{k}", on_line=on_line)
-        manifest["segments"].append({"segment": k, "last_step": k * config.segment_steps})
-        write_json(manifest, manifest_path)
-        done_strain = k * per_segment
-        report(k * config.segment_steps)
-    if progress is not None:
-        sys.stderr.write("\n")
+            run_lammps(out / name, out, ranks, log=f"log.segment.{k}", on_line=on_line)
+            manifest["segments"].append({"segment": k, "last_step": k * config.segment_steps})
+            write_json(manifest, manifest_path)
+            done_strain = k * per_segment
+            report(k * config.segment_steps)
+    finally:  # the progress line ends, also when a run fails or is interrupted
+        if progress is not None:
+            sys.stderr.write("\n")
     return collect(out)
 
 
