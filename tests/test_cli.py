@@ -134,7 +134,7 @@ BAD = [
     (["--friction-ratio", "0"], "--friction-ratio must be in (0, 1]"),
     (["--mid-velocity", "0.99"], "--mid-velocity must be in ["),
     (["--base-phi", "0.57"], "one-parameter family"),
-    (["--points", "1"], "points must be an integer >= 2"),
+    (["--points", "1"], "--points must be an integer in [2, 100000]"),
     (["--gap", "wide"], "argument --gap: invalid float value: 'wide'"),
     (["--gap", "nan"], "--gap must be a finite number"),
     (["--mean-phi", "0.6299", "--wall-phi", "0.5001"], "residual"),

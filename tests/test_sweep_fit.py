@@ -297,8 +297,9 @@ def test_fit_to_bin_averaged_data():
         assert binned.values[name] == pytest.approx(value, rel=1e-5)
     pointwise = fit_profile(data, options, ["slip", "friction-ratio", "wall-phi"])
     assert abs(pointwise.values["wall-phi"] - 0.56) > 100 * pointwise.stderr["wall-phi"]
-    with pytest.raises(ParameterError, match="--bin-width must be > 0"):
-        fit_profile(data, options, ["slip"], bin_width=0.0)
+    for width in (0.0, 40.5):
+        with pytest.raises(ParameterError, match=r"--bin-width must be in \(0, 40\]"):
+            fit_profile(data, options, ["slip"], bin_width=width)
 
 
 def test_fit_cli_bin_width(tmp_path, capsys):

@@ -8,7 +8,6 @@ without a traceback.
 from __future__ import annotations
 
 import argparse
-import re
 import signal
 import sys
 from collections.abc import Sequence
@@ -19,15 +18,19 @@ import numpy as np
 
 from dilatancy import presets
 from dilatancy.errors import DilatancyError, ParameterError
+from dilatancy.io import check_output_directory, check_output_file
 from dilatancy.options import (
     OUTPUT_OPTIONS,
     PLANE_SHEAR_OPTIONS,
+    REQUIRED,
     case_from_options,
     cli_message,
     field_name,
+    option_name,
     read_case_file,
 )
 from dilatancy.rheology.closures import NottJackson1992
+from dilatancy.solution import PROFILE_FORMATS
 
 __all__ = ["build_parser", "main"]
 
@@ -54,6 +57,8 @@ def _add_options(
 ) -> None:
     """One ``--name`` per option; ``values_as_text`` keeps numbers as text (sweep ranges)."""
     for name, (kind, text) in options.items():
+        if name in REQUIRED:
+            text = f"{text} (required, here or in --case)"
         if kind is bool:
             parser.add_argument(
                 f"--{name}", action="store_const", const=True, default=None, help=text
@@ -110,24 +115,41 @@ def _number_list(option: str, text: str) -> tuple[float, ...]:
     return values
 
 
+def _version() -> str:
+    from importlib.metadata import PackageNotFoundError, version
+
+    try:
+        return version("dilatancy")
+    except PackageNotFoundError:  # a source tree on the path, not installed
+        return "unknown"
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of the ``dilatancy`` command."""
     parser = _OneLineParser(
         prog="dilatancy",
         description="Non-local critical-state model with dilatancy (Dsouza & Nott 2020).",
     )
+    parser.add_argument(
+        "--version", action="version", version=f"dilatancy {_version()}", help="print the version"
+    )
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_OneLineParser)
 
     ps = sub.add_parser("plane-shear", help="steady plane Couette flow, with or without gravity")
     _add_options(ps, PLANE_SHEAR_OPTIONS)
     _add_options(ps, OUTPUT_OPTIONS)
-    ps.add_argument("--case", type=Path, metavar="FILE.toml", help="read options from TOML")
+    ps.add_argument(
+        "--case",
+        type=Path,
+        metavar="FILE.toml",
+        help="read options from TOML (keys as the options: friction-ratio or friction_ratio)",
+    )
     ps.add_argument(
         "--output",
         type=Path,
         required=True,
         metavar="FILE",
-        help="profile file: .csv (plain) or .nc (NetCDF)",
+        help="profile file: .csv (plain) or .nc (NetCDF), any case (required)",
     )
 
     sw = sub.add_parser("sweep", help="plane shear over a grid of parameters, summarised")
@@ -141,7 +163,7 @@ def build_parser() -> argparse.ArgumentParser:
         type=Path,
         required=True,
         metavar="FILE",
-        help="summary: .nc (parameters as dimensions) or .csv (a row per case)",
+        help="summary: .nc (parameters as dimensions) or .csv (a row per case) (required)",
     )
 
     ft = sub.add_parser("fit", help="fit plane-shear parameters to a measured profile")
@@ -154,7 +176,8 @@ def build_parser() -> argparse.ArgumentParser:
         "--free",
         required=True,
         metavar="A,B,..",
-        help="options to fit, e.g. slip,friction-ratio[,wall-phi,mid-velocity]",
+        help="options to fit, e.g. slip,friction-ratio[,wall-phi,mid-velocity] (required; "
+        "friction_ratio spelling accepted)",
     )
     ft.add_argument(
         "--bin-width",
@@ -164,7 +187,13 @@ def build_parser() -> argparse.ArgumentParser:
         help="compare with the model averaged over bins of width W (d_p) centred "
         "on the data's y, as DEM profiles are (default: point values)",
     )
-    ft.add_argument("--output", type=Path, required=True, metavar="FIT.json")
+    ft.add_argument(
+        "--output",
+        type=Path,
+        required=True,
+        metavar="FIT.json",
+        help="fit report: values, errors, correlation, chi2 (JSON; required)",
+    )
     ft.add_argument(
         "--plot",
         type=Path,
@@ -176,7 +205,13 @@ def build_parser() -> argparse.ArgumentParser:
     dem = sub.add_parser("dem", help="DEM simulations with LAMMPS (pip install 'dilatancy[dem]')")
     dem_sub = dem.add_subparsers(dest="dem_command", required=True, parser_class=_OneLineParser)
     dps = dem_sub.add_parser("plane-shear", help="DEM plane shear: run, resume or export")
-    dps.add_argument("--preset", choices=["smoke", "quick", "paper"], required=True)
+    dps.add_argument(
+        "--preset",
+        choices=["smoke", "quick", "paper"],
+        required=True,
+        help="smoke: seconds, tests the pipeline; quick: 10 x 10 x 40, minutes; "
+        "paper: 60 x 40 x 40, for a cluster (required)",
+    )
     _add_dem_options(dps)
     dps.add_argument(
         "--output",
@@ -198,7 +233,12 @@ def build_parser() -> argparse.ArgumentParser:
         "calibrate",
         help="homogeneous shear at controlled pressure: measure phi(p, I), mu(I), fit the closure",
     )
-    dca.add_argument("--preset", choices=["smoke", "quick"], required=True)
+    dca.add_argument(
+        "--preset",
+        choices=["smoke", "quick"],
+        required=True,
+        help="smoke: 120 spheres, seconds; quick: 1000 spheres, 15 cases, about 1 h (required)",
+    )
     _add_calibration_options(dca)
     dca.add_argument(
         "--output",
@@ -228,7 +268,13 @@ def build_parser() -> argparse.ArgumentParser:
     )
 
     fig = sub.add_parser("figures", help="the model curves of figures 2 and 3 of the paper")
-    fig.add_argument("--output", type=Path, required=True, metavar="DIR")
+    fig.add_argument(
+        "--output",
+        type=Path,
+        required=True,
+        metavar="DIR",
+        help="directory for figure2.png, figure3.png and one CSV per curve (required)",
+    )
     fig.add_argument(
         "--figure2-wall-phi",
         type=float,
@@ -251,7 +297,13 @@ def build_parser() -> argparse.ArgumentParser:
         metavar="X",
         help=f"phi_0 in figure 3 (default {presets.FIGURE3_WALL_PHI})",
     )
-    fig.add_argument("--points", type=int, default=201, metavar="N")
+    fig.add_argument(
+        "--points",
+        type=int,
+        default=201,
+        metavar="N",
+        help=f"points per curve, uniform in y (2 to {MAX_POINTS}; default 201)",
+    )
     return parser
 
 
@@ -269,12 +321,11 @@ def _plane_shear(args: argparse.Namespace) -> None:
     from dilatancy.simulation import solve_plane_shear
 
     options = merged_options(args)
-    points = options.get("points", 201)
-    if points < 2:
-        raise ParameterError(f"points must be an integer >= 2, got {points!r}")
+    points = _check_points(options.get("points", 201))
+    form = check_output_file(args.output, PROFILE_FORMATS)
     case = case_from_options(options)
     solution = solve_plane_shear(case)
-    path = solution.write(args.output, points=points)
+    path = solution.write(args.output, points=points, format=form)
     print(f"wrote {path}")
 
 
@@ -283,8 +334,9 @@ def _figures(args: argparse.Namespace) -> None:
 
     for name in ("figure2_wall_phi", "figure2_half_wall_phi", "figure3_wall_phi"):
         NottJackson1992().check_volume_fraction(getattr(args, name), name)
-    if args.points < 2:
-        raise ParameterError(f"points must be an integer >= 2, got {args.points!r}")
+    _check_points(args.points)
+    check_output_directory(args.output)
+    _require_matplotlib("figures")
     for path in write_figures(
         args.output,
         args.figure2_wall_phi,
@@ -296,7 +348,7 @@ def _figures(args: argparse.Namespace) -> None:
 
 
 def _sweep(args: argparse.Namespace) -> None:
-    from dilatancy.sweep import parse_values, progress_bar, run_sweep, write_sweep
+    from dilatancy.sweep import SWEEP_FORMATS, parse_values, progress_bar, run_sweep, write_sweep
 
     fixed = read_case_file(args.case) if args.case else {}
     axes = {}
@@ -318,6 +370,7 @@ def _sweep(args: argparse.Namespace) -> None:
             axes[name] = values
     if args.workers is not None and args.workers < 1:
         raise ParameterError(f"--workers must be >= 1, got {args.workers}")
+    check_output_file(args.output, SWEEP_FORMATS)
     case_from_options({**fixed, **{k: v[0] for k, v in axes.items()}})  # check the options
     ds = run_sweep(fixed, axes, workers=args.workers, progress=progress_bar())
     write_sweep(ds, args.output)
@@ -331,21 +384,29 @@ def _fit(args: argparse.Namespace) -> None:
     from dilatancy.plotting import plot_fit, save_figure
 
     options = merged_options(args)
+    check_output_file(args.output, {".json": "json"})
+    plot = args.plot or args.output.with_suffix(".png")
+    check_output_file(plot, {".png": "png"}, "--plot")
+    _require_matplotlib("fit")
     data = read_profile(args.profile)
-    free = [name.strip() for name in args.free.split(",") if name.strip()]
+    free = [option_name(name) for name in args.free.split(",") if name.strip()]
     result = fit_profile(data, options, free, bin_width=args.bin_width)
     report = result.to_json()
     report["profile"] = str(args.profile)
     report["bin_width"] = args.bin_width
-    write_json(report, args.output)
     summary = ", ".join(
         f"{k} = {v:.6g} "
         + ("(at its bound)" if k in result.at_bound else f"+- {result.stderr[k]:.2g}")
         for k, v in result.values.items()
     )
-    plot = args.plot or args.output.with_suffix(".png")
     model = result.solution.fields(np.linspace(0.0, result.solution.case.gap, 401))
+    # Plot first, then the report: if either cannot be written, neither is left behind.
     save_figure(plot_fit(result.data, model, f"{args.profile.name}: {summary}"), plot)
+    try:
+        write_json(report, args.output)
+    except BaseException:
+        plot.unlink(missing_ok=True)
+        raise
     print(f"{summary}; chi2/dof = {result.chi2:.4g}/{result.dof}")
     print(f"wrote {args.output} and {plot}")
 
@@ -372,6 +433,7 @@ def _dem(args: argparse.Namespace) -> None:
             return
         if args.output is None:
             raise ParameterError("dem collect with several runs needs --output DIR")
+        check_output_directory(args.output)
         summary = combine(args.directories, args.output)
         print(
             f"wrote {args.output / 'profile.csv'}: {len(summary['runs'])} runs combined, "
@@ -387,11 +449,13 @@ def _dem(args: argparse.Namespace) -> None:
     if args.np < 1:
         raise ParameterError(f"--np must be >= 1, got {args.np}")
     if args.export is not None:
+        check_output_directory(args.export, "--export")
         path = export_run(config, args.export, ranks=max(args.np, 1))
         print(f"wrote {path}/in.plane_shear and {path}/job.slurm ({config.particles} particles)")
         return
     if args.output is None:
         raise ParameterError("dem plane-shear needs --output DIR (or --export DIR)")
+    check_output_directory(args.output)
     summary = run_plane_shear(
         config, args.output, ranks=args.np, resume=args.resume, progress=progress_bar()
     )
@@ -422,15 +486,10 @@ def _dem_calibrate(args: argparse.Namespace) -> None:
         if f.name in ("pressures", "inertia_numbers"):
             value = _number_list(f.name.replace("_", "-"), value)
         overrides[f.name] = value
-    try:
-        config = calibration_preset(args.preset, **overrides)
-    except ParameterError as exc:  # name the options as typed
-        message = str(exc)
-        for name in sorted(CALIBRATION_HELP, key=len, reverse=True):
-            message = re.sub(rf"(?<![-\w]){name}\b", "--" + name.replace("_", "-"), message)
-        raise ParameterError(message) from None
+    config = calibration_preset(args.preset, **overrides)
     if args.np < 1:
         raise ParameterError(f"--np must be >= 1, got {args.np}")
+    check_output_directory(args.output)
     results = run_calibration(
         config, args.output, ranks=args.np, resume=args.resume, progress=progress_bar()
     )
@@ -455,6 +514,25 @@ def _dem_calibrate(args: argparse.Namespace) -> None:
         f"wrote {args.output / 'closure.toml'} ({steady} of {len(results)} cases steady), "
         "calibration.csv, calibration.png"
     )
+
+
+#: Most output points a profile command accepts (a profile of 10^5 points is 10 MB of CSV).
+MAX_POINTS = 100_000
+
+
+def _check_points(points: int) -> int:
+    if not 2 <= points <= MAX_POINTS:
+        raise ParameterError(f"--points must be an integer in [2, {MAX_POINTS}], got {points!r}")
+    return points
+
+
+def _require_matplotlib(command: str) -> None:
+    import importlib.util
+
+    if importlib.util.find_spec("matplotlib") is None:
+        raise ParameterError(
+            f"{command} draws a figure and needs matplotlib: pip install 'dilatancy[plot]'"
+        )
 
 
 COMMANDS = {
@@ -484,6 +562,10 @@ def main(argv: Sequence[str] | None = None) -> int:
         COMMANDS[args.command](args)
     except DilatancyError as exc:
         print(f"dilatancy: error: {cli_message(str(exc))}", file=sys.stderr)
+        return EXIT_FAILURE
+    except OSError as exc:  # a file the user named that cannot be read or written
+        where = f"{exc.filename}: " if exc.filename else ""
+        print(f"dilatancy: error: {where}{exc.strerror or exc}", file=sys.stderr)
         return EXIT_FAILURE
     except KeyboardInterrupt:
         # Children (LAMMPS, workers) are stopped where they were started; finished work

@@ -7,7 +7,13 @@ The command line turns either into a one-line message and a non-zero exit status
 
 from __future__ import annotations
 
-__all__ = ["ConvergenceError", "DegenerateProblemError", "DilatancyError", "ParameterError"]
+__all__ = [
+    "ConvergenceError",
+    "DegenerateProblemError",
+    "DilatancyError",
+    "OutputError",
+    "ParameterError",
+]
 
 
 class DilatancyError(Exception):
@@ -16,6 +22,10 @@ class DilatancyError(Exception):
 
 class ParameterError(DilatancyError, ValueError):
     """An input outside its allowed range; the message names it and the range."""
+
+
+class OutputError(DilatancyError, OSError):
+    """A file or directory that cannot be written; the message names it and the reason."""
 
 
 class DegenerateProblemError(ParameterError):

@@ -60,8 +60,10 @@ def read_profile(path: str | os.PathLike[str]) -> dict[str, Array]:
         data = read_profile_csv(path)
     except OSError as exc:
         raise ParameterError(f"cannot read profile {path}: {exc.strerror}") from None
+    except UnicodeDecodeError:
+        raise ParameterError(f"profile {path} is not a text CSV file") from None
     except ValueError as exc:
-        raise ParameterError(f"profile {path} is not a numeric CSV: {exc}") from None
+        raise ParameterError(f"profile {path} is not a usable CSV: {exc}") from None
     for column in ("y", "u"):
         if column not in data:
             raise ParameterError(f"profile {path} has no column {column!r} (needs y,u)")
@@ -192,10 +194,12 @@ def fit_profile(
     if gap is not None and (np.any(y < 0) or np.any(y > gap)):
         raise ParameterError(f"profile y must lie in [0, {gap:g}] (the gap)")
     if bin_width is not None:
-        if not bin_width > 0:
-            raise ParameterError(f"--bin-width must be > 0, got {bin_width!r}")
         if gap is None:
             raise ParameterError("--bin-width needs --gap")
+        if not 0 < bin_width <= gap:
+            raise ParameterError(
+                f"--bin-width must be in (0, {gap:g}] (the gap), got {bin_width!r}"
+            )
         quad_points, quad_weights = bin_average_points(y, bin_width, float(gap))
     use_phi = "phi" in data
     weighted = "u_err" in data or "phi_err" in data

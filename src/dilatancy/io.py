@@ -5,16 +5,26 @@ from __future__ import annotations
 import json
 import os
 import tempfile
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from dilatancy.errors import OutputError, ParameterError
+
 if TYPE_CHECKING:  # xarray is imported by the code that builds datasets
     import xarray as xr
 
-__all__ = ["atomic_write", "read_profile_csv", "write_csv", "write_json", "write_netcdf"]
+__all__ = [
+    "atomic_write",
+    "check_output_directory",
+    "check_output_file",
+    "read_profile_csv",
+    "write_csv",
+    "write_json",
+    "write_netcdf",
+]
 
 
 def _umask() -> int:
@@ -23,24 +33,101 @@ def _umask() -> int:
     return mask
 
 
+def _reason(exc: OSError) -> str:
+    return exc.strerror or str(exc)
+
+
 def atomic_write(path: str | os.PathLike[str], writer: Callable[[Path], None]) -> Path:
     """Call ``writer(tmp)`` on a temporary file beside ``path``, then rename it onto ``path``.
 
     The file gets the mode a plain ``open`` would give it (``0666`` less the umask), not
     the private ``0600`` of the temporary file.
+
+    Raises
+    ------
+    OutputError
+        If the file (or its directory) cannot be written, naming the path and the reason.
     """
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    os.close(fd)
+    if path.is_dir():
+        raise OutputError(f"cannot write {path}: it is a directory")
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+        os.close(fd)
+    except OSError as exc:
+        raise OutputError(f"cannot write {path}: {_reason(exc)}") from None
     try:
         writer(Path(tmp))
         os.chmod(tmp, 0o666 & ~_umask())
         os.replace(tmp, path)
+    except OSError as exc:
+        Path(tmp).unlink(missing_ok=True)
+        raise OutputError(f"cannot write {path}: {_reason(exc)}") from None
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
         raise
     return path
+
+
+def _existing_ancestor(path: Path) -> Path:
+    path = path.absolute()
+    while not path.exists() and path != path.parent:
+        path = path.parent
+    return path
+
+
+def _probe_directory(directory: Path, shown: Path, option: str) -> None:
+    """Fail unless a file can be created in ``directory`` (or, if it does not exist yet,
+    unless its first existing ancestor accepts a new directory)."""
+    ancestor = _existing_ancestor(directory)
+    if not ancestor.is_dir():
+        raise OutputError(f"{option} {shown}: {ancestor} is not a directory")
+    try:
+        if ancestor == directory.absolute():
+            fd, probe = tempfile.mkstemp(dir=ancestor, prefix=".dilatancy-probe.")
+            os.close(fd)
+            os.unlink(probe)
+        else:
+            os.rmdir(tempfile.mkdtemp(dir=ancestor, prefix=".dilatancy-probe."))
+    except OSError as exc:
+        raise OutputError(f"{option} {shown}: cannot write there: {_reason(exc)}") from None
+
+
+def check_output_file(
+    path: str | os.PathLike[str], formats: Mapping[str, str], option: str = "--output"
+) -> str:
+    """Check, before any work, that ``path`` can be written in one of ``formats``.
+
+    ``formats`` maps suffixes (lower case, with the dot) to format names; the suffix of
+    ``path`` is matched case-insensitively.  Returns the format name.
+
+    Raises
+    ------
+    ParameterError
+        For a suffix not in ``formats`` (the message lists them).
+    OutputError
+        For a directory, or a place where no file can be created.
+    """
+    path = Path(path)
+    if path.is_dir():
+        raise OutputError(f"{option} {path} is a directory (give a file name)")
+    suffix = path.suffix.lower()
+    if suffix not in formats:
+        known = ", ".join(formats)
+        raise ParameterError(
+            f"{option} {path}: unknown format {suffix or '(no suffix)'!r}; use one of {known}"
+        )
+    _probe_directory(path.parent, path, option)
+    return formats[suffix]
+
+
+def check_output_directory(path: str | os.PathLike[str], option: str = "--output") -> None:
+    """Check, before any work, that ``path`` is (or can become) a writable directory."""
+    path = Path(path)
+    if path.exists() and not path.is_dir():
+        raise OutputError(f"{option} {path} is a file, not a directory")
+    _probe_directory(path, path, option)
 
 
 def write_csv(dataset: xr.Dataset, path: str | os.PathLike[str], columns: list[str]) -> Path:
@@ -90,8 +177,33 @@ def write_json(data: dict[str, Any], path: str | os.PathLike[str]) -> Path:
 
 
 def read_profile_csv(path: str | os.PathLike[str]) -> dict[str, np.ndarray]:
-    """Read a plain CSV profile (one header row) into a dict of float arrays."""
+    """Read a plain CSV profile (one header row) into a dict of float arrays.
+
+    Header names are stripped of surrounding spaces (``y, u`` reads as ``y`` and ``u``).
+
+    Raises
+    ------
+    ValueError
+        If the file is empty, has no data rows, repeats a column, or a row is not numeric
+        or has another number of values than the header.
+    """
     with open(path, encoding="utf-8") as fh:
-        header = fh.readline().strip().split(",")
-    data = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2)
+        lines = [line for line in fh.read().splitlines() if line.strip()]
+    if not lines:
+        raise ValueError("the file is empty")
+    header = [name.strip() for name in lines[0].split(",")]
+    if len(set(header)) != len(header):
+        raise ValueError(f"a column name repeats in the header {lines[0]!r}")
+    if len(lines) < 2:
+        raise ValueError("the file has a header but no data rows")
+    rows = []
+    for number, line in enumerate(lines[1:], start=2):
+        cells = line.split(",")
+        if len(cells) != len(header):
+            raise ValueError(f"line {number} has {len(cells)} values, the header {len(header)}")
+        try:
+            rows.append([float(cell) for cell in cells])
+        except ValueError:
+            raise ValueError(f"line {number} is not numeric: {line!r}") from None
+    data = np.array(rows, dtype=float)
     return {name: data[:, i] for i, name in enumerate(header)}

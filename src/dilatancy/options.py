@@ -18,10 +18,12 @@ __all__ = [
     "CLOSURE_PARAMETERS",
     "OUTPUT_OPTIONS",
     "PLANE_SHEAR_OPTIONS",
+    "REQUIRED",
     "case_from_options",
     "cli_message",
     "closure_from_options",
     "field_name",
+    "option_name",
     "read_case_file",
 ]
 
@@ -51,9 +53,15 @@ PLANE_SHEAR_OPTIONS: dict[str, tuple[type, str]] = {
 #: The options that set the closure's parameters directly.
 CLOSURE_PARAMETERS = ("alpha", "phi-min", "phi-max")
 OUTPUT_OPTIONS: dict[str, tuple[type, str]] = {
-    "points": (int, "output points, uniform in y from 0 to W inclusive (>= 2; default 201)"),
+    "points": (int, "output points, uniform in y from 0 to W inclusive (2 to 100000; default 201)"),
 }
 REQUIRED = ("gap", "slip", "friction-ratio")
+
+
+def option_name(name: str) -> str:
+    """The public name of an option spelled either way (``friction_ratio`` ->
+    ``friction-ratio``): case files and ``--free`` accept the Python spelling too."""
+    return name.strip().replace("_", "-")
 
 
 def field_name(option: str) -> str:
@@ -71,7 +79,10 @@ def read_case_file(path: Path) -> dict[str, Any]:
         raise ParameterError(f"--case: {path} is not valid TOML: {exc}") from None
     known = {**PLANE_SHEAR_OPTIONS, **OUTPUT_OPTIONS}
     out: dict[str, Any] = {}
-    for key, value in data.items():
+    for spelled, value in data.items():
+        key = option_name(spelled)
+        if key in out:
+            raise ParameterError(f"--case: {key} is given twice in {path}")
         if key not in known:
             raise ParameterError(f"--case: unknown option {key!r} in {path}")
         kind = known[key][0]
@@ -128,7 +139,18 @@ def case_from_options(options: dict[str, Any]) -> PlaneShear:
     return PlaneShear(closure=closure, **fields)
 
 
-_OPTION_NAMES = {field_name(k): f"--{k}" for k in {**PLANE_SHEAR_OPTIONS, **OUTPUT_OPTIONS}}
+def _dem_option_names() -> set[str]:
+    from dataclasses import fields
+
+    from dilatancy.dem.calibration import DemCalibration
+    from dilatancy.dem.config import DemPlaneShear
+
+    return {f.name for kind in (DemPlaneShear, DemCalibration) for f in fields(kind)}
+
+
+_OPTION_NAMES = {
+    field_name(k): f"--{k}" for k in {**PLANE_SHEAR_OPTIONS, **OUTPUT_OPTIONS}
+} | {name: "--" + name.replace("_", "-") for name in _dem_option_names()}
 # Compound names (mean_phi) are renamed anywhere; one-word names (gap) only where they
 # open the message, so that prose such as "without gravity" stays prose.
 _COMPOUND_RE = re.compile(

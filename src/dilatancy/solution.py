@@ -19,7 +19,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from dilatancy.errors import ParameterError
 from dilatancy.flows.plane_shear import PlaneShear
-from dilatancy.io import write_csv, write_netcdf
+from dilatancy.io import check_output_file, write_csv, write_netcdf
 
 if TYPE_CHECKING:  # imported where used: a solve needs neither
     import xarray as xr
@@ -36,6 +36,8 @@ Field = Callable[[Array], Array]
 
 #: Columns of the CSV profile format, in order (units in :data:`UNITS`).
 CSV_COLUMNS = ["y", "u", "phi", "p_c", "shear_rate", "sigma_yx_over_mu"]
+#: Profile file formats by suffix (matched in any case).
+PROFILE_FORMATS = {".csv": "csv", ".nc": "netcdf"}
 
 UNITS = {
     "y": "d_p",
@@ -293,9 +295,22 @@ class PlaneShearSolution:
                 ds.attrs[f"{stage}_{key}"] = value
         return ds
 
-    def write(self, path: str | os.PathLike[str], points: int = 201) -> Path:
-        """Write the profile: NetCDF for a ``.nc`` name, plain CSV otherwise."""
+    def write(
+        self, path: str | os.PathLike[str], points: int = 201, format: str | None = None
+    ) -> Path:
+        """Write the profile: ``format`` ``"netcdf"`` or ``"csv"``; by default from the
+        suffix of ``path`` (``.nc`` or ``.csv``, any case).
+
+        Raises
+        ------
+        ParameterError
+            For another suffix (without ``format``) or format.
+        """
+        if format is None:
+            format = check_output_file(path, PROFILE_FORMATS)
+        if format not in PROFILE_FORMATS.values():
+            raise ParameterError(f"format must be one of csv, netcdf, got {format!r}")
         ds = self.to_dataset(points)
-        if str(path).endswith(".nc"):
+        if format == "netcdf":
             return write_netcdf(ds, path)
         return write_csv(ds, path, CSV_COLUMNS)

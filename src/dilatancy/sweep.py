@@ -22,7 +22,7 @@ import numpy as np
 import xarray as xr
 
 from dilatancy.errors import ConvergenceError, DilatancyError, ParameterError
-from dilatancy.io import write_csv, write_netcdf
+from dilatancy.io import check_output_file, write_csv, write_netcdf
 from dilatancy.options import PLANE_SHEAR_OPTIONS, case_from_options, field_name
 from dilatancy.simulation import solve_plane_shear
 from dilatancy.solution import PlaneShearSolution
@@ -191,9 +191,14 @@ def run_sweep(
     return ds
 
 
+#: Sweep file formats by suffix (matched in any case).
+SWEEP_FORMATS = {".nc": "netcdf", ".csv": "csv"}
+
+
 def write_sweep(ds: xr.Dataset, path: str | os.PathLike[str]) -> None:
-    """Write a sweep: NetCDF for ``.nc``, else CSV with one row per case (long format)."""
-    if str(path).endswith(".nc"):
+    """Write a sweep: NetCDF for ``.nc``, CSV with one row per case (long format) for
+    ``.csv`` (any case); another suffix is refused."""
+    if check_output_file(path, SWEEP_FORMATS) == "netcdf":
         write_netcdf(ds, path)
         return
     table = ds.to_dataframe().reset_index()

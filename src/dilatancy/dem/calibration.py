@@ -28,6 +28,7 @@ import json
 import math
 import re
 import sys
+from collections.abc import Callable
 from dataclasses import asdict, dataclass, field, fields, replace
 from pathlib import Path
 from typing import Any
@@ -37,7 +38,6 @@ from numpy.typing import NDArray
 
 from dilatancy.dem.config import DIAMETERS, NUMBER_FRACTIONS, contact_parameters
 from dilatancy.dem.lammps import DemError, lammps_version, run_lammps
-from dilatancy.dem.pipeline import Progress
 from dilatancy.dem.steady import block_average, steady_start
 from dilatancy.errors import ParameterError
 from dilatancy.io import atomic_write, write_json
@@ -53,6 +53,8 @@ __all__ = [
 ]
 
 Array = NDArray[np.float64]
+#: ``progress(done, total, started_at)`` in strain units (as ``pipeline.progress_bar``).
+Progress = Callable[[float, float, float], None]
 
 LOOSE_SPACING = 1.2  # lattice spacing of the initial gas, > the largest diameter
 #: Bins of the velocity profile across the cell (a check that the shear stays homogeneous).
