@@ -1,0 +1,243 @@
+"""Every user mistake is one line: each subcommand on a table of bad inputs, and random
+options and files thrown at the command line (hypothesis).
+
+Each case asserts: a non-zero exit status, exactly one line on stderr starting
+``dilatancy: error:`` (with the expected reason), no traceback, and no file left behind.
+"""
+
+import os
+
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from dilatancy.cli import main
+
+CASE = ["--gap", "40", "--slip", "1.65", "--friction-ratio", "0.33", "--wall-phi", "0.56"]
+CASE += ["--mean-phi", "0.585"]
+FIT = ["fit", "good.csv", "--gap", "40", "--mean-phi", "0.585", "--wall-phi", "0.56"]
+FIT += ["--free", "slip"]
+
+GOOD_PROFILE = "y,u,phi\n" + "".join(f"{y},{1 - y / 40:.6f},0.585\n" for y in range(1, 40, 2))
+
+FILES = {
+    "good.csv": GOOD_PROFILE,
+    "empty.csv": "",
+    "header.csv": "y,u\n",
+    "spaced.csv": "y, u\n1, 0.9\n3, 0.8\n5, 0.7\n",
+    "outside.csv": "y,u\n-1,0.9\n3,0.8\n50,0.1\n",
+    "zero_err.csv": "y,u,u_err\n1,0.9,0.0\n3,0.8,0.01\n5,0.7,0.01\n",
+    "ragged.csv": "y,u\n1,0.9\n3\n",
+    "words.csv": "y,u\n1,abc\n3,0.8\n",
+    "underscore.toml": "friction_ratio = 0.33\ngap = 40\nslip = 1.65\nwall_phi = 0.56\n",
+    "bad_key.toml": "frictionratio = 0.33\n",
+    "bad.toml": "gap = [\n",
+}
+
+BAD = [
+    # 1. outputs that cannot be written
+    (["plane-shear", *CASE, "--output", "/proc/x.csv"], "/proc/x.csv"),
+    (["plane-shear", *CASE, "--output", "."], "is a directory"),
+    (["sweep", *CASE, "--slip", "1:2:3", "--output", "/proc/s.nc"], "/proc/s.nc"),
+    (["figures", "--output", "/proc/figs"], "/proc/figs"),
+    (["figures", "--output", "good.csv"], "is a file, not a directory"),
+    (["dem", "plane-shear", "--preset", "smoke", "--output", "/proc/x"], "/proc/x"),
+    (["dem", "calibrate", "--preset", "smoke", "--output", "/proc/x"], "/proc/x"),
+    # 2. partial outputs: the plot fails, so the report must not be left behind
+    ([*FIT, "--output", "fit.json", "--plot", "/proc/x.png"], "/proc/x.png"),
+    # 3. formats chosen silently
+    (["plane-shear", *CASE, "--output", "out.xlsx"], "unknown format '.xlsx'"),
+    (["sweep", *CASE, "--slip", "1:2:3", "--output", "s.txt"], "unknown format '.txt'"),
+    ([*FIT, "--output", "fit.json", "--plot", "fit.xyz"], "unknown format '.xyz'"),
+    ([*FIT, "--output", "fit.txt"], "unknown format '.txt'"),
+    # 4. input files
+    ([*FIT[:1], "empty.csv", *FIT[2:], "--output", "f.json"], "is empty"),
+    ([*FIT[:1], "header.csv", *FIT[2:], "--output", "f.json"], "no data rows"),
+    ([*FIT[:1], "outside.csv", *FIT[2:], "--output", "f.json"], "must lie in [0, 40]"),
+    ([*FIT[:1], "zero_err.csv", *FIT[2:], "--output", "f.json"], "'u_err' must be > 0"),
+    ([*FIT[:1], "ragged.csv", *FIT[2:], "--output", "f.json"], "line 3 has 1 values"),
+    ([*FIT[:1], "words.csv", *FIT[2:], "--output", "f.json"], "line 2 is not numeric"),
+    ([*FIT[:1], "missing.csv", *FIT[2:], "--output", "f.json"], "No such file"),
+    ([*FIT[:1], ".", *FIT[2:], "--output", "f.json"], "Is a directory"),
+    ([*FIT, "--bin-width", "50", "--output", "f.json"], "--bin-width must be in (0, 40]"),
+    # 5. case files and names
+    (["plane-shear", "--case", "bad_key.toml", "--output", "x.csv"], "unknown option"),
+    (["plane-shear", "--case", "bad.toml", "--output", "x.csv"], "not valid TOML"),
+    ([*FIT, "--free", "slip,frictionratio", "--output", "f.json"], "cannot fit"),
+    (
+        ["dem", "plane-shear", "--preset", "smoke", "--wall-diameter", "0.7", "--output", "d"],
+        "--wall-diameter must be 1.0 or 0.5",
+    ),
+    # 7. resources
+    (["plane-shear", *CASE, "--points", "10000000", "--output", "x.csv"], "[2, 100000]"),
+    # 12. options
+    (["plane-shear", *CASE], "--output"),
+    (["plane-shear", "--gap", "40", "--output", "x.csv"], "missing required option --slip"),
+    (["dem", "calibrate", "--preset", "smoke", "--np", "0", "--output", "c"], "--np must be"),
+]
+
+
+@pytest.fixture
+def workdir(tmp_path, monkeypatch):
+    for name, text in FILES.items():
+        (tmp_path / name).write_text(text)
+    monkeypatch.chdir(tmp_path)
+    return tmp_path
+
+
+def _tree(directory):
+    return sorted(
+        os.path.relpath(os.path.join(root, name), directory)
+        for root, dirs, files in os.walk(directory)
+        for name in files + dirs
+    )
+
+
+def _one_line_error(capsys, args, code):
+    err = capsys.readouterr().err
+    assert code != 0, args
+    lines = err.splitlines()
+    assert len(lines) == 1 and lines[0].startswith("dilatancy: error: "), (args, err)
+    assert "Traceback" not in err
+    return lines[0]
+
+
+@pytest.mark.parametrize(("args", "reason"), BAD, ids=[" ".join(a)[:60] for a, _ in BAD])
+def test_bad_input_is_one_line_and_writes_nothing(workdir, capsys, args, reason):
+    before = _tree(workdir)
+    code = main(args)
+    line = _one_line_error(capsys, args, code)
+    assert reason in line, line
+    assert _tree(workdir) == before
+
+
+def test_underscore_spellings_are_accepted(workdir, capsys):
+    """Case files and --free accept the Python spelling (friction_ratio) as well."""
+    assert (
+        main(
+            ["plane-shear", "--case", "underscore.toml", "--mean-phi", "0.585", "--output", "a.csv"]
+        )
+        == 0
+    )
+    assert main(["plane-shear", *CASE, "--output", "b.csv"]) == 0
+    assert (workdir / "a.csv").read_bytes() == (workdir / "b.csv").read_bytes()
+    assert main([*FIT, "--free", "slip,friction_ratio", "--output", "f.json"]) == 0
+    # Suffixes in any case: OUT.NC is NetCDF (HDF5 signature), not CSV.
+    assert main(["plane-shear", *CASE, "--output", "OUT.NC"]) == 0
+    assert (workdir / "OUT.NC").read_bytes()[1:4] == b"HDF"
+
+
+def test_version(capsys):
+    with pytest.raises(SystemExit) as exit_info:
+        main(["--version"])
+    assert exit_info.value.code == 0
+    assert capsys.readouterr().out.startswith("dilatancy ")
+
+
+def test_every_option_has_help():
+    """Every option of every subcommand says what it is (argparse's own -h aside)."""
+    import argparse
+
+    from dilatancy.cli import build_parser
+
+    def parsers(parser):
+        yield parser
+        for action in parser._actions:
+            if isinstance(action, argparse._SubParsersAction):
+                for sub in action.choices.values():
+                    yield from parsers(sub)
+
+    missing = [
+        f"{parser.prog} {action.option_strings or action.dest}"
+        for parser in parsers(build_parser())
+        for action in parser._actions
+        if not isinstance(action, (argparse._HelpAction, argparse._SubParsersAction))
+        and not action.help
+    ]
+    assert missing == []
+
+
+OPTION_NAMES = [
+    "--gap",
+    "--ell",
+    "--slip",
+    "--friction-ratio",
+    "--wall-phi",
+    "--base-phi",
+    "--mean-phi",
+    "--mid-velocity",
+    "--normal-stress",
+    "--base-at",
+    "--phi-min",
+    "--phi-max",
+    "--alpha",
+    "--points",
+]
+VALUES = st.one_of(
+    st.floats(allow_nan=True, allow_infinity=True).map(repr),
+    st.integers(-(10**6), 10**6).map(str),
+    st.text(alphabet="0123456789.-+eEinfa,:x ", max_size=8),
+)
+
+
+@settings(
+    max_examples=60, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture]
+)
+@given(
+    options=st.lists(st.tuples(st.sampled_from(OPTION_NAMES), VALUES), max_size=5),
+    flags=st.lists(st.sampled_from(["--gravity", "--constant-phi"]), max_size=2, unique=True),
+    command=st.sampled_from(["plane-shear", "sweep"]),
+)
+def test_random_options_never_give_a_traceback(workdir, capsys, options, flags, command):
+    """Random values for random options (and the required ones): either a result or one
+    error line, never a traceback."""
+    args = [command, *CASE]
+    for name, value in options:
+        args += [name, value] if not value.startswith("-") else [f"{name}={value}"]
+    args += [*flags, "--output", "out.csv"]
+    code = main(args)
+    captured = capsys.readouterr()
+    assert "Traceback" not in captured.err
+    if code != 0:
+        lines = captured.err.splitlines()
+        assert len(lines) == 1 and lines[0].startswith("dilatancy: error: "), captured.err
+
+
+@settings(
+    max_examples=40, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture]
+)
+@given(
+    text=st.one_of(
+        st.text(alphabet="yuphi_er,.0123456789-\n e", max_size=80),
+        st.lists(st.tuples(st.floats(-5, 45), st.floats(-2, 2)), min_size=0, max_size=6).map(
+            lambda rows: "y,u\n" + "".join(f"{a!r},{b!r}\n" for a, b in rows)
+        ),
+    ),
+    toml=st.text(alphabet='gapslip=_-"[] 0123456789.\n', max_size=40),
+)
+def test_random_files_never_give_a_traceback(workdir, capsys, text, toml):
+    (workdir / "random.csv").write_text(text)
+    (workdir / "random.toml").write_text(toml)
+    for args in (
+        [
+            "fit",
+            "random.csv",
+            "--gap",
+            "40",
+            "--mean-phi",
+            "0.585",
+            "--wall-phi",
+            "0.56",
+            "--free",
+            "slip",
+            "--output",
+            "r.json",
+        ],
+        ["plane-shear", "--case", "random.toml", "--output", "r.csv"],
+    ):
+        code = main(args)
+        captured = capsys.readouterr()
+        assert "Traceback" not in captured.err
+        if code != 0:
+            lines = captured.err.splitlines()
+            assert len(lines) == 1 and lines[0].startswith("dilatancy: error: "), captured.err
