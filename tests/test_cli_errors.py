@@ -241,3 +241,39 @@ def test_random_files_never_give_a_traceback(workdir, capsys, text, toml):
         if code != 0:
             lines = captured.err.splitlines()
             assert len(lines) == 1 and lines[0].startswith("dilatancy: error: "), captured.err
+
+
+def test_interrupted_sweep_stops_its_workers_and_writes_nothing(tmp_path):
+    """SIGINT (Ctrl-C) and SIGTERM during a large sweep on two workers: exit 130 / 143
+    within seconds, one error line after the progress, no worker left, no file."""
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    for sig, status in ((signal.SIGINT, 130), (signal.SIGTERM, 143)):
+        out = tmp_path / "big.nc"
+        args = ["sweep", *CASE[:8], "--mean-phi", "0.585", "--slip", "0.5:2:200"]
+        args += ["--friction-ratio", "0.1:0.9:200", "--workers", "2", "--output", str(out)]
+        proc = subprocess.Popen(
+            [sys.executable, "-m", "dilatancy.cli", *args], stderr=subprocess.PIPE, text=True
+        )
+        deadline = time.time() + 30
+        children: list[str] = []
+        while time.time() < deadline and len(children) < 2:
+            time.sleep(0.2)
+            children = subprocess.run(
+                ["pgrep", "-P", str(proc.pid)], capture_output=True, text=True
+            ).stdout.split()
+        time.sleep(1.0)
+        proc.send_signal(sig)
+        started = time.time()
+        _, err = proc.communicate(timeout=30)
+        assert time.time() - started < 10
+        assert proc.returncode in (status, -sig)  # SIGTERM: 128 + 15 through SystemExit
+        if sig == signal.SIGINT:
+            assert err.splitlines()[-1] == "dilatancy: error: interrupted"
+        assert "Traceback" not in err
+        time.sleep(0.5)
+        assert [c for c in children if os.path.exists(f"/proc/{c}")] == []
+        assert not out.exists()

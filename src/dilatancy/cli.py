@@ -348,7 +348,7 @@ def _figures(args: argparse.Namespace) -> None:
 
 
 def _sweep(args: argparse.Namespace) -> None:
-    from dilatancy.sweep import SWEEP_FORMATS, parse_values, progress_bar, run_sweep, write_sweep
+    from dilatancy.sweep import SWEEP_FORMATS, ProgressBar, parse_values, run_sweep, write_sweep
 
     fixed = read_case_file(args.case) if args.case else {}
     axes = {}
@@ -372,7 +372,11 @@ def _sweep(args: argparse.Namespace) -> None:
         raise ParameterError(f"--workers must be >= 1, got {args.workers}")
     check_output_file(args.output, SWEEP_FORMATS)
     case_from_options({**fixed, **{k: v[0] for k, v in axes.items()}})  # check the options
-    ds = run_sweep(fixed, axes, workers=args.workers, progress=progress_bar())
+    bar = ProgressBar()
+    try:
+        ds = run_sweep(fixed, axes, workers=args.workers, progress=bar)
+    finally:
+        bar.finish()
     write_sweep(ds, args.output)
     failed = ds.attrs["failed"]
     print(f"wrote {args.output}: {ds.attrs['cases']} cases, {failed} failed (see status)")

@@ -27,7 +27,7 @@ from dilatancy.options import PLANE_SHEAR_OPTIONS, case_from_options, field_name
 from dilatancy.simulation import solve_plane_shear
 from dilatancy.solution import PlaneShearSolution
 
-__all__ = ["SUMMARY", "parse_values", "progress_bar", "run_sweep", "write_sweep"]
+__all__ = ["SUMMARY", "ProgressBar", "parse_values", "run_sweep", "write_sweep"]
 
 #: Summary quantities, in output order (see PlaneShearSolution.summary).
 SUMMARY = (
@@ -60,6 +60,16 @@ def parse_values(option: str, text: str) -> np.ndarray:
     return values
 
 
+def _stop(pool: ProcessPoolExecutor) -> None:
+    """Cancel the pending rows and terminate the worker processes of ``pool``."""
+    processes = list(getattr(pool, "_processes", {}).values())  # no public handle on them
+    pool.shutdown(wait=False, cancel_futures=True)
+    for process in processes:
+        process.terminate()
+    for process in processes:
+        process.join(timeout=5)
+
+
 def _solve_row(base: Mapping[str, Any], rows: Sequence[Mapping[str, float]]) -> list:
     """Solve one row of cases in order, warm-starting each from the previous one."""
     out = []
@@ -81,21 +91,33 @@ def _solve_row(base: Mapping[str, Any], rows: Sequence[Mapping[str, float]]) -> 
     return out
 
 
-def progress_bar(stream=sys.stderr) -> Callable[[int, int, float], None]:
-    def show(done: int, total: int, elapsed: float) -> None:
+class ProgressBar:
+    """A one-line progress bar ``progress(done, total, elapsed)``; :meth:`finish` ends the
+    line if it is still open (after an interruption or a failure)."""
+
+    def __init__(self, stream=sys.stderr) -> None:
+        self.stream = stream
+        self.open = False
+
+    def __call__(self, done: int, total: int, elapsed: float) -> None:
         rate = done / elapsed if elapsed > 0 else 0.0
         eta = (total - done) / rate if rate > 0 else float("nan")
         width = 30
         filled = int(width * done / total)
-        stream.write(
+        self.stream.write(
             f"\rsweep [{'#' * filled}{'.' * (width - filled)}] {done}/{total} cases, "
             f"ETA {eta:5.1f} s"
         )
+        self.open = True
         if done == total:
-            stream.write("\n")
-        stream.flush()
+            self.finish()
+        self.stream.flush()
 
-    return show
+    def finish(self) -> None:
+        if self.open:
+            self.stream.write("\n")
+            self.stream.flush()
+            self.open = False
 
 
 def run_sweep(
@@ -163,13 +185,20 @@ def run_sweep(
             store(index, _solve_row(dict(base), row))
     else:
         context = multiprocessing.get_context("fork" if sys.platform == "linux" else "spawn")
-        with ProcessPoolExecutor(max_workers=workers, mp_context=context) as pool:
+        pool = ProcessPoolExecutor(max_workers=workers, mp_context=context)
+        try:
             futures = {
                 pool.submit(_solve_row, dict(base), row): index
                 for index, row in zip(lead, rows, strict=True)
             }
             for future in as_completed(futures):
                 store(futures[future], future.result())
+        except BaseException:
+            # Interrupted (Ctrl-C, SIGTERM) or failed: drop the rows not started and end the
+            # workers now, rather than letting them finish the grid.
+            _stop(pool)
+            raise
+        pool.shutdown()
 
     dims = [field_name(n) for n in names]
     ds = xr.Dataset(
