@@ -277,3 +277,19 @@ def test_interrupted_sweep_stops_its_workers_and_writes_nothing(tmp_path):
         time.sleep(0.5)
         assert [c for c in children if os.path.exists(f"/proc/{c}")] == []
         assert not out.exists()
+
+
+def test_the_python_api_validates_its_domain():
+    from dilatancy import ParameterError, PlaneShear, solve_plane_shear
+
+    case = PlaneShear(gap=40, slip=1.65, friction_ratio=0.33, wall_phi=0.56, mean_phi=0.585)
+    for tol in (0, -1e-8, float("nan"), 1.0):
+        with pytest.raises(ParameterError, match="tol must be in"):
+            solve_plane_shear(case, tol=tol)
+    solution = solve_plane_shear(case)
+    for method in (solution.velocity, solution.shear, solution.velocity_third_derivative):
+        for y in (100.0, -1.0, float("nan")):
+            with pytest.raises(ParameterError, match=r"y must be finite and in \[0, 40\]"):
+                method([y])
+    with pytest.raises(ParameterError, match="y must be finite"):
+        solution.fields([float("nan")])

@@ -121,6 +121,8 @@ def solve_plane_shear(
         When ``mid_velocity`` lies outside the admissible range of the no-gravity family
         (the message gives the range).
     """
+    if not (isinstance(tol, (int, float)) and 1e-15 <= tol < 1):
+        raise ParameterError(f"tol must be in [1e-15, 1) (relative accuracy), got {tol!r}")
     convergence: dict[str, dict[str, Any]] = {}
     vf: CollocationSolution | None = None
     if case.constant_phi:

@@ -135,18 +135,26 @@ class PlaneShearSolution:
         t = self.fraction
         return t * first + (1 - t) * getattr(self.members[1], name)(y)
 
+    def _in_layer(self, y: ArrayLike) -> Array:
+        """``y`` as an array, checked to lie in the deforming layer ``[0, extent]``."""
+        y = np.asarray(y, dtype=float)
+        L = self.case.extent
+        if not np.all((y >= 0) & (y <= L)):  # also refuses NaN
+            raise ParameterError(f"y must be finite and in [0, {L:g}] (the deforming layer)")
+        return y
+
     def velocity(self, y: ArrayLike) -> Array:
         """``u/u_w`` of the selected member at ``y`` (in the layer), shape (m,)."""
-        return self._mix("velocity", y)
+        return self._mix("velocity", self._in_layer(y))
 
     def shear(self, y: ArrayLike) -> Array:
         """``du/dy`` at ``y`` (negative: the moving wall drags to +x), shape (m,)."""
-        return self._mix("shear", y)
+        return self._mix("shear", self._in_layer(y))
 
     def velocity_third_derivative(self, y: ArrayLike) -> Array:
         """``d^3u/dy^3`` at ``y``: with :meth:`shear`, ``phi`` and
         :attr:`phi_second_derivative` it is what (2.9) needs to evaluate the stress."""
-        return self._mix("third_derivative", y)
+        return self._mix("third_derivative", self._in_layer(y))
 
     @cached_property
     def extreme_mid_velocities(self) -> tuple[float, float] | None:
@@ -252,8 +260,8 @@ class PlaneShearSolution:
         """
         y = np.atleast_1d(np.asarray(y, dtype=float))
         W, L = self.case.gap, self.case.extent
-        if np.any((y < 0) | (y > W)):
-            raise ParameterError(f"y must be in [0, {W:g}] (the gap)")
+        if not np.all((y >= 0) & (y <= W)):  # also refuses NaN
+            raise ParameterError(f"y must be finite and in [0, {W:g}] (the gap)")
         inside = y <= L
         yi = y[inside]
         out = {name: np.zeros_like(y) for name in CSV_COLUMNS}
