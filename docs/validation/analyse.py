@@ -45,6 +45,7 @@ from dilatancy.dem.config import DemPlaneShear
 from dilatancy.errors import DilatancyError
 from dilatancy.fitting import bin_average_points, fit_profile, read_profile
 from dilatancy.io import write_json
+from dilatancy.plotting import plot_comparison, save_figure
 
 BIN_WIDTH = 2.0
 
@@ -67,7 +68,7 @@ def _fit(data, options, free, label):
     try:
         fit = fit_profile(data, options, free, bin_width=BIN_WIDTH)
     except DilatancyError as exc:
-        return {"model": label, "error": str(exc)}
+        return {"model": label, "error": str(exc)}, None
     solution = fit.solution
     gap = float(options["gap"])
     points, weights = bin_average_points(np.asarray(data["y"]), BIN_WIDTH, gap)
@@ -93,7 +94,7 @@ def _fit(data, options, free, label):
         "points": int(np.asarray(data["y"]).size),
         "p_c_moving_wall": float(at_wall["p_c"][0]),
         "p_c_far_wall": float(at_wall["p_c"][1]),
-    }
+    }, fit.solution
 
 
 def analyse_run(run: Path, calibration: Path, data_dir: Path) -> dict[str, Any]:
@@ -134,7 +135,7 @@ def analyse_run(run: Path, calibration: Path, data_dir: Path) -> dict[str, Any]:
     paper_start = {**base, "wall-phi": max(float(data["phi"][0]), 0.501)}
     if not gravity:
         paper_start["base-phi"] = max(float(data["phi"][-1]), 0.501)
-    fits = [
+    results = [
         _fit(data, paper_start, free, "paper closure, ell = 10"),
         _fit(data, {**base, "closure": str(closure)}, free, "calibrated, ell = 10"),
         _fit(data, {**base, "closure": str(closure)}, [*free, "ell"], "calibrated, ell free"),
@@ -145,9 +146,12 @@ def analyse_run(run: Path, calibration: Path, data_dir: Path) -> dict[str, Any]:
         constant["wall-phi"] = float(np.mean(data["phi"]))
     const_free = [n for n in free if not n.endswith("phi")]
     for label, extra in (("constant-phi, ell = 10", []), ("constant-phi, ell free", ["ell"])):
-        fit = _fit_u_only(u_only, data, {**constant, "constant-phi": True}, [*const_free, *extra])
+        fit, solution = _fit_u_only(
+            u_only, data, {**constant, "constant-phi": True}, [*const_free, *extra]
+        )
         fit["model"] = label
-        fits.append(fit)
+        results.append((fit, solution))
+    fits = [fit for fit, _ in results]
     mu_s = tomllib.loads((calibration / "closure.toml").read_text())["friction"]["mu_s"]
     report = {
         "run": run.name,
@@ -170,6 +174,10 @@ def analyse_run(run: Path, calibration: Path, data_dir: Path) -> dict[str, Any]:
         "mu_s": mu_s,
         "fits": fits,
     }
+    y = np.linspace(0.0, gap, 201)
+    models = {fit["model"]: sol.fields(y) for fit, sol in results if sol is not None}
+    title = f"{run.name}: W = {gap:.2f}, measured mean phi {summary['mean_phi_measured']:.4f}"
+    save_figure(plot_comparison(data, models, title), out / "comparison.png")
     write_json(report, out / "fits.json")
     return report
 
@@ -178,7 +186,7 @@ def _fit_u_only(u_only, data, options, free):
     try:
         fit = fit_profile(u_only, options, free, bin_width=BIN_WIDTH)
     except DilatancyError as exc:
-        return {"error": str(exc)}
+        return {"error": str(exc)}, None
     gap = float(options["gap"])
     points, weights = bin_average_points(np.asarray(data["y"]), BIN_WIDTH, gap)
     fields = fit.solution.fields(points.ravel())
@@ -201,7 +209,7 @@ def _fit_u_only(u_only, data, options, free):
         "points": int(np.asarray(data["y"]).size),
         "p_c_moving_wall": float(at_wall["p_c"][0]),
         "p_c_far_wall": float(at_wall["p_c"][1]),
-    }
+    }, fit.solution
 
 
 def _number(value: float, err: float | None = None) -> str:

@@ -17,7 +17,7 @@ from dilatancy.io import atomic_write
 if TYPE_CHECKING:
     import xarray as xr
 
-__all__ = ["plot_calibration", "plot_fit", "plot_profiles", "save_figure"]
+__all__ = ["plot_calibration", "plot_comparison", "plot_fit", "plot_profiles", "save_figure"]
 
 #: Line styles per curve key, following the paper (solid model curves, red dash-dot for
 #: the variants, black dotted for the fully rough wall).
@@ -216,4 +216,50 @@ def plot_calibration(
     ax_mu.set_title("(b) friction")
     ax_mu.legend(fontsize=7)
     fig.subplots_adjust(left=0.08, right=0.98, bottom=0.13, top=0.9, wspace=0.28)
+    return fig
+
+
+def plot_comparison(
+    data: Mapping[str, Any], models: Mapping[str, Mapping[str, Any]], title: str
+) -> Any:
+    """Measured profiles (with error bars) against several fitted models: u(y) and phi(y).
+
+    Parameters
+    ----------
+    data : mapping
+        ``y``, ``u``, ``phi`` and optionally ``u_err``, ``phi_err`` (arrays, shape (n,)).
+    models : mapping of str to mapping
+        Per label, ``y``, ``u``, ``phi`` of a model (arrays of one shape).
+    title : str
+        Figure title.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(9, 4.8))
+    ax_phi, ax_u = fig.subplots(1, 2, sharey=True)
+    for ax, name in ((ax_phi, "phi"), (ax_u, "u")):
+        ax.errorbar(
+            data[name],
+            data["y"],
+            xerr=data.get(f"{name}_err"),
+            fmt="o",
+            ms=3,
+            color="black",
+            label="DEM",
+            zorder=3,
+        )
+        for label, model in models.items():
+            ax.plot(model[name], model["y"], "-", lw=1.2, label=label)
+        ax.grid(alpha=0.3)
+    ax_phi.set_xlabel(r"volume fraction $\phi$")
+    ax_u.set_xlabel(r"velocity $u_x/u_w$")
+    ax_phi.set_ylabel(r"$y/d_p$ (from the moving wall)")
+    ax_phi.invert_yaxis()
+    ax_u.legend(fontsize="x-small", loc="lower right")
+    fig.suptitle(title, fontsize="medium")
+    fig.subplots_adjust(left=0.09, right=0.98, bottom=0.12, top=0.9, wspace=0.08)
     return fig
