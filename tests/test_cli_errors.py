@@ -70,6 +70,11 @@ BAD = [
     ),
     # 7. resources
     (["plane-shear", *CASE, "--points", "10000000", "--output", "x.csv"], "[2, 100000]"),
+    # 9. solver messages that name the inputs
+    (
+        ["plane-shear", *CASE[2:], "--gap", "1e-3", "--output", "x.csv"],
+        "no volume-fraction profile found for gap=0.001, ell=10",
+    ),
     # 12. options
     (["plane-shear", *CASE], "--output"),
     (["plane-shear", "--gap", "40", "--output", "x.csv"], "missing required option --slip"),

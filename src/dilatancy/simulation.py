@@ -85,6 +85,21 @@ def _solve_volume_fraction(
     )
 
 
+def _volume_fraction_inputs(case: PlaneShear) -> str:
+    """The inputs that decide whether (2.9b) has a solution, for error messages."""
+    if case.gravity:
+        names = ("gap", "ell", "wall_phi", "normal_stress", "base_at")
+    else:
+        names = ("gap", "ell", "wall_phi", "base_phi", "mean_phi")
+    text = ", ".join(f"{n}={getattr(case, n):g}" for n in names)
+    if not case.gravity and case.gap < case.ell:
+        text += (
+            " (a gap much below ell leaves phi nearly linear between the wall values, "
+            "so a mean far from them cannot be met)"
+        )
+    return text
+
+
 def solve_plane_shear(
     case: PlaneShear,
     tol: float = 1e-10,
@@ -149,7 +164,14 @@ def solve_plane_shear(
         previous = warm_start.phi_solution if warm_start is not None else None
         # Pi is steep (Pi'/Pi ~ 10^2 at phi ~ 0.6), so the velocity amplifies errors in
         # phi through lambda ~ 1/Pi(phi): resolve phi finer than the velocity.
-        vf = _solve_volume_fraction(case, PHI_TOLERANCE_FACTOR * tol, previous)
+        try:
+            vf = _solve_volume_fraction(case, PHI_TOLERANCE_FACTOR * tol, previous)
+        except ConvergenceError as exc:
+            raise ConvergenceError(
+                f"{str(exc).rsplit(' (residual', 1)[0]}: no volume-fraction profile found for "
+                f"{_volume_fraction_inputs(case)}",
+                exc.residual,
+            ) from None
         convergence["phi"] = _info(vf)
         phi = vf
         p_c = case.critical_pressure(vf, vf.running_integral, vf.p)
