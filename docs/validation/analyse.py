@@ -64,24 +64,24 @@ def _scaled_closure(calibration: Path, factor: float, out: Path) -> Path:
     )
 
 
-def _fit(data, options, free, label):
+def _fit(data, options, free, label, fitted=None):
+    """Fit ``free`` to ``fitted`` (default: all of ``data``); score against all of ``data``
+    (u and phi, bin-averaged).  Returns the record and the solution (None if it failed)."""
     try:
-        fit = fit_profile(data, options, free, bin_width=BIN_WIDTH)
+        fit = fit_profile(fitted or data, options, free, bin_width=BIN_WIDTH)
     except DilatancyError as exc:
         return {"model": label, "error": str(exc)}, None
-    solution = fit.solution
     gap = float(options["gap"])
     points, weights = bin_average_points(np.asarray(data["y"]), BIN_WIDTH, gap)
-    fields = solution.fields(points.ravel())
-    binned = {
-        k: (fields[k].reshape(points.shape) * weights).sum(axis=1) for k in ("u", "phi", "p_c")
-    }
+    fields = fit.solution.fields(points.ravel())
+    binned = {k: (fields[k].reshape(points.shape) * weights).sum(axis=1) for k in ("u", "phi")}
     u_res = (binned["u"] - data["u"]) / data["u_err"]
     phi_res = (binned["phi"] - data["phi"]) / data["phi_err"]
-    at_wall = solution.fields(np.array([0.0, gap]))
+    at_wall = fit.solution.fields(np.array([0.0, gap]))
     return {
         "model": label,
         "free": list(free),
+        "fitted_to": "u" if fitted is not None else "u and phi",
         "values": fit.values,
         "stderr": fit.stderr,
         "at_bound": fit.at_bound,
@@ -146,11 +146,8 @@ def analyse_run(run: Path, calibration: Path, data_dir: Path) -> dict[str, Any]:
         constant["wall-phi"] = float(np.mean(data["phi"]))
     const_free = [n for n in free if not n.endswith("phi")]
     for label, extra in (("constant-phi, ell = 10", []), ("constant-phi, ell free", ["ell"])):
-        fit, solution = _fit_u_only(
-            u_only, data, {**constant, "constant-phi": True}, [*const_free, *extra]
-        )
-        fit["model"] = label
-        results.append((fit, solution))
+        options = {**constant, "constant-phi": True}
+        results.append(_fit(data, options, [*const_free, *extra], label, fitted=u_only))
     fits = [fit for fit, _ in results]
     mu_s = tomllib.loads((calibration / "closure.toml").read_text())["friction"]["mu_s"]
     report = {
@@ -180,36 +177,6 @@ def analyse_run(run: Path, calibration: Path, data_dir: Path) -> dict[str, Any]:
     save_figure(plot_comparison(data, models, title), out / "comparison.png")
     write_json(report, out / "fits.json")
     return report
-
-
-def _fit_u_only(u_only, data, options, free):
-    try:
-        fit = fit_profile(u_only, options, free, bin_width=BIN_WIDTH)
-    except DilatancyError as exc:
-        return {"error": str(exc)}, None
-    gap = float(options["gap"])
-    points, weights = bin_average_points(np.asarray(data["y"]), BIN_WIDTH, gap)
-    fields = fit.solution.fields(points.ravel())
-    u = (fields["u"].reshape(points.shape) * weights).sum(axis=1)
-    phi = (fields["phi"].reshape(points.shape) * weights).sum(axis=1)
-    u_res = (u - data["u"]) / data["u_err"]
-    phi_res = (phi - data["phi"]) / data["phi_err"]
-    at_wall = fit.solution.fields(np.array([0.0, gap]))
-    return {
-        "free": list(free),
-        "values": fit.values,
-        "stderr": fit.stderr,
-        "at_bound": fit.at_bound,
-        "chi2": fit.chi2,
-        "dof": fit.dof,
-        "chi2_u": float(u_res @ u_res),
-        "chi2_phi": float(phi_res @ phi_res),
-        "rms_u": float(np.sqrt(np.mean((u - data["u"]) ** 2))),
-        "rms_phi": float(np.sqrt(np.mean((phi - data["phi"]) ** 2))),
-        "points": int(np.asarray(data["y"]).size),
-        "p_c_moving_wall": float(at_wall["p_c"][0]),
-        "p_c_far_wall": float(at_wall["p_c"][1]),
-    }, fit.solution
 
 
 def _number(value: float, err: float | None = None) -> str:

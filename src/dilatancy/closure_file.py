@@ -30,7 +30,7 @@ from pathlib import Path
 from typing import Any
 
 from dilatancy.errors import ParameterError
-from dilatancy.io import atomic_write
+from dilatancy.io import atomic_write, read_toml
 from dilatancy.rheology.closures import NottJackson1992, PowerLawClosure
 
 __all__ = ["closure_from_table", "read_closure_file", "toml_text", "write_closure_file"]
@@ -133,13 +133,7 @@ def read_closure_file(path: str | os.PathLike[str]) -> NottJackson1992 | PowerLa
     ParameterError
         If the file cannot be read, is not TOML, or its closure is incomplete or invalid.
     """
-    try:
-        with open(path, "rb") as fh:
-            data = tomllib.load(fh)
-    except OSError as exc:
-        raise ParameterError(f"--closure: cannot read {path}: {exc.strerror}") from None
-    except tomllib.TOMLDecodeError as exc:
-        raise ParameterError(f"--closure: {path} is not valid TOML: {exc}") from None
+    data = read_toml(path, "--closure")
     try:
         return closure_from_table(data, str(path))
     except ParameterError as exc:

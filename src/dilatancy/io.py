@@ -21,6 +21,7 @@ __all__ = [
     "check_output_directory",
     "check_output_file",
     "read_profile_csv",
+    "read_toml",
     "write_csv",
     "write_json",
     "write_netcdf",
@@ -207,3 +208,24 @@ def read_profile_csv(path: str | os.PathLike[str]) -> dict[str, np.ndarray]:
             raise ValueError(f"line {number} is not numeric: {line!r}") from None
     data = np.array(rows, dtype=float)
     return {name: data[:, i] for i, name in enumerate(header)}
+
+
+def read_toml(path: str | os.PathLike[str], option: str) -> dict[str, Any]:
+    """Parse a TOML file named by ``option`` (e.g. ``--case``).
+
+    Raises
+    ------
+    ParameterError
+        If the file cannot be read or is not valid TOML (naming ``option`` and the path).
+    """
+    import tomllib
+
+    try:
+        with open(path, "rb") as fh:
+            return tomllib.load(fh)
+    except OSError as exc:
+        raise ParameterError(f"{option}: cannot read {path}: {_reason(exc)}") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise ParameterError(f"{option}: {path} is not valid TOML: {exc}") from None
+    except UnicodeDecodeError:
+        raise ParameterError(f"{option}: {path} is not a text (UTF-8) file") from None

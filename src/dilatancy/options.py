@@ -4,7 +4,6 @@ line, case files, sweeps and fits, and the translation to :class:`PlaneShear`.""
 from __future__ import annotations
 
 import re
-import tomllib
 from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
@@ -12,6 +11,7 @@ from typing import Any
 from dilatancy.closure_file import read_closure_file
 from dilatancy.errors import ParameterError
 from dilatancy.flows.plane_shear import PlaneShear
+from dilatancy.io import read_toml
 from dilatancy.rheology.closures import CriticalStateClosure, NottJackson1992
 
 __all__ = [
@@ -70,13 +70,7 @@ def field_name(option: str) -> str:
 
 
 def read_case_file(path: Path) -> dict[str, Any]:
-    try:
-        with open(path, "rb") as fh:
-            data = tomllib.load(fh)
-    except OSError as exc:
-        raise ParameterError(f"--case: cannot read {path}: {exc.strerror}") from None
-    except tomllib.TOMLDecodeError as exc:
-        raise ParameterError(f"--case: {path} is not valid TOML: {exc}") from None
+    data = read_toml(path, "--case")
     known = {**PLANE_SHEAR_OPTIONS, **OUTPUT_OPTIONS}
     out: dict[str, Any] = {}
     for spelled, value in data.items():

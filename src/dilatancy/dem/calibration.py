@@ -37,7 +37,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from dilatancy.dem.config import DIAMETERS, NUMBER_FRACTIONS, contact_parameters
-from dilatancy.dem.lammps import DemError, lammps_version, run_lammps
+from dilatancy.dem.lammps import DemError, lammps_version, read_time_averages, run_lammps
 from dilatancy.dem.steady import block_average, steady_start
 from dilatancy.errors import ParameterError
 from dilatancy.io import atomic_write, write_json
@@ -417,17 +417,6 @@ class CaseResult:
         return asdict(self)
 
 
-def _table(paths: list[Path]) -> dict[int, Array]:
-    rows: dict[int, Array] = {}
-    for path in paths:
-        for line in path.read_text().splitlines():
-            if line.startswith("#") or not line.strip():
-                continue
-            values = np.array(line.split(), dtype=float)
-            rows[int(values[0])] = values[1:]
-    return rows
-
-
 def _segment_files(directory: Path, stem: str, segments: int) -> list[Path]:
     return [directory / f"{stem}.{k}.txt" for k in range(1, segments + 1)]
 
@@ -457,8 +446,8 @@ def read_case(
     columns: dict[str, list] = {k: [] for k in ("strain", "stress", "volume", "height", "z")}
     profiles = _profiles(directory, segments)
     for k in range(1, segments + 1):
-        samples = _table([directory / f"samples.{k}.txt"])
-        contacts = _table([directory / f"coordination.{k}.txt"])
+        samples = read_time_averages([directory / f"samples.{k}.txt"])
+        contacts = read_time_averages([directory / f"coordination.{k}.txt"])
         for step in sorted(samples):
             if step not in contacts:
                 continue

@@ -24,7 +24,7 @@ from numpy.typing import NDArray
 
 from dilatancy.dem.binning import bin_edges, slab_profiles
 from dilatancy.dem.config import DemPlaneShear
-from dilatancy.dem.lammps import DemError
+from dilatancy.dem.lammps import DemError, read_time_averages
 from dilatancy.dem.steady import block_average, steady_start
 from dilatancy.io import write_csv, write_json, write_netcdf
 
@@ -60,20 +60,9 @@ class Samples:
     mean_phi: Array  # (n,) particle volume between the wall planes / (L D W)
 
 
-def _read_walls(directory: Path) -> dict[int, Array]:
-    rows: dict[int, Array] = {}
-    for path in sorted(directory.glob("walls*.txt")):
-        for line in path.read_text().splitlines():
-            if line.startswith("#") or not line.strip():
-                continue
-            values = np.array(line.split(), dtype=float)
-            rows[int(values[0])] = values[1:]
-    return rows
-
-
 def read_samples(directory: Path, config: DemPlaneShear) -> Samples:
     """Bin every dump of the run (steps with wall data only), in step order."""
-    walls = _read_walls(directory)
+    walls = read_time_averages(sorted(directory.glob("walls*.txt")))
     dumps = {}
     for path in (directory / "raw").glob("dump.*.txt"):
         match = re.fullmatch(r"dump\.(\d+)\.txt", path.name)

@@ -15,12 +15,15 @@ import re
 import shutil
 import subprocess
 import sys
-from collections.abc import Callable
+from collections.abc import Callable, Iterable
 from pathlib import Path
+
+import numpy as np
+from numpy.typing import NDArray
 
 from dilatancy.errors import DilatancyError
 
-__all__ = ["DemError", "lammps_binary", "lammps_version", "run_lammps"]
+__all__ = ["DemError", "lammps_binary", "lammps_version", "read_time_averages", "run_lammps"]
 
 
 class DemError(DilatancyError):
@@ -127,3 +130,18 @@ def run_lammps(
         errors = [t for t in tail if "ERROR" in t]
         message = errors[-1] if errors else (tail[-1] if tail else "no output")
         raise DemError(f"LAMMPS failed (exit {code}) on {deck.name}: {message}")
+
+
+def read_time_averages(paths: Iterable[Path]) -> dict[int, NDArray[np.float64]]:
+    """Rows of ``fix ave/time`` output files, keyed by time step (later files win).
+
+    Each data row is ``step value ...``; comment lines (``#``) and blank lines are skipped.
+    """
+    rows: dict[int, NDArray[np.float64]] = {}
+    for path in paths:
+        for line in Path(path).read_text().splitlines():
+            if line.startswith("#") or not line.strip():
+                continue
+            values = np.array(line.split(), dtype=float)
+            rows[int(values[0])] = values[1:]
+    return rows
