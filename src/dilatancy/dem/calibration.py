@@ -59,6 +59,8 @@ Progress = Callable[[float, float, float], None]
 LOOSE_SPACING = 1.2  # lattice spacing of the initial gas, > the largest diameter
 #: Bins of the velocity profile across the cell (a check that the shear stays homogeneous).
 PROFILE_BINS = 5
+#: A case drifts when its phi_drift exceeds this many standard errors of the drift.
+DRIFT_LIMIT = 3.0
 THERMO_LINE = re.compile(r"^\s*(\d+)\s+[-0-9.eE+]+")
 
 
@@ -412,6 +414,8 @@ class CaseResult:
     steady: bool
     strain_total: float
     strain_averaged: float
+    phi_drift: float = 0.0  # mean phi of the second half of the average minus the first
+    drifting: bool = False  # |phi_drift| above DRIFT_LIMIT standard errors of the drift
 
     def as_dict(self) -> dict[str, Any]:
         return asdict(self)
@@ -496,6 +500,10 @@ def collect_case(
     centres = (np.arange(PROFILE_BINS) + 0.5) / PROFILE_BINS * height
     linear = gdot * (centres - centres.mean())
     homogeneity = float(np.max(np.abs(profile - profile.mean() - linear)) / (gdot * height))
+    # Drift: the two halves of the averaged span; each half has sqrt(2) times the error of
+    # the whole, so their difference has twice it.
+    half = n // 2
+    drift = float(phi[window][half:].mean() - phi[window][:half].mean())
     return CaseResult(
         pressure=pressure,
         inertia_number=inertia_number,
@@ -514,6 +522,8 @@ def collect_case(
         steady=steady,
         strain_total=float(s["strain"][-1]),
         strain_averaged=float(s["strain"][-1] - s["strain"][first]),
+        phi_drift=drift,
+        drifting=bool(abs(drift) > DRIFT_LIMIT * 2.0 * float(err[0])),
     )
 
 
@@ -672,6 +682,8 @@ CASE_COLUMNS = [
     "steady",
     "strain_total",
     "strain_averaged",
+    "phi_drift",
+    "drifting",
 ]
 
 
@@ -693,7 +705,13 @@ def write_calibration(
     rows = [",".join(CASE_COLUMNS)]
     rows += [",".join(repr(float(c[k])) for k in CASE_COLUMNS) for c in cases]
     atomic_write(out / "calibration.csv", lambda t: t.write_text("\n".join(rows) + "\n"))
-    points = quasi_static_limit(cases)
+    usable_cases = [c for c in cases if not c["drifting"]]
+    excluded = [case_name(c["pressure"], c["inertia_number"]) for c in cases if c["drifting"]]
+    kept = {}
+    for c in usable_cases:
+        kept.setdefault(c["pressure"], []).append(c)
+    usable_cases = [c for group in kept.values() if len(group) >= 2 for c in group]
+    points = quasi_static_limit(usable_cases)
     fits = {}
     for form in ("nott-jackson-1992", "power-law"):
         try:
@@ -710,7 +728,7 @@ def write_calibration(
     if chosen is None:
         chosen = min(usable, key=lambda k: usable[k].chi2 / max(usable[k].dof, 1))
     fit = usable[chosen]
-    friction = fit_friction_law(cases)
+    friction = fit_friction_law(usable_cases)
     meta = json.loads((out / "config.json").read_text()) if (out / "config.json").exists() else {}
     report: dict[str, Any] = {
         "closure": {"form": chosen, **fit.values, "stderr": fit.stderr},
@@ -751,6 +769,8 @@ def write_calibration(
             "gamma_n": config.contact["gamma_n"],
             "steady_cases": sum(bool(c["steady"]) for c in cases),
             "cases": len(cases),
+            "excluded_as_drifting": excluded,
+            "cases_fitted": len(usable_cases),
         },
         "quasi_static": points,
         "data": cases,
