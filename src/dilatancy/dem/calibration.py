@@ -85,6 +85,11 @@ class DemCalibration:
     strain_steady : float
         Largest strain allowed for the transient before averaging starts anyway (the
         case is then reported as not steady).
+    preshear : float
+        Strain sheared at the largest inertia number before the first case of each
+        pressure is judged steady or averaged: the isotropically compressed packing is
+        denser than the critical state at ``p >~ working_pressure`` and dilates to it
+        over several strain units, slowly enough to pass a loose steady-state test.
     strain_average : float
         Strain units averaged at steady state.
     samples_per_strain : int
@@ -106,6 +111,7 @@ class DemCalibration:
     restitution: float = 0.7
     overlap: float = 0.005
     strain_steady: float = 3.0
+    preshear: float = 0.0
     strain_average: float = 3.0
     samples_per_strain: int = 20
     blocks: int = 3
@@ -139,6 +145,8 @@ class DemCalibration:
                 raise ParameterError(f"{name} must be a finite number > 0, got {value!r}")
         if self.strain_steady < 0:
             raise ParameterError(f"strain_steady must be >= 0, got {self.strain_steady!r}")
+        if not (math.isfinite(self.preshear) and self.preshear >= 0):
+            raise ParameterError(f"preshear must be a finite number >= 0, got {self.preshear!r}")
         if self.overlap >= 0.05:
             raise ParameterError(f"overlap must be < 0.05 (d_p), got {self.overlap!r}")
         if not 0 <= self.friction <= 10:
@@ -190,6 +198,15 @@ class DemCalibration:
         per = max(1, round(self.strain_segment * self.samples_per_strain))
         return per * n
 
+    def skipped_strain(self, inertia_number: float) -> float:
+        """Strain at the start of a case that is never judged or averaged: the pre-shear
+        of the first (fastest) case of each pressure."""
+        return self.preshear if inertia_number == max(self.inertia_numbers) else 0.0
+
+    def strain_budget(self, inertia_number: float) -> float:
+        """Most strain a case runs: pre-shear, transient and average."""
+        return self.skipped_strain(inertia_number) + self.strain_steady + self.strain_average
+
     def cases(self) -> list[tuple[float, float]]:
         """``(pressure, inertia_number)`` in run order: per pressure, I from high to low."""
         ordered = sorted(self.inertia_numbers, reverse=True)
@@ -215,6 +232,7 @@ CALIBRATION_HELP: dict[str, str] = {
     "restitution": "normal restitution coefficient (default 0.7)",
     "overlap": "overlap / d_p at the working pressure (default 0.005)",
     "strain_steady": "most strain allowed for the transient of each case",
+    "preshear": "strain sheared at the fastest I before each pressure's first case is judged",
     "strain_average": "strain units averaged at steady state",
     "samples_per_strain": "samples per strain unit",
     "blocks": "blocks for the standard errors",
@@ -475,7 +493,9 @@ def collect_case(
     directory: Path, config: DemCalibration, pressure: float, inertia_number: float, segments: int
 ) -> CaseResult:
     """Steady averages of a case (over the last ``strain_average`` units if never steady)."""
-    s = read_case(directory, config, pressure, inertia_number, segments)
+    s = _after_preshear(
+        read_case(directory, config, pressure, inertia_number, segments), config, inertia_number
+    )
     stress = s["stress"]
     phi = particle_volume(config) / s["volume"]
     p_yy = stress[:, 1]
@@ -550,13 +570,21 @@ def load_calibration(directory: Path) -> DemCalibration:
     return DemCalibration(**inputs)
 
 
+def _after_preshear(
+    series: dict[str, Array], config: DemCalibration, inertia_number: float
+) -> dict[str, Array]:
+    """The samples after the pre-shear of the case (all of them for the slower cases)."""
+    keep = series["strain"] >= config.skipped_strain(inertia_number) - 1e-9
+    return {k: v[keep] for k, v in series.items()}
+
+
 def _case_finished(directory: Path, config: DemCalibration, p: float, i: float, done: int) -> bool:
     strain = done * config.strain_segment
-    if strain >= config.strain_steady + config.strain_average - 1e-9:
+    if strain >= config.strain_budget(i) - 1e-9:
         return True
-    if strain < config.strain_average - 1e-9:
+    if strain < config.skipped_strain(i) + config.strain_average - 1e-9:
         return False
-    s = read_case(directory, config, p, i, done)
+    s = _after_preshear(read_case(directory, config, p, i, done), config, i)
     phi = particle_volume(config) / s["volume"]
     return _steady_start(phi, -s["stress"][:, 3] / s["stress"][:, 1], config) is not None
 
@@ -593,7 +621,7 @@ def run_calibration(
         manifest = {"cases": {}}
         write_json(manifest, manifest_path)
     cases = config.cases()
-    total = len(cases) * (config.strain_steady + config.strain_average)
+    total = sum(config.strain_budget(i) for _, i in cases)
     done_total = sum(
         len(manifest["cases"].get(case_name(p, i), {}).get("segments", [])) * config.strain_segment
         for p, i in cases
