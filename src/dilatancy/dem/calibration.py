@@ -391,6 +391,12 @@ def segment_deck(
         f"fix shear all deform/pressure 1 xy erate {gdot!r} y pressure {pressure!r} "
         f"{gain!r} normalize/pressure yes max/rate {0.2 * gdot!r} remap v flip yes",
         "fix_modify shear temp fluctuation press stress",
+        # Lees-Edwards boundaries do not conserve momentum: the whole packing random-walks
+        # along x (seen here: 100 times the shear velocity after 15 strain units), which a
+        # periodic cell never damps and which enters the kinetic stress through the
+        # fluctuation velocities.  A uniform translation is a symmetry of the flow:
+        # remove it.
+        f"fix no_drift all momentum {max(1, n // 10)} linear 1 1 1",
         "variable box_volume equal vol",
         "variable box_height equal ly",
         "compute contacts all contact/atom",
@@ -432,6 +438,7 @@ class CaseResult:
     steady: bool
     strain_total: float
     strain_averaged: float
+    translation: float = 0.0  # mean x-velocity of the packing over gdot L_y (0: no drift)
     phi_drift: float = 0.0  # mean phi of the second half of the average minus the first
     drifting: bool = False  # |phi_drift| above DRIFT_LIMIT standard errors of the drift
 
@@ -520,6 +527,9 @@ def collect_case(
     centres = (np.arange(PROFILE_BINS) + 0.5) / PROFILE_BINS * height
     linear = gdot * (centres - centres.mean())
     homogeneity = float(np.max(np.abs(profile - profile.mean() - linear)) / (gdot * height))
+    # Uniform translation of the packing relative to the streaming profile of the cell
+    # (mean streaming velocity gdot L_y / 2, from 0 at the bottom to gdot L_y at the top).
+    translation = float((profile.mean() - 0.5 * gdot * height) / (gdot * height))
     # Drift: the two halves of the averaged span; each half has sqrt(2) times the error of
     # the whole, so their difference has twice it.
     half = n // 2
@@ -542,6 +552,7 @@ def collect_case(
         steady=steady,
         strain_total=float(s["strain"][-1]),
         strain_averaged=float(s["strain"][-1] - s["strain"][first]),
+        translation=translation,
         phi_drift=drift,
         drifting=bool(abs(drift) > DRIFT_LIMIT * 2.0 * float(err[0])),
     )
@@ -710,6 +721,7 @@ CASE_COLUMNS = [
     "steady",
     "strain_total",
     "strain_averaged",
+    "translation",
     "phi_drift",
     "drifting",
 ]
