@@ -147,3 +147,24 @@ def _cwd(pid):
         return os.readlink(f"/proc/{pid}/cwd")
     except OSError:
         return ""
+
+
+def test_pooling_calibrations(smoke, tmp_path, capsys):
+    """Pooling a run with itself refits the same cases (a later run replaces an earlier
+    one's cases); a run with another contact law is refused."""
+    import shutil
+
+    out = tmp_path / "pooled"
+    assert main(["dem", "fit-closure", str(smoke), str(smoke), "--output", str(out)]) == 0
+    assert (out / "calibration.csv").read_text() == (smoke / "calibration.csv").read_text()
+    pooled = tomllib.loads((out / "closure.toml").read_text())
+    original = tomllib.loads((smoke / "closure.toml").read_text())
+    assert pooled["closure"] == original["closure"]
+    assert {c["source"] for c in pooled["data"]} == {str(smoke)}
+    other = tmp_path / "other"
+    shutil.copytree(smoke, other)
+    text = (other / "closure.toml").read_text().replace("overlap = 0.01", "overlap = 0.02")
+    (other / "closure.toml").write_text(text)
+    capsys.readouterr()
+    code = main(["dem", "fit-closure", str(smoke), str(other), "--output", str(tmp_path / "x")])
+    assert code == 1 and "another contact law" in capsys.readouterr().err

@@ -251,6 +251,24 @@ def build_parser() -> argparse.ArgumentParser:
     dca.add_argument(
         "--resume", action="store_true", help="continue a killed calibration in --output"
     )
+    dfc = dem_sub.add_parser(
+        "fit-closure",
+        help="fit one closure to the pooled cases of calibration runs (same contact law)",
+    )
+    dfc.add_argument(
+        "directories",
+        type=Path,
+        nargs="+",
+        metavar="DIR",
+        help="finished calibrations; a case (p, I) in several is taken from the last listed",
+    )
+    dfc.add_argument(
+        "--output",
+        type=Path,
+        required=True,
+        metavar="DIR",
+        help="where closure.toml, calibration.csv and calibration.png go (required)",
+    )
     dco = dem_sub.add_parser("collect", help="profiles from the raw output of DEM runs")
     dco.add_argument(
         "directories",
@@ -426,6 +444,12 @@ def _dem(args: argparse.Namespace) -> None:
     if args.dem_command == "calibrate":
         _dem_calibrate(args)
         return
+    if args.dem_command == "fit-closure":
+        from dilatancy.dem.calibration import pool_calibrations
+
+        check_output_directory(args.output)
+        _report_closure(pool_calibrations(args.directories, args.output), args.output)
+        return
     if args.dem_command == "collect":
         if len(args.directories) == 1:
             directory = args.directories[0]
@@ -497,7 +521,11 @@ def _dem_calibrate(args: argparse.Namespace) -> None:
     results = run_calibration(
         config, args.output, ranks=args.np, resume=args.resume, progress=progress_bar()
     )
-    report = write_calibration(results, config, args.output)
+    _report_closure(write_calibration(results, config, args.output), args.output)
+
+
+def _report_closure(report: dict[str, Any], output: Path) -> None:
+    """Print the chosen closure, the other fits and where the files went."""
     closure = report["closure"]
     form = closure["form"]
     fit = report["fits"][form]
@@ -514,8 +542,9 @@ def _dem_calibrate(args: argparse.Namespace) -> None:
         state = "acceptable" if other["acceptable"] else "not acceptable"
         print(f"  also fitted {k}: chi2/dof = {other['chi2']:.3g}/{other['dof']} ({state})")
     steady = report["calibration"]["steady_cases"]
+    cases = report["calibration"]["cases"]
     print(
-        f"wrote {args.output / 'closure.toml'} ({steady} of {len(results)} cases steady), "
+        f"wrote {output / 'closure.toml'} ({steady} of {cases} cases steady), "
         "calibration.csv, calibration.png"
     )
 

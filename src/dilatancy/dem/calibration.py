@@ -48,6 +48,8 @@ __all__ = [
     "DemCalibration",
     "calibration_preset",
     "collect_case",
+    "fit_and_write_closure",
+    "pool_calibrations",
     "run_calibration",
     "write_calibration",
 ]
@@ -727,26 +729,89 @@ CASE_COLUMNS = [
 ]
 
 
+#: Inputs that must agree for calibration runs to be pooled (the same contact law).
+CONTACT_INPUTS = ("working_pressure", "friction", "restitution", "overlap")
+
+
 def write_calibration(
     results: list[CaseResult], config: DemCalibration, directory: str | Path
 ) -> dict[str, Any]:
-    """Fit the closure and the friction law to the cases; write ``calibration.csv``,
-    ``closure.toml`` and ``calibration.png`` in ``directory``.  Returns the report.
+    """Fit the closure and the friction law to the cases of a run; write
+    ``calibration.csv``, ``closure.toml`` and ``calibration.png`` in ``directory``.
+    Returns the report (see :func:`fit_and_write_closure`)."""
+    out = Path(directory)
+    meta = json.loads((out / "config.json").read_text()) if (out / "config.json").exists() else {}
+    calibration = {
+        "lammps_version": meta.get("lammps_version", "unknown"),
+        **config.inputs(),
+        "kn": config.contact["kn"],
+        "kt": config.contact["kt"],
+        "gamma_n": config.contact["gamma_n"],
+    }
+    return fit_and_write_closure([r.as_dict() for r in results], calibration, out)
 
-    The closure written is (3.5) when its fit is acceptable (see
+
+def pool_calibrations(directories: list[Path], output: str | Path) -> dict[str, Any]:
+    """Fit one closure to the cases of several calibration runs with the same contact law.
+
+    Each directory holds a finished calibration (its ``closure.toml``).  A case (pressure,
+    inertia number) measured in more than one run is taken from the run listed last: list
+    a refined re-run of some pressures after the run it refines.
+    """
+    import tomllib
+
+    if not directories:
+        raise DemError("pooling needs at least one calibration directory")
+    pooled: dict[tuple[float, float], dict[str, Any]] = {}
+    sources: dict[tuple[float, float], str] = {}
+    reference: dict[str, Any] | None = None
+    for directory in directories:
+        path = Path(directory) / "closure.toml"
+        if not path.exists():
+            raise DemError(f"{directory} holds no finished calibration (no closure.toml)")
+        report = tomllib.loads(path.read_text())
+        calibration = report["calibration"]
+        contact = {k: calibration[k] for k in CONTACT_INPUTS}
+        if reference is None:
+            reference = {**calibration, "sources": []}
+            first_contact = contact
+        elif contact != first_contact:
+            raise DemError(f"{directory}: another contact law than {directories[0]} ({contact})")
+        reference["sources"].append(str(directory))
+        for case in report["data"]:
+            key = (float(case["pressure"]), float(case["inertia_number"]))
+            pooled[key] = case
+            sources[key] = str(directory)
+    assert reference is not None
+    order = sorted(pooled, key=lambda k: (k[0], -k[1]))  # as a run: by p, then I down
+    cases = [dict(pooled[k], source=sources[k]) for k in order]
+    reference["pressures"] = sorted({k[0] for k in pooled})
+    reference["inertia_numbers"] = sorted({k[1] for k in pooled}, reverse=True)
+    return fit_and_write_closure(cases, reference, Path(output))
+
+
+def fit_and_write_closure(
+    cases: list[dict[str, Any]], calibration: dict[str, Any], out: Path
+) -> dict[str, Any]:
+    """Fit the closure and the friction law to steady homogeneous-shear cases; write
+    ``calibration.csv``, ``closure.toml`` and ``calibration.png`` in ``out``.
+
+    Drifting cases are left out, and so is a pressure left with fewer than two inertia
+    numbers.  The closure written is (3.5) when its fit is acceptable (see
     :mod:`dilatancy.closure_fit`), else the power law if that is, else the better of the
-    two by chi-square, marked ``acceptable = false``.
+    two by chi-square per degree of freedom, marked ``acceptable = false``.
     """
     from dilatancy.closure_file import write_closure_file
     from dilatancy.closure_fit import fit_closure, fit_friction_law, quasi_static_limit
 
-    out = Path(directory)
-    cases = [r.as_dict() for r in results]
+    out.mkdir(parents=True, exist_ok=True)
     rows = [",".join(CASE_COLUMNS)]
-    rows += [",".join(repr(float(c[k])) for k in CASE_COLUMNS) for c in cases]
+    rows += [",".join(repr(float(c.get(k, math.nan))) for k in CASE_COLUMNS) for c in cases]
     atomic_write(out / "calibration.csv", lambda t: t.write_text("\n".join(rows) + "\n"))
-    usable_cases = [c for c in cases if not c["drifting"]]
-    excluded = [case_name(c["pressure"], c["inertia_number"]) for c in cases if c["drifting"]]
+    usable_cases = [c for c in cases if not c.get("drifting", False)]
+    excluded = [
+        case_name(c["pressure"], c["inertia_number"]) for c in cases if c.get("drifting", False)
+    ]
     kept = {}
     for c in usable_cases:
         kept.setdefault(c["pressure"], []).append(c)
@@ -769,7 +834,6 @@ def write_calibration(
         chosen = min(usable, key=lambda k: usable[k].chi2 / max(usable[k].dof, 1))
     fit = usable[chosen]
     friction = fit_friction_law(usable_cases)
-    meta = json.loads((out / "config.json").read_text()) if (out / "config.json").exists() else {}
     report: dict[str, Any] = {
         "closure": {"form": chosen, **fit.values, "stderr": fit.stderr},
         "fits": {
@@ -802,11 +866,7 @@ def write_calibration(
         "calibration": {
             "stress_unit": "the working pressure's unit (rho_p g d_p with gravity)",
             "pressure_measured": "P_yy (normal stress on the shear planes)",
-            "lammps_version": meta.get("lammps_version", "unknown"),
-            **{k: v for k, v in config.inputs().items()},
-            "kn": config.contact["kn"],
-            "kt": config.contact["kt"],
-            "gamma_n": config.contact["gamma_n"],
+            **calibration,
             "steady_cases": sum(bool(c["steady"]) for c in cases),
             "cases": len(cases),
             "excluded_as_drifting": excluded,
