@@ -168,3 +168,23 @@ def test_pooling_calibrations(smoke, tmp_path, capsys):
     capsys.readouterr()
     code = main(["dem", "fit-closure", str(smoke), str(other), "--output", str(tmp_path / "x")])
     assert code == 1 and "another contact law" in capsys.readouterr().err
+
+
+def test_pooled_errors_average_the_block_variance_of_a_pressure():
+    """Errors 1e-3 and 3e-4 at one pressure pool to sqrt((1e-6 + 9e-8)/2); another
+    pressure keeps its own; a drift is judged against the pooled error, and pooling twice
+    starts again from each case's own block error."""
+    from dilatancy.dem.calibration import pooled_errors
+
+    cases = [
+        {"pressure": 1.0, "phi_err": 1e-3, "mu_err": 1e-2, "phi_drift": 0.0},
+        {"pressure": 1.0, "phi_err": 3e-4, "mu_err": 1e-2, "phi_drift": 5e-3},
+        {"pressure": 2.0, "phi_err": 2e-4, "mu_err": 1e-3, "phi_drift": 1e-3},
+    ]
+    pooled = pooled_errors(cases, blocks=3)
+    expected = math.sqrt((1e-6 + 9e-8) / 2)
+    assert pooled[0]["phi_err"] == pytest.approx(expected) == pooled[1]["phi_err"]
+    assert pooled[1]["phi_err_block"] == 3e-4
+    assert pooled[2]["phi_err"] == pytest.approx(2e-4)
+    assert [c["drifting"] for c in pooled] == [False, True, False]
+    assert pooled_errors(pooled, blocks=3) == pooled

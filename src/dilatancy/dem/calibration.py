@@ -726,6 +726,8 @@ CASE_COLUMNS = [
     "translation",
     "phi_drift",
     "drifting",
+    "phi_err_block",
+    "mu_err_block",
 ]
 
 
@@ -790,14 +792,47 @@ def pool_calibrations(directories: list[Path], output: str | Path) -> dict[str, 
     return fit_and_write_closure(cases, reference, Path(output))
 
 
+def pooled_errors(cases: list[dict[str, Any]], blocks: int) -> list[dict[str, Any]]:
+    """Standard errors of ``phi`` and ``mu`` from the scatter of block means pooled over
+    the cases of each pressure (``blocks`` blocks per case).
+
+    Three blocks per case give an error that is itself uncertain by about +-50 %
+    (a chi-square with 2 degrees of freedom); the block scatter of all the cases at one
+    pressure (same packing, same fluctuations) estimates it with ``2 x cases`` degrees of
+    freedom.  Each case keeps its own estimate as ``phi_err_block``/``mu_err_block`` and
+    gets the pooled one as ``phi_err``/``mu_err``; ``drifting`` is judged on it.
+    """
+    groups: dict[float, list[dict[str, Any]]] = {}
+    for case in cases:
+        groups.setdefault(float(case["pressure"]), []).append(case)
+    out = []
+    for group in groups.values():
+        pooled = {}
+        for name in ("phi", "mu"):
+            # Block-mean variance of a case: (err^2 blocks); pooled over the group.
+            own = [c.get(f"{name}_err_block", c[f"{name}_err"]) for c in group]
+            variance = np.mean([e**2 * blocks for e in own])
+            pooled[name] = math.sqrt(variance / blocks)
+        for case in group:
+            record = dict(case)
+            for name in ("phi", "mu"):
+                record[f"{name}_err_block"] = case.get(f"{name}_err_block", case[f"{name}_err"])
+                record[f"{name}_err"] = pooled[name]
+            drift = float(case.get("phi_drift", 0.0))
+            record["drifting"] = bool(abs(drift) > DRIFT_LIMIT * 2.0 * pooled["phi"])
+            out.append(record)
+    return out
+
+
 def fit_and_write_closure(
     cases: list[dict[str, Any]], calibration: dict[str, Any], out: Path
 ) -> dict[str, Any]:
     """Fit the closure and the friction law to steady homogeneous-shear cases; write
     ``calibration.csv``, ``closure.toml`` and ``calibration.png`` in ``out``.
 
-    Drifting cases are left out, and so is a pressure left with fewer than two inertia
-    numbers.  The closure written is (3.5) when its fit is acceptable (see
+    The errors of ``phi`` and ``mu`` are pooled over the cases of each pressure
+    (:func:`pooled_errors`).  Drifting cases are left out, and so is a pressure left with
+    fewer than two inertia numbers.  The closure written is (3.5) when its fit is acceptable (see
     :mod:`dilatancy.closure_fit`), else the power law if that is, else the better of the
     two by chi-square per degree of freedom, marked ``acceptable = false``.
     """
@@ -805,13 +840,12 @@ def fit_and_write_closure(
     from dilatancy.closure_fit import fit_closure, fit_friction_law, quasi_static_limit
 
     out.mkdir(parents=True, exist_ok=True)
+    cases = pooled_errors(cases, int(calibration.get("blocks", 3)))
     rows = [",".join(CASE_COLUMNS)]
     rows += [",".join(repr(float(c.get(k, math.nan))) for k in CASE_COLUMNS) for c in cases]
     atomic_write(out / "calibration.csv", lambda t: t.write_text("\n".join(rows) + "\n"))
-    usable_cases = [c for c in cases if not c.get("drifting", False)]
-    excluded = [
-        case_name(c["pressure"], c["inertia_number"]) for c in cases if c.get("drifting", False)
-    ]
+    usable_cases = [c for c in cases if not c["drifting"]]
+    excluded = [case_name(c["pressure"], c["inertia_number"]) for c in cases if c["drifting"]]
     kept = {}
     for c in usable_cases:
         kept.setdefault(c["pressure"], []).append(c)
