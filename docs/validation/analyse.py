@@ -113,7 +113,7 @@ def analyse_run(run: Path, calibration: Path, data_dir: Path) -> dict[str, Any]:
     closure = _scaled_closure(calibration, working, out / "closure.toml")
     calibrated = read_closure_file(closure)
     # The DEM's wall phi (first and last bin) as starting values, moved inside the domain.
-    lo = calibrated.phi_min + 1e-3
+    lo = calibrated.phi_min + 5e-3
     start_wall = max(float(data["phi"][0]), lo)
     start_base = max(float(data["phi"][-1]), lo)
     if gravity:
