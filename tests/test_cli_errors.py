@@ -70,6 +70,11 @@ BAD = [
     ),
     # 7. resources
     (["plane-shear", *CASE, "--points", "10000000", "--output", "x.csv"], "[2, 100000]"),
+    (["sweep", *CASE, "--slip", "1:2:10000000", "--output", "s.nc"], "above the 1000000"),
+    (
+        ["sweep", *CASE, "--slip", "1:2:2000", "--ell", "5:10:1000", "--output", "s.nc"],
+        "a sweep of 2000000 cases",
+    ),
     # 9. solver messages that name the inputs
     (
         ["plane-shear", *CASE[2:], "--gap", "1e-3", "--output", "x.csv"],

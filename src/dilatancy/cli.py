@@ -66,7 +66,12 @@ def _add_options(
         elif kind is str:
             parser.add_argument(f"--{name}", default=None, metavar="FILE", help=text)
         elif values_as_text:
-            parser.add_argument(f"--{name}", default=None, metavar="X|A:B:N|A,B,..", help=text)
+            parser.add_argument(
+                f"--{name}",
+                default=None,
+                metavar="X|A:B:N|A,B,..",
+                help=f"{text}; A:B:N is N values from A to B (at most 10^6 cases in all)",
+            )
         else:
             parser.add_argument(f"--{name}", type=kind, default=None, metavar="X", help=text)
 

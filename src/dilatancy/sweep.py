@@ -10,6 +10,7 @@ sequence, each warm-started from its neighbour.
 
 from __future__ import annotations
 
+import math
 import multiprocessing
 import os
 import sys
@@ -42,6 +43,10 @@ SUMMARY = (
 STATUS = {0: "solved", 1: "did not converge", 2: "inadmissible parameters"}
 
 
+#: Most cases one sweep solves (about 10 minutes on 2 cores; each case keeps 7 numbers).
+MAX_CASES = 1_000_000
+
+
 def parse_values(option: str, text: str) -> np.ndarray:
     """Values of a swept option: ``start:stop:count`` (inclusive, evenly spaced), a
     comma-separated list, or one number."""
@@ -51,13 +56,16 @@ def parse_values(option: str, text: str) -> np.ndarray:
             n = int(count)
             if n < 1:
                 raise ValueError
-            return np.linspace(float(start), float(stop), n)
-        values = np.array([float(v) for v in text.split(",")])
+            first, last = float(start), float(stop)
+        else:
+            return np.array([float(v) for v in text.split(",")])
     except ValueError:
         raise ParameterError(
             f"--{option} must be a number, a list a,b,c or a range start:stop:count, got {text!r}"
         ) from None
-    return values
+    if n > MAX_CASES:
+        raise ParameterError(f"--{option}: count {n} is above the {MAX_CASES} cases a sweep takes")
+    return np.linspace(first, last, n)
 
 
 def _stop(pool: ProcessPoolExecutor) -> None:
@@ -155,7 +163,9 @@ def run_sweep(
     names = list(axes)
     values = [np.asarray(axes[n], dtype=float) for n in names]
     shape = tuple(v.size for v in values)
-    total = int(np.prod(shape))
+    total = math.prod(shape)
+    if total > MAX_CASES:
+        raise ParameterError(f"a sweep of {total} cases is above the {MAX_CASES} it takes")
     # Rows: all combinations of the leading axes; along each row the last axis varies.
     lead = list(np.ndindex(*shape[:-1])) if len(shape) > 1 else [()]
     rows = [
