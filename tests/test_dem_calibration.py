@@ -163,8 +163,8 @@ def test_pooling_calibrations(smoke, tmp_path, capsys):
     assert {c["source"] for c in pooled["data"]} == {str(smoke)}
     other = tmp_path / "other"
     shutil.copytree(smoke, other)
-    text = (other / "closure.toml").read_text().replace("overlap = 0.01", "overlap = 0.02")
-    (other / "closure.toml").write_text(text)
+    text = (other / "calibration.toml").read_text().replace("overlap = 0.01", "overlap = 0.02")
+    (other / "calibration.toml").write_text(text)
     capsys.readouterr()
     code = main(["dem", "fit-closure", str(smoke), str(other), "--output", str(tmp_path / "x")])
     assert code == 1 and "another contact law" in capsys.readouterr().err

@@ -443,6 +443,7 @@ class CaseResult:
     translation: float = 0.0  # mean x-velocity of the packing over gdot L_y (0: no drift)
     phi_drift: float = 0.0  # mean phi of the second half of the average minus the first
     drifting: bool = False  # |phi_drift| above DRIFT_LIMIT standard errors of the drift
+    phi_scatter: float = math.nan  # std of one-unit means of phi over the late pre-shear
 
     def as_dict(self) -> dict[str, Any]:
         return asdict(self)
@@ -502,9 +503,9 @@ def collect_case(
     directory: Path, config: DemCalibration, pressure: float, inertia_number: float, segments: int
 ) -> CaseResult:
     """Steady averages of a case (over the last ``strain_average`` units if never steady)."""
-    s = _after_preshear(
-        read_case(directory, config, pressure, inertia_number, segments), config, inertia_number
-    )
+    whole = read_case(directory, config, pressure, inertia_number, segments)
+    scatter = _preshear_scatter(whole, config, inertia_number)
+    s = _after_preshear(whole, config, inertia_number)
     stress = s["stress"]
     phi = particle_volume(config) / s["volume"]
     p_yy = stress[:, 1]
@@ -557,7 +558,29 @@ def collect_case(
         translation=translation,
         phi_drift=drift,
         drifting=bool(abs(drift) > DRIFT_LIMIT * 2.0 * float(err[0])),
+        phi_scatter=scatter,
     )
+
+
+def _preshear_scatter(
+    series: dict[str, Array], config: DemCalibration, inertia_number: float
+) -> float:
+    """Standard deviation of phi between strain units over the second half of the
+    pre-shear (relaxed by then), or NaN without one of at least 4 units.
+
+    Blocks of one strain unit underestimate the error when phi wanders over several units
+    (seen in 1000-sphere cells); this long series measures the scatter of a one-unit mean.
+    """
+    skip = config.skipped_strain(inertia_number)
+    units = int(skip // 2)
+    if units < 2:
+        return math.nan
+    phi = particle_volume(config) / series["volume"]
+    strain = series["strain"]
+    means = [
+        float(phi[(strain >= skip - k - 1) & (strain < skip - k)].mean()) for k in range(units)
+    ]
+    return float(np.std(means, ddof=1))
 
 
 def _steady_start(phi: Array, mu: Array, config: DemCalibration) -> int | None:
@@ -728,6 +751,7 @@ CASE_COLUMNS = [
     "drifting",
     "phi_err_block",
     "mu_err_block",
+    "phi_scatter",
 ]
 
 
@@ -756,7 +780,7 @@ def write_calibration(
 def pool_calibrations(directories: list[Path], output: str | Path) -> dict[str, Any]:
     """Fit one closure to the cases of several calibration runs with the same contact law.
 
-    Each directory holds a finished calibration (its ``closure.toml``).  A case (pressure,
+    Each directory holds a finished calibration (its ``calibration.toml``).  A case (pressure,
     inertia number) measured in more than one run is taken from the run listed last: list
     a refined re-run of some pressures after the run it refines.
     """
@@ -768,9 +792,9 @@ def pool_calibrations(directories: list[Path], output: str | Path) -> dict[str, 
     sources: dict[tuple[float, float], str] = {}
     reference: dict[str, Any] | None = None
     for directory in directories:
-        path = Path(directory) / "closure.toml"
+        path = Path(directory) / "calibration.toml"
         if not path.exists():
-            raise DemError(f"{directory} holds no finished calibration (no closure.toml)")
+            raise DemError(f"{directory} holds no finished calibration (no calibration.toml)")
         report = tomllib.loads(path.read_text())
         calibration = report["calibration"]
         contact = {k: calibration[k] for k in CONTACT_INPUTS}
@@ -813,6 +837,13 @@ def pooled_errors(cases: list[dict[str, Any]], blocks: int) -> list[dict[str, An
             own = [c.get(f"{name}_err_block", c[f"{name}_err"]) for c in group]
             variance = np.mean([e**2 * blocks for e in own])
             pooled[name] = math.sqrt(variance / blocks)
+        # The scatter of one-unit means over a long pre-shear, when the pressure has one,
+        # bounds the error from below (blocks miss a wander slower than a block).
+        scatter = [c.get("phi_scatter", math.nan) for c in group]
+        scatter = [x for x in scatter if math.isfinite(x)]
+        if scatter:
+            units = min(float(c.get("strain_averaged", blocks)) for c in group)
+            pooled["phi"] = max(pooled["phi"], max(scatter) / math.sqrt(max(units, 1.0)))
         for case in group:
             record = dict(case)
             for name in ("phi", "mu"):
@@ -836,7 +867,7 @@ def fit_and_write_closure(
     :mod:`dilatancy.closure_fit`), else the power law if that is, else the better of the
     two by chi-square per degree of freedom, marked ``acceptable = false``.
     """
-    from dilatancy.closure_file import write_closure_file
+    from dilatancy.closure_file import toml_text, write_closure_file
     from dilatancy.closure_fit import fit_closure, fit_friction_law, quasi_static_limit
 
     out.mkdir(parents=True, exist_ok=True)
@@ -844,12 +875,25 @@ def fit_and_write_closure(
     rows = [",".join(CASE_COLUMNS)]
     rows += [",".join(repr(float(c.get(k, math.nan))) for k in CASE_COLUMNS) for c in cases]
     atomic_write(out / "calibration.csv", lambda t: t.write_text("\n".join(rows) + "\n"))
+    # The record every later pooling reads, written whether or not a closure can be fitted.
+    record = {"calibration": calibration, "data": cases}
+    atomic_write(
+        out / "calibration.toml",
+        lambda t: t.write_text(
+            toml_text(record, "homogeneous-shear cases of dilatancy dem calibrate")
+        ),
+    )
     usable_cases = [c for c in cases if not c["drifting"]]
     excluded = [case_name(c["pressure"], c["inertia_number"]) for c in cases if c["drifting"]]
     kept = {}
     for c in usable_cases:
         kept.setdefault(c["pressure"], []).append(c)
     usable_cases = [c for group in kept.values() if len(group) >= 2 for c in group]
+    if not usable_cases:
+        raise DemError(
+            f"no pressure keeps two steady, non-drifting inertia numbers (excluded: "
+            f"{', '.join(excluded) or 'none'}); the cases are in {out / 'calibration.csv'}"
+        )
     points = quasi_static_limit(usable_cases)
     fits = {}
     for form in ("nott-jackson-1992", "power-law"):
@@ -859,7 +903,10 @@ def fit_and_write_closure(
             fits[form] = exc
     usable = {k: f for k, f in fits.items() if not isinstance(f, Exception)}
     if not usable:
-        raise DemError(f"no closure could be fitted: {fits['nott-jackson-1992']}")
+        raise DemError(
+            f"no closure could be fitted: {fits['nott-jackson-1992']}; the cases are in "
+            f"{out / 'calibration.csv'} (pool them with another run: dem fit-closure)"
+        )
     chosen = next(
         (k for k in ("nott-jackson-1992", "power-law") if k in usable and usable[k].acceptable),
         None,
