@@ -275,7 +275,8 @@ class PowerLawClosure:
     ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
         """``(Pi, Pi', Pi'')``, each shaped as ``phi``."""
         a = np.asarray(phi, dtype=float) - self.phi_c
-        P0 = self.alpha * a**self.beta
+        with np.errstate(invalid="ignore"):  # NaN below phi_c: Newton's method rejects it
+            P0 = self.alpha * a**self.beta
         P1 = self.beta * P0 / a
         return P0, P1, (self.beta - 1.0) * P1 / a
 
