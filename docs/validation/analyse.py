@@ -132,16 +132,19 @@ def analyse_run(run: Path, calibration: Path, data_dir: Path) -> dict[str, Any]:
             "base-phi": start_base,
         }
         free = ["slip", "friction-ratio", "wall-phi", "base-phi", "mid-velocity"]
-    paper_start = {**base, "wall-phi": max(float(data["phi"][0]), 0.501)}
+    paper_start = {**base, "wall-phi": min(max(float(data["phi"][0]), 0.501), 0.629)}
     if not gravity:
-        paper_start["base-phi"] = max(float(data["phi"][-1]), 0.501)
+        paper_start["base-phi"] = min(max(float(data["phi"][-1]), 0.501), 0.629)
     results = [
         _fit(data, paper_start, free, "paper closure, ell = 10"),
         _fit(data, {**base, "closure": str(closure)}, free, "calibrated, ell = 10"),
         _fit(data, {**base, "closure": str(closure)}, [*free, "ell"], "calibrated, ell free"),
     ]
     u_only = {k: v for k, v in data.items() if k in ("y", "u", "u_err")}
+    # Constant phi: the closure drops out of the velocity; the calibrated one only sets the
+    # domain the measured mean must lie in (the paper's ends at 0.63, below these packings).
     constant = {k: v for k, v in base.items() if k not in ("wall-phi", "base-phi")}
+    constant["closure"] = str(closure)
     if gravity:
         constant["wall-phi"] = float(np.mean(data["phi"]))
     const_free = [n for n in free if not n.endswith("phi")]
