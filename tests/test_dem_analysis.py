@@ -117,3 +117,24 @@ def test_every_dem_input_has_command_line_help():
     from dilatancy.dem.config import OPTION_HELP
 
     assert {f.name for f in fields(DemPlaneShear)} == set(OPTION_HELP)
+
+
+def test_the_strain_budget_ends_after_its_last_whole_segment(tmp_path):
+    """Segments are whole sample intervals, so 10 of them make 0.99999 x 10 strain units;
+    the run must stop there, not run an eleventh (the budget compared exactly did)."""
+    from dilatancy.dem import preset
+    from dilatancy.dem.pipeline import _finished
+
+    config = preset(
+        "quick",
+        stress_controlled=True,
+        normal_stress=1.0,
+        mean_phi=0.6,
+        inertia_number=2e-3,
+        strain_steady=4.0,
+        strain_average=6.0,
+    )
+    per_segment = config.segment_steps / config.steps_per_strain
+    assert per_segment < 1.0
+    assert _finished(tmp_path, config, 10 * per_segment)
+    assert not _finished(tmp_path, config, 9 * per_segment)  # no samples: not steady yet

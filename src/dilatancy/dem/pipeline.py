@@ -106,8 +106,15 @@ def _discard_unfinished(out: Path, manifest: dict[str, Any], config: DemPlaneShe
 
 
 def _finished(out: Path, config: DemPlaneShear, strain: float) -> bool:
-    """Steady for ``strain_average`` strain units, or the strain budget is spent."""
-    if strain >= config.strain_steady + config.strain_average - 1e-9:
+    """Steady for ``strain_average`` strain units, or the strain budget is spent.
+
+    A segment is a whole number of sample intervals, so its strain falls short of
+    ``strain_segment`` by up to one interval: the budget is spent when less than half a
+    segment of it is left (not when the rounded sum reaches it, which could run one
+    segment too many).
+    """
+    per_segment = config.segment_steps / config.steps_per_strain
+    if strain >= config.strain_steady + config.strain_average - 0.5 * per_segment:
         return True
     try:
         samples = read_samples(out, config)
