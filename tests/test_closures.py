@@ -69,3 +69,13 @@ def test_bad_parameters(kwargs, match):
 
 def test_satisfies_the_protocol():
     assert isinstance(NottJackson1992(), CriticalStateClosure)
+
+
+def test_pointwise_closure_refuses_volume_fractions_outside_its_domain():
+    """Below phi_min the formula of (3.5) is not the closure (it would return a positive
+    number) and above phi_max it turns negative: both are refused."""
+    Pi = NottJackson1992()
+    for phi in (0.45, 0.5, 0.63, 0.7, float("nan")):
+        for method in (Pi.pressure, Pi.pressure_derivative, Pi.pressure_second_derivative):
+            with pytest.raises(ParameterError, match=r"phi must be in \(0.5, 0.63\)"):
+                method(phi)

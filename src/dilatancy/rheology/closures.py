@@ -111,20 +111,31 @@ class NottJackson1992:
             )
 
     def pressure(self, phi: ArrayLike) -> NDArray[np.float64]:
-        """``Pi(phi)`` (3.5), same shape as ``phi``."""
+        """``Pi(phi)`` (3.5), same shape as ``phi``.
+
+        Raises
+        ------
+        ParameterError
+            For ``phi`` outside ``(phi_min, phi_max)`` (the formula is not the closure
+            there); :meth:`pressure_and_derivatives`, for Newton iterates, does not check.
+        """
         phi = np.asarray(phi, dtype=float)
+        self.check_volume_fraction(phi)
         return self.alpha * (phi - self.phi_min) ** 2 / (self.phi_max - phi) ** 5
 
     def pressure_derivative(self, phi: ArrayLike) -> NDArray[np.float64]:
-        """``Pi'(phi) = Pi (2/(phi - phi_min) + 5/(phi_max - phi))``."""
+        """``Pi'(phi) = Pi (2/(phi - phi_min) + 5/(phi_max - phi))``; ``phi`` checked as in
+        :meth:`pressure`."""
         phi = np.asarray(phi, dtype=float)
+        self.check_volume_fraction(phi)
         a, b = phi - self.phi_min, self.phi_max - phi
         return self.alpha * a * (2 * b + 5 * a) / b**6
 
     def pressure_second_derivative(self, phi: ArrayLike) -> NDArray[np.float64]:
         """``Pi''(phi) = alpha (2 b^2 + 20 a b + 30 a^2) / b^7`` with ``a = phi - phi_min``,
-        ``b = phi_max - phi``."""
+        ``b = phi_max - phi``; ``phi`` checked as in :meth:`pressure`."""
         phi = np.asarray(phi, dtype=float)
+        self.check_volume_fraction(phi)
         a, b = phi - self.phi_min, self.phi_max - phi
         return self.alpha * (2 * b**2 + 20 * a * b + 30 * a**2) / b**7
 
