@@ -262,6 +262,11 @@ CALIBRATION_PRESETS: dict[str, dict[str, Any]] = {
         "pressures": (0.1, 0.3, 1.0, 3.0, 10.0),
         "inertia_numbers": (1e-2, 3e-3, 1e-3),
         "particles": 1000,
+        # The compressed start is denser than critical at p >~ p_w and relaxes over 3-5
+        # strain units (docs/validation.md): shear it off first, and judge steadiness at
+        # the 0.001 that the closure needs.
+        "preshear": 10.0,
+        "phi_tolerance": 0.001,
     },
 }
 
