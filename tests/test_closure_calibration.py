@@ -144,11 +144,15 @@ def test_closure_file_round_trip_and_command_line(tmp_path, capsys):
     assert math.isfinite(f["p_c"][0]) and np.ptp(f["p_c"]) < 1e-9 * f["p_c"][0]
 
     (tmp_path / "bad.toml").write_text('[closure]\nform = "power-law"\nalpha = 1.0\n')
+    (tmp_path / "part.toml").write_text('[closure]\nform = "nott-jackson-1992"\nalpha = 1e-6\n')
+    (tmp_path / "noform.toml").write_text("[closure]\nalpha = 1e-6\n")
     (tmp_path / "case.toml").write_text('closure = "nj.toml"\ngap = 40\n')
     for extra, message in (
         (["--closure", str(nj), "--alpha", "1e-6"], "exclude each other"),
         (["--closure", str(tmp_path / "none.toml")], "cannot read"),
-        (["--closure", str(tmp_path / "bad.toml")], "lacks phi_c, beta"),
+        (["--closure", str(tmp_path / "bad.toml")], "lacks 'phi_c', 'beta'"),
+        (["--closure", str(tmp_path / "part.toml")], "lacks 'phi_min', 'phi_max'"),
+        (["--closure", str(tmp_path / "noform.toml")], "lacks form"),
     ):
         capsys.readouterr()
         assert main(["plane-shear", *args, *extra, "--output", str(tmp_path / "x.csv")]) == 1

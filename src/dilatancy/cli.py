@@ -110,7 +110,7 @@ def _add_calibration_options(parser: argparse.ArgumentParser) -> None:
 
 def _number_list(option: str, text: str) -> tuple[float, ...]:
     try:
-        values = tuple(float(v) for v in text.split(",") if v.strip())
+        values = tuple(float(v) for v in text.split(","))
     except ValueError:
         raise ParameterError(
             f"--{option} must be numbers separated by commas, got {text!r}"
@@ -529,6 +529,18 @@ def _dem_calibrate(args: argparse.Namespace) -> None:
     _report_closure(write_calibration(results, config, args.output), args.output)
 
 
+def _why_not(fit: dict[str, Any]) -> str:
+    """Why a closure fit is not acceptable (see :mod:`dilatancy.closure_fit`)."""
+    reasons = []
+    if fit["dof"] <= 0:
+        reasons.append("no degrees of freedom left to test it")
+    elif not fit["probability"] > 0.01:
+        reasons.append(f"chi2 probability {fit['probability']:.2g} < 0.01")
+    if fit.get("at_bound"):
+        reasons.append(f"{', '.join(fit['at_bound'])} at a bound of the fit")
+    return "; ".join(reasons) or "see closure.toml"
+
+
 def _report_closure(report: dict[str, Any], output: Path) -> None:
     """Print the chosen closure, the other fits and where the files went."""
     closure = report["closure"]
@@ -539,12 +551,12 @@ def _report_closure(report: dict[str, Any], output: Path) -> None:
         for k in closure
         if k not in ("form", "stderr")
     )
-    verdict = "acceptable" if fit["acceptable"] else "NOT acceptable"
+    verdict = "acceptable" if fit["acceptable"] else f"NOT acceptable: {_why_not(fit)}"
     print(f"closure {form}: {values}; chi2/dof = {fit['chi2']:.3g}/{fit['dof']} ({verdict})")
     others = [k for k in report["fits"] if k != form and "chi2" in report["fits"][k]]
     for k in others:
         other = report["fits"][k]
-        state = "acceptable" if other["acceptable"] else "not acceptable"
+        state = "acceptable" if other["acceptable"] else f"not acceptable: {_why_not(other)}"
         print(f"  also fitted {k}: chi2/dof = {other['chi2']:.3g}/{other['dof']} ({state})")
     steady = report["calibration"]["steady_cases"]
     cases = report["calibration"]["cases"]

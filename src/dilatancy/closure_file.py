@@ -36,6 +36,12 @@ from dilatancy.rheology.closures import NottJackson1992, PowerLawClosure
 __all__ = ["closure_from_table", "read_closure_file", "toml_text", "write_closure_file"]
 
 FORMS = {"nott-jackson-1992": NottJackson1992, "power-law": PowerLawClosure}
+#: Parameters a closure file must give (``phi_max`` of the power law is a geometric bound
+#: with a default, not a fitted parameter).
+REQUIRED = {
+    "nott-jackson-1992": ("alpha", "phi_min", "phi_max"),
+    "power-law": ("alpha", "phi_c", "beta"),
+}
 
 
 def _value(v: Any) -> str:
@@ -100,13 +106,15 @@ def closure_from_table(data: Mapping[str, Any], source: str) -> NottJackson1992 
     table = data.get("closure")
     if not isinstance(table, Mapping):
         raise ParameterError(f"--closure: {source} has no [closure] table")
-    form = table.get("form")
+    if "form" not in table:
+        raise ParameterError(f"--closure: the [closure] table of {source} lacks form")
+    form = table["form"]
     if form not in FORMS:
         raise ParameterError(
             f"--closure: form in {source} must be one of {', '.join(FORMS)}, got {form!r}"
         )
     kind = FORMS[form]
-    names = [n for n in kind.__dataclass_fields__]
+    names = list(kind.__dataclass_fields__)
     values = {}
     for name, value in table.items():
         if name in ("form", "stderr"):
@@ -116,13 +124,13 @@ def closure_from_table(data: Mapping[str, Any], source: str) -> NottJackson1992 
         if isinstance(value, bool) or not isinstance(value, (int, float)):
             raise ParameterError(f"--closure: {name} must be a number in {source}")
         values[name] = float(value)
-    try:
-        return kind(**values)
-    except TypeError:
-        missing = [n for n in names if n not in values]
+    # A calibrated closure states every parameter; defaults are not filled in silently.
+    missing = [n for n in REQUIRED[form] if n not in values]
+    if missing:
         raise ParameterError(
-            f"--closure: {source} lacks {', '.join(missing)} of the {form} closure"
-        ) from None
+            f"--closure: {source} lacks {', '.join(map(repr, missing))} of the {form} closure"
+        )
+    return kind(**values)
 
 
 def read_closure_file(path: str | os.PathLike[str]) -> NottJackson1992 | PowerLawClosure:

@@ -147,8 +147,9 @@ _OPTION_NAMES = {
 } | {name: "--" + name.replace("_", "-") for name in _dem_option_names()}
 # Compound names (mean_phi) are renamed anywhere; one-word names (gap) only where they
 # open the message, so that prose such as "without gravity" stays prose.
+# A name in quotes is a key of a file, not an option: it stays as written.
 _COMPOUND_RE = re.compile(
-    r"(?<![-\w])("
+    r"(?<![-\w'])("
     + "|".join(sorted((n for n in _OPTION_NAMES if "_" in n), key=len, reverse=True))
     + r")\b"
 )
