@@ -80,7 +80,7 @@ def test_resume_is_idempotent_and_rejects_changed_options(smoke, capsys):
     code = main(
         ["dem", "calibrate", "--preset", "smoke", "--output", str(smoke), "--resume", "--seed", "1"]
     )
-    assert code == 1 and "options differ" in capsys.readouterr().err
+    assert code == 1 and "other options: --seed 20200217 (asked 1)" in capsys.readouterr().err
     assert main(["dem", "calibrate", "--preset", "smoke", "--output", str(smoke)]) == 1
     assert "already holds a calibration" in capsys.readouterr().err
 

@@ -160,7 +160,7 @@ def test_existing_run_and_changed_options_are_refused(smoke_run, capsys):
         )
         != 0
     )
-    assert "options differ" in capsys.readouterr().err
+    assert "other options: --seed 20200217 (asked 7)" in capsys.readouterr().err
 
 
 def test_gravity_smoke(tmp_path):

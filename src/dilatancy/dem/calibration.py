@@ -37,7 +37,13 @@ import numpy as np
 from numpy.typing import NDArray
 
 from dilatancy.dem.config import DIAMETERS, NUMBER_FRACTIONS, contact_parameters
-from dilatancy.dem.lammps import DemError, lammps_version, read_time_averages, run_lammps
+from dilatancy.dem.lammps import (
+    DemError,
+    check_resumable,
+    lammps_version,
+    read_time_averages,
+    run_lammps,
+)
 from dilatancy.dem.steady import block_average, steady_start
 from dilatancy.errors import ParameterError
 from dilatancy.io import atomic_write, write_json
@@ -648,8 +654,7 @@ def run_calibration(
     if resume:
         if not manifest_path.exists():
             raise DemError(f"--resume: {out} holds no calibration to resume (no manifest.json)")
-        if load_calibration(out) != config:
-            raise DemError(f"--resume: the options differ from those of the run in {out}")
+        check_resumable(load_calibration(out), config, out)
         manifest = json.loads(manifest_path.read_text())
     else:
         if manifest_path.exists():

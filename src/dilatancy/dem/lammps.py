@@ -16,14 +16,23 @@ import shutil
 import subprocess
 import sys
 from collections.abc import Callable, Iterable
+from dataclasses import fields
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
 from dilatancy.errors import DilatancyError
 
-__all__ = ["DemError", "lammps_binary", "lammps_version", "read_time_averages", "run_lammps"]
+__all__ = [
+    "DemError",
+    "check_resumable",
+    "lammps_binary",
+    "lammps_version",
+    "read_time_averages",
+    "run_lammps",
+]
 
 
 class DemError(DilatancyError):
@@ -145,3 +154,15 @@ def read_time_averages(paths: Iterable[Path]) -> dict[int, NDArray[np.float64]]:
             values = np.array(line.split(), dtype=float)
             rows[int(values[0])] = values[1:]
     return rows
+
+
+def check_resumable(saved: Any, requested: Any, directory: Path) -> None:
+    """Refuse to resume a run with other inputs, naming each option that differs."""
+    if saved == requested:
+        return
+    differ = []
+    for f in fields(saved):
+        old, new = getattr(saved, f.name), getattr(requested, f.name)
+        if old != new:
+            differ.append(f"--{f.name.replace('_', '-')} {old!r} (asked {new!r})")
+    raise DemError(f"--resume: the run in {directory} has other options: {'; '.join(differ)}")

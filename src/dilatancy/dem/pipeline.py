@@ -25,7 +25,7 @@ from typing import Any
 from dilatancy.dem import deck
 from dilatancy.dem.collect import collect, load_config, read_samples, steady_sample
 from dilatancy.dem.config import DemPlaneShear
-from dilatancy.dem.lammps import DemError, lammps_version, run_lammps
+from dilatancy.dem.lammps import DemError, check_resumable, lammps_version, run_lammps
 from dilatancy.io import atomic_write, write_json
 
 __all__ = ["export_run", "progress_bar", "run_plane_shear"]
@@ -76,9 +76,7 @@ def _prepare_directory(config: DemPlaneShear, out: Path, resume: bool) -> dict[s
     if resume:
         if not manifest_path.exists():
             raise DemError(f"--resume: {out} holds no run to resume (no manifest.json)")
-        saved = load_config(out)
-        if saved != config:
-            raise DemError(f"--resume: the options differ from those of the run in {out}")
+        check_resumable(load_config(out), config, out)
         return json.loads(manifest_path.read_text())
     if manifest_path.exists():
         raise DemError(f"{out} already holds a run: use --resume, or another --output")
