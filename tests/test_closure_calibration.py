@@ -1,6 +1,7 @@
 """Calibrated closures: the power-law closure, fits of closures to synthetic critical-state
 data with known answers, closure.toml, and ``--closure`` on the solver commands."""
 
+import dataclasses
 import math
 
 import numpy as np
@@ -113,7 +114,7 @@ CASE = ["--gap", "40", "--slip", "1.65", "--friction-ratio", "0.33", "--wall-phi
 
 def _write(path, closure, form):
     table = {"form": form}
-    table.update({k: getattr(closure, k) for k in closure.__dataclass_fields__})
+    table.update(dataclasses.asdict(closure))
     return write_closure_file({"closure": table, "data": [{"p": 1.0}]}, path, "test")
 
 

@@ -76,36 +76,41 @@ def _add_options(
             parser.add_argument(f"--{name}", type=kind, default=None, metavar="X", help=text)
 
 
-def _add_dem_options(parser: argparse.ArgumentParser) -> None:
+def _add_input_options(
+    parser: argparse.ArgumentParser, kind: type, help_texts: dict[str, str]
+) -> None:
+    """One ``--name`` per field of the dataclass ``kind`` that has a help text: flags for
+    booleans, comma-separated lists for tuples, numbers otherwise."""
     from dataclasses import fields
 
-    from dilatancy.dem.config import OPTION_HELP, DemPlaneShear
-
-    for f in fields(DemPlaneShear):
-        name = "--" + f.name.replace("_", "-")
-        text = OPTION_HELP.get(f.name)
+    for f in fields(kind):
+        if f.name not in help_texts:
+            continue
+        name, text = "--" + f.name.replace("_", "-"), help_texts[f.name]
         if f.type in ("bool", bool):
             parser.add_argument(name, action="store_const", const=True, default=None, help=text)
-        else:
-            kind = int if f.type in ("int", int) else float
-            parser.add_argument(name, type=kind, default=None, metavar="X", help=text)
-
-
-def _add_calibration_options(parser: argparse.ArgumentParser) -> None:
-    from dataclasses import fields
-
-    from dilatancy.dem.calibration import CALIBRATION_HELP, DemCalibration
-
-    for f in fields(DemCalibration):
-        if f.name not in CALIBRATION_HELP:
-            continue
-        name = "--" + f.name.replace("_", "-")
-        text = CALIBRATION_HELP[f.name]
-        if f.name in ("pressures", "inertia_numbers"):
+        elif str(f.type).startswith("tuple"):
             parser.add_argument(name, default=None, metavar="A,B,..", help=text)
         else:
-            kind = int if f.type in ("int", int) else float
-            parser.add_argument(name, type=kind, default=None, metavar="X", help=text)
+            number = int if f.type in ("int", int) else float
+            parser.add_argument(name, type=number, default=None, metavar="X", help=text)
+
+
+def _input_overrides(
+    args: argparse.Namespace, kind: type, help_texts: dict[str, str]
+) -> dict[str, Any]:
+    """The fields of ``kind`` given on the command line (lists parsed)."""
+    from dataclasses import fields
+
+    overrides: dict[str, Any] = {}
+    for f in fields(kind):
+        value = getattr(args, f.name, None) if f.name in help_texts else None
+        if value is None:
+            continue
+        if str(f.type).startswith("tuple"):
+            value = _number_list(f.name.replace("_", "-"), value)
+        overrides[f.name] = value
+    return overrides
 
 
 def _number_list(option: str, text: str) -> tuple[float, ...]:
@@ -131,6 +136,9 @@ def _version() -> str:
 
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of the ``dilatancy`` command."""
+    from dilatancy.dem.calibration import CALIBRATION_HELP, DemCalibration
+    from dilatancy.dem.config import OPTION_HELP, DemPlaneShear
+
     parser = _OneLineParser(
         prog="dilatancy",
         description="Non-local critical-state model with dilatancy (Dsouza & Nott 2020).",
@@ -217,7 +225,7 @@ def build_parser() -> argparse.ArgumentParser:
         help="smoke: seconds, tests the pipeline; quick: 10 x 10 x 40, minutes; "
         "paper: 60 x 40 x 40, for a cluster (required)",
     )
-    _add_dem_options(dps)
+    _add_input_options(dps, DemPlaneShear, OPTION_HELP)
     dps.add_argument(
         "--output",
         type=Path,
@@ -244,7 +252,7 @@ def build_parser() -> argparse.ArgumentParser:
         required=True,
         help="smoke: 120 spheres, seconds; quick: 1000 spheres, 15 cases, about 1 h (required)",
     )
-    _add_calibration_options(dca)
+    _add_input_options(dca, DemCalibration, CALIBRATION_HELP)
     dca.add_argument(
         "--output",
         type=Path,
@@ -439,11 +447,10 @@ def _fit(args: argparse.Namespace) -> None:
 
 
 def _dem(args: argparse.Namespace) -> None:
-    from dataclasses import fields
 
     from dilatancy.dem import preset
     from dilatancy.dem.collect import collect, combine
-    from dilatancy.dem.config import DemPlaneShear
+    from dilatancy.dem.config import OPTION_HELP, DemPlaneShear
     from dilatancy.dem.pipeline import export_run, progress_bar, run_plane_shear
 
     if args.dem_command == "calibrate":
@@ -473,12 +480,7 @@ def _dem(args: argparse.Namespace) -> None:
             f"{summary['steady_runs']} steady"
         )
         return
-    overrides = {
-        f.name: getattr(args, f.name)
-        for f in fields(DemPlaneShear)
-        if getattr(args, f.name, None) is not None
-    }
-    config = preset(args.preset, **overrides)
+    config = preset(args.preset, **_input_overrides(args, DemPlaneShear, OPTION_HELP))
     if args.np < 1:
         raise ParameterError(f"--np must be >= 1, got {args.np}")
     if args.export is not None:
@@ -500,7 +502,6 @@ def _dem(args: argparse.Namespace) -> None:
 
 
 def _dem_calibrate(args: argparse.Namespace) -> None:
-    from dataclasses import fields
 
     from dilatancy.dem.calibration import (
         CALIBRATION_HELP,
@@ -511,14 +512,7 @@ def _dem_calibrate(args: argparse.Namespace) -> None:
     )
     from dilatancy.dem.pipeline import progress_bar
 
-    overrides: dict[str, Any] = {}
-    for f in fields(DemCalibration):
-        value = getattr(args, f.name, None) if f.name in CALIBRATION_HELP else None
-        if value is None:
-            continue
-        if f.name in ("pressures", "inertia_numbers"):
-            value = _number_list(f.name.replace("_", "-"), value)
-        overrides[f.name] = value
+    overrides = _input_overrides(args, DemCalibration, CALIBRATION_HELP)
     config = calibration_preset(args.preset, **overrides)
     if args.np < 1:
         raise ParameterError(f"--np must be >= 1, got {args.np}")

@@ -26,22 +26,15 @@ import math
 import os
 import tomllib
 from collections.abc import Mapping
+from dataclasses import fields
 from pathlib import Path
 from typing import Any
 
 from dilatancy.errors import ParameterError
 from dilatancy.io import atomic_write, read_toml
-from dilatancy.rheology.closures import NottJackson1992, PowerLawClosure
+from dilatancy.rheology.closures import CLOSURE_FORMS, NottJackson1992, PowerLawClosure
 
 __all__ = ["closure_from_table", "read_closure_file", "toml_text", "write_closure_file"]
-
-FORMS = {"nott-jackson-1992": NottJackson1992, "power-law": PowerLawClosure}
-#: Parameters a closure file must give (``phi_max`` of the power law is a geometric bound
-#: with a default, not a fitted parameter).
-REQUIRED = {
-    "nott-jackson-1992": ("alpha", "phi_min", "phi_max"),
-    "power-law": ("alpha", "phi_c", "beta"),
-}
 
 
 def _value(v: Any) -> str:
@@ -109,12 +102,12 @@ def closure_from_table(data: Mapping[str, Any], source: str) -> NottJackson1992 
     if "form" not in table:
         raise ParameterError(f"--closure: the [closure] table of {source} lacks form")
     form = table["form"]
-    if form not in FORMS:
+    if form not in CLOSURE_FORMS:
         raise ParameterError(
-            f"--closure: form in {source} must be one of {', '.join(FORMS)}, got {form!r}"
+            f"--closure: form in {source} must be one of {', '.join(CLOSURE_FORMS)}, got {form!r}"
         )
-    kind = FORMS[form]
-    names = list(kind.__dataclass_fields__)
+    kind = CLOSURE_FORMS[form]
+    names = [f.name for f in fields(kind)]
     values = {}
     for name, value in table.items():
         if name in ("form", "stderr"):
@@ -125,7 +118,7 @@ def closure_from_table(data: Mapping[str, Any], source: str) -> NottJackson1992 
             raise ParameterError(f"--closure: {name} must be a number in {source}")
         values[name] = float(value)
     # A calibrated closure states every parameter; defaults are not filled in silently.
-    missing = [n for n in REQUIRED[form] if n not in values]
+    missing = [n for n in kind.FITTED if n not in values]
     if missing:
         raise ParameterError(
             f"--closure: {source} lacks {', '.join(map(repr, missing))} of the {form} closure"

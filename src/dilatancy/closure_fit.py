@@ -29,7 +29,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from dilatancy.errors import ParameterError
-from dilatancy.rheology.closures import NottJackson1992, PowerLawClosure
+from dilatancy.rheology.closures import CLOSURE_FORMS, NottJackson1992, PowerLawClosure
 
 __all__ = [
     "ACCEPTABLE_PROBABILITY",
@@ -44,11 +44,6 @@ Array = NDArray[np.float64]
 
 #: A fit is acceptable when P(chi2 >= observed) exceeds this.
 ACCEPTABLE_PROBABILITY = 0.01
-
-CLOSURE_FORMS = {
-    "nott-jackson-1992": ("alpha", "phi_min", "phi_max"),
-    "power-law": ("alpha", "phi_c", "beta"),
-}
 
 
 @dataclass(frozen=True)
@@ -151,13 +146,7 @@ class ClosureFit:
         return self.dof > 0 and self.probability > ACCEPTABLE_PROBABILITY and not self.at_bound
 
     def closure(self) -> NottJackson1992 | PowerLawClosure:
-        if self.form == "nott-jackson-1992":
-            return NottJackson1992(**self.values)
-        return PowerLawClosure(**self.values)
-
-
-def _make(form: str, values: Mapping[str, float]) -> NottJackson1992 | PowerLawClosure:
-    return NottJackson1992(**values) if form == "nott-jackson-1992" else PowerLawClosure(**values)
+        return CLOSURE_FORMS[self.form](**self.values)
 
 
 def fit_closure(
@@ -185,9 +174,10 @@ def fit_closure(
         known = ", ".join(CLOSURE_FORMS)
         raise ParameterError(f"closure form must be one of {known}, got {form!r}")
     fixed = dict(fixed or {})
-    names = [n for n in CLOSURE_FORMS[form] if n not in fixed]
+    fitted = CLOSURE_FORMS[form].FITTED
+    names = [n for n in fitted if n not in fixed]
     for n in fixed:
-        if n not in CLOSURE_FORMS[form]:
+        if n not in fitted:
             raise ParameterError(f"{form} has no parameter {n!r} to fix")
     p = np.array([q["pressure"] for q in points], dtype=float)
     phi = np.array([q["phi"] for q in points], dtype=float)
@@ -197,10 +187,6 @@ def fit_closure(
     lo_phi, hi_phi = float(phi.min()), float(phi.max())
     if form == "nott-jackson-1992":
         start = {"phi_min": min(0.5, lo_phi - 0.05), "phi_max": hi_phi + 0.01}
-        start.update({k: v for k, v in fixed.items() if k != "alpha"})
-        mid = int(np.argmin(np.abs(np.log(p) - np.log(p).mean())))
-        shape = NottJackson1992(1.0, start["phi_min"], start["phi_max"]).pressure(phi[mid])
-        start["alpha"] = float(fixed.get("alpha", p[mid] / shape))
         bounds = {
             "alpha": (-60.0, 20.0),
             "phi_min": (0.2, lo_phi - 1e-4),
@@ -208,10 +194,12 @@ def fit_closure(
         }
     else:
         start = {"phi_c": lo_phi - 0.01, "beta": 1.5}
-        start.update({k: v for k, v in fixed.items() if k != "alpha"})
-        mid = int(np.argmin(np.abs(np.log(p) - np.log(p).mean())))
-        start["alpha"] = float(fixed.get("alpha", p[mid] / (phi[mid] - start["phi_c"]) ** 1.5))
         bounds = {"alpha": (-20.0, 60.0), "phi_c": (0.3, lo_phi - 1e-5), "beta": (0.05, 20.0)}
+    start.update({k: v for k, v in fixed.items() if k != "alpha"})
+    # alpha from the point of middle pressure (log scale), the other parameters as started.
+    mid = int(np.argmin(np.abs(np.log(p) - np.log(p).mean())))
+    shape = CLOSURE_FORMS[form](alpha=1.0, **start).pressure(phi[mid])
+    start["alpha"] = float(fixed.get("alpha", p[mid] / shape))
 
     def unpack(x: Array) -> dict[str, float]:
         values = dict(fixed)
@@ -221,7 +209,7 @@ def fit_closure(
 
     def residual(x: Array) -> Array:
         try:
-            model = _make(form, unpack(x)).volume_fraction(p)
+            model = CLOSURE_FORMS[form](**unpack(x)).volume_fraction(p)
         except ParameterError:
             return np.full(p.size, 1e6)
         return (model - phi) / err

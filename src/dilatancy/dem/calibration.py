@@ -453,7 +453,6 @@ class CaseResult:
     strain_averaged: float
     translation: float = 0.0  # mean x-velocity of the packing over gdot L_y (0: no drift)
     phi_drift: float = 0.0  # mean phi of the second half of the average minus the first
-    drifting: bool = False  # |phi_drift| above DRIFT_LIMIT standard errors of the drift
     phi_scatter: float = math.nan  # std of one-unit means of phi over the late pre-shear
 
     def as_dict(self) -> dict[str, Any]:
@@ -544,8 +543,8 @@ def collect_case(
     # Uniform translation of the packing relative to the streaming profile of the cell
     # (mean streaming velocity gdot L_y / 2, from 0 at the bottom to gdot L_y at the top).
     translation = float((profile.mean() - 0.5 * gdot * height) / (gdot * height))
-    # Drift: the two halves of the averaged span; each half has sqrt(2) times the error of
-    # the whole, so their difference has twice it.
+    # Drift: the mean of the second half of the averaged span minus the first (judged in
+    # pooled_errors).
     half = n // 2
     drift = float(phi[window][half:].mean() - phi[window][:half].mean())
     return CaseResult(
@@ -568,7 +567,6 @@ def collect_case(
         strain_averaged=float(s["strain"][-1] - s["strain"][first]),
         translation=translation,
         phi_drift=drift,
-        drifting=bool(abs(drift) > DRIFT_LIMIT * 2.0 * float(err[0])),
         phi_scatter=scatter,
     )
 
@@ -859,6 +857,7 @@ def pooled_errors(cases: list[dict[str, Any]], blocks: int) -> list[dict[str, An
             for name in ("phi", "mu"):
                 record[f"{name}_err_block"] = case.get(f"{name}_err_block", case[f"{name}_err"])
                 record[f"{name}_err"] = pooled[name]
+            # Each half has sqrt(2) times the error of the whole: their difference twice it.
             drift = float(case.get("phi_drift", 0.0))
             record["drifting"] = bool(abs(drift) > DRIFT_LIMIT * 2.0 * pooled["phi"])
             out.append(record)

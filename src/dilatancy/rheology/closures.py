@@ -9,14 +9,14 @@ can be plugged into the rheology and the flows.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Protocol, runtime_checkable
+from typing import ClassVar, Protocol, runtime_checkable
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from dilatancy.errors import ParameterError
 
-__all__ = ["CriticalStateClosure", "NottJackson1992", "PowerLawClosure"]
+__all__ = ["CLOSURE_FORMS", "CriticalStateClosure", "NottJackson1992", "PowerLawClosure"]
 
 
 @runtime_checkable
@@ -85,6 +85,8 @@ class NottJackson1992:
     alpha: float = 4e-7
     phi_min: float = 0.50
     phi_max: float = 0.63
+    #: The parameters a calibration fits (and a closure file must give).
+    FITTED: ClassVar[tuple[str, ...]] = ("alpha", "phi_min", "phi_max")
 
     def __post_init__(self) -> None:
         for name in ("alpha", "phi_min", "phi_max"):
@@ -237,6 +239,8 @@ class PowerLawClosure:
     phi_c: float
     beta: float
     phi_max: float = 0.7405
+    #: The parameters a calibration fits (``phi_max`` is a bound, not fitted).
+    FITTED: ClassVar[tuple[str, ...]] = ("alpha", "phi_c", "beta")
 
     def __post_init__(self) -> None:
         for name in ("alpha", "phi_c", "beta", "phi_max"):
@@ -312,3 +316,10 @@ class PowerLawClosure:
                 "(the domain of the power-law closure)"
             )
         return phi
+
+
+#: Closures by the name closure files and fits give their form.
+CLOSURE_FORMS: dict[str, type[NottJackson1992] | type[PowerLawClosure]] = {
+    "nott-jackson-1992": NottJackson1992,
+    "power-law": PowerLawClosure,
+}
