@@ -29,14 +29,14 @@ import math
 import re
 import sys
 from collections.abc import Callable
-from dataclasses import asdict, dataclass, field, fields, replace
+from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
-from dilatancy.dem.config import DIAMETERS, NUMBER_FRACTIONS, contact_parameters
+from dilatancy.dem.config import DIAMETERS, NUMBER_FRACTIONS, contact_parameters, from_preset
 from dilatancy.dem.lammps import (
     DemError,
     check_resumable,
@@ -279,15 +279,7 @@ CALIBRATION_PRESETS: dict[str, dict[str, Any]] = {
 
 def calibration_preset(name: str, **overrides: Any) -> DemCalibration:
     """A calibration preset with overrides (any :class:`DemCalibration` field)."""
-    if name not in CALIBRATION_PRESETS:
-        raise ParameterError(
-            f"preset must be one of {', '.join(CALIBRATION_PRESETS)}, got {name!r}"
-        )
-    known = {f.name for f in fields(DemCalibration)}
-    for key in overrides:
-        if key not in known:
-            raise ParameterError(f"unknown calibration option {key!r}")
-    return DemCalibration(**{**CALIBRATION_PRESETS[name], **overrides})
+    return from_preset(DemCalibration, CALIBRATION_PRESETS, name, "calibration", **overrides)
 
 
 # ---------------------------------------------------------------------- LAMMPS input

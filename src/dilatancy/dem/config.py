@@ -28,11 +28,13 @@ from __future__ import annotations
 
 import math
 from dataclasses import asdict, dataclass, fields, replace
-from typing import Any
+from typing import Any, TypeVar
 
 from dilatancy.errors import ParameterError
 
 __all__ = ["OPTION_HELP", "PRESETS", "DemPlaneShear", "contact_parameters", "preset"]
+
+T = TypeVar("T")
 
 #: Particle diameters (in d_p) and their number fractions (figure 1 of the paper).
 DIAMETERS = (0.9, 1.0, 1.1)
@@ -331,12 +333,20 @@ PRESETS: dict[str, dict[str, Any]] = {
 }
 
 
-def preset(name: str, **overrides: Any) -> DemPlaneShear:
-    """A preset with overrides (any :class:`DemPlaneShear` field)."""
-    if name not in PRESETS:
-        raise ParameterError(f"preset must be one of {', '.join(PRESETS)}, got {name!r}")
-    known = {f.name for f in fields(DemPlaneShear)}
+def from_preset(
+    kind: type[T], presets: dict[str, dict[str, Any]], name: str, what: str, **overrides: Any
+) -> T:
+    """``kind`` built from the preset ``name`` with ``overrides`` (fields of ``kind``);
+    ``what`` names the options in the error for an unknown one."""
+    if name not in presets:
+        raise ParameterError(f"preset must be one of {', '.join(presets)}, got {name!r}")
+    known = {f.name for f in fields(kind)}
     for key in overrides:
         if key not in known:
-            raise ParameterError(f"unknown DEM option {key!r}")
-    return DemPlaneShear(**{**PRESETS[name], **overrides})
+            raise ParameterError(f"unknown {what} option {key!r}")
+    return kind(**{**presets[name], **overrides})
+
+
+def preset(name: str, **overrides: Any) -> DemPlaneShear:
+    """A preset with overrides (any :class:`DemPlaneShear` field)."""
+    return from_preset(DemPlaneShear, PRESETS, name, "DEM", **overrides)
