@@ -22,7 +22,7 @@ import numpy as np
 
 from dilatancy import solve_plane_shear
 from dilatancy.presets import figure2_cases, figure3_cases
-from dilatancy.solvers.reference import solve_with_solve_bvp
+from dilatancy.reference.plane_bvp import solve_with_solve_bvp
 
 
 def best_times(functions, inners, repeats: int) -> list[float]:

@@ -1,27 +1,43 @@
-"""The spectral collocation solver and primitives on problems with exact solutions."""
+"""The spectral collocation engine and primitives on problems with exact solutions."""
 
 import numpy as np
 import pytest
+from scipy.integrate import quad
 
 from dilatancy import ConvergenceError
 from dilatancy.solvers.collocation import solve, solve_at, solve_linear
-from dilatancy.solvers.problem import SecondOrderProblem
+from dilatancy.solvers.problem import (
+    Condition,
+    EndValue,
+    Integral,
+    Problem,
+    linearisation_mismatch,
+)
 from dilatancy.solvers.spectral import chebyshev_coefficients, grid
 
 
-def quadratic_problem():
+def value(field, end, order=0, coefficient=1.0, rhs=0.0):
+    """The condition ``coefficient * d^order w_field/dx^order (end) = rhs``."""
+    return Condition(((coefficient, EndValue(field, end, order)),), rhs)
+
+
+def quadratic_problem(linearisation=True, **extra):
     """u'' = (3/2) u^2, u(0) = 4, u(1) = 1: exact u = 4/(1+y)^2 (a nonlinear classic)."""
 
-    def jac(y, f, p):
-        return f.d2w - 1.5 * f.w**2, {"d2w": np.ones_like(y), "w": -3 * f.w}, np.zeros((y.size, 0))
+    def residual(y, v, c):
+        return {"u": v("u", 2) - 1.5 * v("u") ** 2}
 
-    partials = {"w_a": np.array([1.0, 0]), "w_b": np.array([0.0, 1])}
-    return SecondOrderProblem(
+    def by_hand(y, v, c):
+        partials = {("u", "u", 2): 1.0, ("u", "u", 0): -3 * v("u")}
+        return residual(y, v, c), partials, {"u": np.zeros((y.size, 0))}
+
+    return Problem(
         domain=(0.0, 1.0),
-        equation=lambda y, f, p: f.d2w - 1.5 * f.w**2,
-        equation_jacobian=jac,
-        conditions=lambda e, p: np.array([e["w_a"] - 4, e["w_b"] - 1]),
-        conditions_jacobian=lambda e, p: (partials, np.zeros((2, 0))),
+        fields=("u",),
+        residual=residual,
+        conditions=(value("u", "a", rhs=4.0), value("u", "b", rhs=1.0)),
+        linearisation=by_hand if linearisation else None,
+        **extra,
     )
 
 
@@ -29,22 +45,9 @@ def linear_guess(y):
     return 4 - 3 * y
 
 
-def test_spectral_operators_on_exp():
-    g = grid((1.0, 3.0), 17)
-    f = np.exp(g.y)
-    assert np.max(np.abs(g.D @ f - f)) < 1e-12
-    assert np.max(np.abs(g.D2 @ f - f)) < 1e-10
-    assert np.max(np.abs(g.cumulative @ f - (f - np.e))) < 1e-13
-    assert g.quadrature @ f == pytest.approx(np.exp(3) - np.e, rel=1e-14)
-    t = np.array([1.5, 2.2])
-    np.testing.assert_allclose(g.interpolation_matrix(t) @ f, np.exp(t), rtol=1e-14)
-    assert g.y[0] == 1.0 and g.y[-1] == 3.0 and np.all(np.diff(g.y) > 0)
-
-
-def test_chebyshev_coefficients_of_a_polynomial():
-    x = np.cos(np.pi * np.arange(9) / 8)
-    c = chebyshev_coefficients(2 * x**3 - x)  # = T3/2 + T1/2
-    np.testing.assert_allclose(c, [0, 0.5, 0, 0.5, 0, 0, 0, 0, 0], atol=1e-15)
+def exact_quadratic(x, order):
+    """Quantities of the exact solution 4/(1+x)^2 for the linearisation check."""
+    return {0: 4 / (1 + x) ** 2, 1: -8 / (1 + x) ** 3, 2: 24 / (1 + x) ** 4}[order]
 
 
 def test_nonlinear_exact_solution_to_roundoff():
@@ -58,59 +61,105 @@ def test_nonlinear_exact_solution_to_roundoff():
     assert sol.residual < 1e-7 and sol.newton_iterations >= 2
 
 
-def test_spectral_convergence_under_refinement():
-    """Errors fall exponentially with the number of points (log-linear fit)."""
-    y = np.linspace(0, 1, 101)
-    points = np.array([6, 8, 10, 12, 14])
-    errors = np.array(
-        [
-            np.max(np.abs(solve_at(quadratic_problem(), linear_guess, p)(y) - 4 / (1 + y) ** 2))
-            for p in points
-        ]
-    )
-    assert np.all(np.diff(errors) < 0), errors
-    assert np.polyfit(points, np.log10(errors), 1)[0] < -0.4  # > a decade per 2 points
+def test_complex_step_linearisation_gives_the_same_newton_iterates():
+    """Without a hand-written linearisation the engine differentiates the residual by the
+    complex step: the same solution in the same number of iterations."""
+    by_hand = solve_at(quadratic_problem(), linear_guess, 17, tol=1e-12)
+    automatic = solve_at(quadratic_problem(linearisation=False), linear_guess, 17, tol=1e-12)
+    np.testing.assert_allclose(automatic.w, by_hand.w, rtol=0, atol=1e-14)
+    assert automatic.newton_iterations == by_hand.newton_iterations
+
+
+def test_a_wrong_partial_is_caught_by_the_linearisation_check():
+    """A partial written 5x too small still converges (slowly) to the right answer; the
+    check against the complex step flags it at once."""
+    good = quadratic_problem()
+    y = np.linspace(0.05, 0.95, 9)
+    fields = {"u": exact_quadratic}
+    assert linearisation_mismatch(good, y, fields) < 1e-12
+
+    def wrong(y, v, c):
+        R, partials, dc = good.linearisation(y, v, c)
+        return R, {**partials, ("u", "u", 0): partials["u", "u", 0] / 5}, dc
+
+    bad = Problem(**{**good.__dict__, "linearisation": wrong})
+    assert linearisation_mismatch(bad, y, fields) > 0.5
 
 
 def test_unknown_constant_and_integral_condition():
     """w'' = c with w(0) = w(1) = 0 and integral w = -1: exact c = 12, w = 6y(y - 1)."""
-    partials = {
-        "w_a": np.array([1.0, 0, 0]),
-        "w_b": np.array([0, 1.0, 0]),
-        "integral": np.array([0, 0, 1.0]),
-    }
-    problem = SecondOrderProblem(
+    problem = Problem(
         domain=(0.0, 1.0),
-        equation=lambda y, f, p: f.d2w - p[0],
-        equation_jacobian=lambda y, f, p: (
-            f.d2w - p[0],
-            {"d2w": np.ones_like(y)},
-            -np.ones((y.size, 1)),
-        ),
-        conditions=lambda e, p: np.array([e["w_a"], e["w_b"], e["integral"] + 1]),
-        conditions_jacobian=lambda e, p: (partials, np.zeros((3, 1))),
-        parameters=1,
+        fields=("w",),
+        residual=lambda y, v, c: {"w": v("w", 2) - c[0]},
+        conditions=(value("w", "a"), value("w", "b"), Condition(((1.0, Integral("w")),), -1.0)),
+        constants=1,
         linear=True,
     )
-    sol = solve(problem, np.zeros_like, parameters=[0.0])
-    assert sol.p[0] == pytest.approx(12.0, rel=1e-12)
+    sol = solve(problem, np.zeros_like, constants=[0.0])
+    assert sol.constants[0] == pytest.approx(12.0, rel=1e-12)
     y = np.linspace(0, 1, 11)
     np.testing.assert_allclose(sol(y), 6 * y * (y - 1), atol=1e-13)
 
 
+def test_two_coupled_fields_with_a_weighted_integral():
+    """a_yy = b, b_yy = -a on [1, 2] (so the fourth derivative of a is -a), with a
+    weighted-integral condition: against the exact exponential basis fitted to the four
+    conditions."""
+    y0, y1 = 1.0, 2.0
+
+    def residual(y, v, c):
+        return {"a": v("a", 2) - v("b"), "b": v("b", 2) + v("a")}
+
+    conditions = (
+        value("a", "a", rhs=1.0),
+        value("a", "b", order=1, rhs=0.0),
+        value("b", "a", rhs=0.0),
+        Condition(((1.0, Integral("a", lambda r: r)),), 0.5),  # integral a r dr = 1/2
+    )
+    problem = Problem((y0, y1), ("a", "b"), residual, conditions, linear=True)
+    sol = solve(problem, {"a": np.zeros_like, "b": np.zeros_like}, tol=1e-12)
+    lam = np.exp(1j * np.pi * (2 * np.arange(4) + 1) / 4)  # lambda^4 = -1
+
+    def weighted(k):
+        def part(f):
+            return quad(lambda r: f(np.exp(lam[k] * r) * r), y0, y1, epsabs=1e-14)[0]
+
+        return part(np.real) + 1j * part(np.imag)
+
+    M = np.array(
+        [
+            np.exp(lam * y0),
+            lam * np.exp(lam * y1),
+            lam**2 * np.exp(lam * y0),
+            [weighted(k) for k in range(4)],
+        ]
+    )
+    C = np.linalg.solve(M, np.array([1.0, 0.0, 0.0, 0.5]))
+    y = np.linspace(y0, y1, 21)
+    np.testing.assert_allclose(sol["a"](y), (np.exp(np.outer(y, lam)) @ C).real, atol=1e-11)
+    exact_b = (np.exp(np.outer(y, lam)) @ (C * lam**2)).real
+    np.testing.assert_allclose(sol["b"](y), exact_b, atol=1e-11)
+    assert sol["a"].weighted_integral(lambda r: r) == pytest.approx(0.5, abs=1e-12)
+
+
+def test_a_problem_states_the_right_number_of_conditions():
+    def eq(y, v, c):
+        return {"w": v("w", 2)}
+
+    with pytest.raises(ValueError, match="need 3 conditions"):
+        Problem((0.0, 1.0), ("w",), eq, (value("w", "a"),), constants=1)
+    with pytest.raises(ValueError, match="unknown field"):
+        Problem((0.0, 1.0), ("w",), eq, (value("w", "a"), value("x", "b")))
+
+
 def helmholtz(k2):
     """w'' = k2 w: linear, homogeneous."""
-    partials = {"w_a": np.array([1.0, 0]), "w_b": np.array([0, 1.0])}
-    return SecondOrderProblem(
+    return Problem(
         domain=(0.0, np.pi),
-        equation=lambda y, f, p: f.d2w - k2 * f.w,
-        equation_jacobian=lambda y, f, p: (
-            f.d2w - k2 * f.w,
-            {"d2w": np.ones_like(y), "w": -k2 * np.ones_like(y)},
-            np.zeros((y.size, 0)),
-        ),
-        conditions=lambda e, p: np.array([e["w_a"], e["w_b"]]),
-        conditions_jacobian=lambda e, p: (partials, np.zeros((2, 0))),
+        fields=("w",),
+        residual=lambda y, v, c: {"w": v("w", 2) - k2 * v("w")},
+        conditions=(value("w", "a"), value("w", "b")),
         linear=True,
     )
 
@@ -137,7 +186,38 @@ def test_unresolved_problem_says_so():
 
 def test_newton_failure_says_so():
     """A guess outside the admissible set cannot be evaluated."""
-    problem = quadratic_problem()
-    fenced = SecondOrderProblem(**{**problem.__dict__, "admissible": lambda w: bool(np.all(w < 2))})
+    fenced = quadratic_problem(admissible=lambda fields: bool(np.all(fields["u"] < 2)))
     with pytest.raises(ConvergenceError, match="residual"):
         solve(fenced, lambda y: 1.5 + 0 * y)
+
+
+def test_spectral_operators_on_exp():
+    g = grid((1.0, 3.0), 17)
+    f = np.exp(g.y)
+    assert np.max(np.abs(g.D @ f - f)) < 1e-12
+    assert np.max(np.abs(g.D2 @ f - f)) < 1e-10
+    assert np.max(np.abs(g.cumulative @ f - (f - np.e))) < 1e-13
+    assert g.quadrature @ f == pytest.approx(np.exp(3) - np.e, rel=1e-14)
+    t = np.array([1.5, 2.2])
+    np.testing.assert_allclose(g.interpolation_matrix(t) @ f, np.exp(t), rtol=1e-14)
+    assert g.y[0] == 1.0 and g.y[-1] == 3.0 and np.all(np.diff(g.y) > 0)
+
+
+def test_chebyshev_coefficients_of_a_polynomial():
+    x = np.cos(np.pi * np.arange(9) / 8)
+    c = chebyshev_coefficients(2 * x**3 - x)  # = T3/2 + T1/2
+    np.testing.assert_allclose(c, [0, 0.5, 0, 0.5, 0, 0, 0, 0, 0], atol=1e-15)
+
+
+def test_spectral_convergence_under_refinement():
+    """Errors fall exponentially with the number of points (log-linear fit)."""
+    y = np.linspace(0, 1, 101)
+    points = np.array([6, 8, 10, 12, 14])
+    errors = np.array(
+        [
+            np.max(np.abs(solve_at(quadratic_problem(), linear_guess, p)(y) - 4 / (1 + y) ** 2))
+            for p in points
+        ]
+    )
+    assert np.all(np.diff(errors) < 0), errors
+    assert np.polyfit(points, np.log10(errors), 1)[0] < -0.4  # > a decade per 2 points

@@ -13,9 +13,9 @@ from dilatancy import (
     PlaneShear,
     solve_plane_shear,
 )
+from dilatancy.reference.plane_bvp import solve_with_solve_bvp
 from dilatancy.rheology import nonlocal_stress
 from dilatancy.solvers.collocation import solve, solve_at
-from dilatancy.solvers.reference import solve_with_solve_bvp
 
 
 def closed_form(y, W, K, ratio, ell):
@@ -83,7 +83,7 @@ def test_reported_accuracy_is_met_by_a_finer_solve(figure2):
     velocity at a tighter tolerance."""
     case = figure2["dw_dp"].case
     vf = figure2["dw_dp"].phi_solution
-    fine = solve_at(case.volume_fraction_problem(), vf, 401, vf.p)
+    fine = solve_at(case.volume_fraction_problem(), vf, 401, vf.constants)
     y = np.linspace(0, 40, 301)
     assert np.max(np.abs(fine(y) - figure2["dw_dp"].phi(y))) < 1e-11
     tight = solve_plane_shear(case, tol=1e-13)

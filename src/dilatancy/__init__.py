@@ -1,19 +1,27 @@
 """dilatancy: the non-local critical-state model with dilatancy of Dsouza & Nott (2020)."""
 
 from dilatancy.errors import ConvergenceError, DegenerateProblemError, ParameterError
+from dilatancy.flows.annular_shear import AnnularShear
 from dilatancy.flows.plane_shear import PlaneShear
 from dilatancy.rheology.closures import CriticalStateClosure, NottJackson1992
-from dilatancy.simulation import solve_plane_shear
-from dilatancy.solution import PlaneShearSolution
+from dilatancy.rheology.dsouza_nott import DsouzaNott
+from dilatancy.simulation import solve_annular_shear, solve_plane_shear, solve_steady
+from dilatancy.solution import AnnularShearSolution, PlaneShearSolution, ShearSolution
 
 __all__ = [
+    "AnnularShear",
+    "AnnularShearSolution",
     "ConvergenceError",
     "CriticalStateClosure",
     "DegenerateProblemError",
+    "DsouzaNott",
     "NottJackson1992",
     "ParameterError",
     "PlaneShear",
     "PlaneShearSolution",
+    "ShearSolution",
+    "solve_annular_shear",
     "solve_plane_shear",
+    "solve_steady",
 ]
 __version__ = "0.1.0"

@@ -45,6 +45,13 @@ class _OneLineParser(argparse.ArgumentParser):
     def error(self, message: str) -> NoReturn:
         raise _UsageError(message)
 
+    def _get_values(self, action: argparse.Action, arg_strings: list[str]) -> object:
+        # Python 3.11's argparse takes "--" (the end of options) as the value of an
+        # option that needs one and hands it an empty list; refuse it as a missing value.
+        if action.nargs is None and action.option_strings and arg_strings in ([], ["--"]):
+            self.error(f"argument {'/'.join(action.option_strings)}: expected one argument")
+        return super()._get_values(action, arg_strings)
+
 
 class _UsageError(Exception):
     pass

@@ -11,11 +11,12 @@ x-balance integrates to a linear equation for the velocity once ``phi`` is known
     ell^2 Pi(phi) u''' = (p_c + tau/mu) u',          tau/mu = -(mu_w/mu) p_c(0),
 
 (the friction condition (3.2b) at the moving wall fixes ``tau``), and (2.9b) gives the
-volume-fraction equation ``p_c = Pi(phi) - ell^2 Pi'(phi) phi''``.  This module only
-*declares* these problems as :class:`~dilatancy.solvers.problem.SecondOrderProblem` objects;
-:func:`dilatancy.solve_plane_shear` hands them to a solver.  With ``v = u'`` the velocity
-equation is the second-order linear ``v'' = lambda(y) v``; the volume fraction obeys the
-second-order ``phi'' = (Pi(phi) - p_c)/(ell^2 Pi'(phi))``.
+volume-fraction equation ``p_c = Pi(phi) - ell^2 Pi'(phi) phi''``.  This module states
+the flow: its coordinate, walls and their conditions, and the balances; the rheology
+(:class:`~dilatancy.rheology.dsouza_nott.DsouzaNott`) states the reduced equations and
+:mod:`dilatancy.flows.steady_shear` solves them in stages.  With ``s = u'`` the velocity
+equation is the second-order linear ``s'' = lambda(y) s``; the volume fraction obeys
+(2.9b) with ``lap phi = phi''``.
 
 Two cases (figures 2 and 3 of the paper):
 
@@ -32,37 +33,36 @@ Two cases (figures 2 and 3 of the paper):
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Mapping
-from dataclasses import dataclass, field, fields, is_dataclass, replace
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
 from dilatancy.errors import DegenerateProblemError, ParameterError
-from dilatancy.rheology.closures import CriticalStateClosure, NottJackson1992
-from dilatancy.solvers.problem import FieldValues, SecondOrderProblem
+from dilatancy.flows.base import FlowCase, rheology_of
+from dilatancy.flows.geometry import PLANAR
+from dilatancy.flows.steady_shear import volume_fraction_problem
+from dilatancy.rheology.closures import CriticalStateClosure
+from dilatancy.rheology.dsouza_nott import DsouzaNott
+from dilatancy.solvers.collocation import CollocationSolution, FieldSolution
+from dilatancy.solvers.problem import Condition, EndValue, Integral, LocalValues, Problem
+from dilatancy.validation import finite, length
 
 __all__ = ["PlaneShear"]
 
 Array = NDArray[np.float64]
+Field = Callable[[Array], Array]
 
 #: 101 uniform points on [0, 1]: the trapezoidal rule of the starting pressure.
 _UNIT_POINTS = np.linspace(0.0, 1.0, 101)
 
 
-def _finite(name: str, value: float) -> float:
-    try:
-        value = float(value)
-    except (TypeError, ValueError):
-        raise ParameterError(f"{name} must be a number, got {value!r}") from None
-    if not math.isfinite(value):
-        raise ParameterError(f"{name} must be a finite number, got {value!r}")
-    return value
 
-
-@dataclass(frozen=True)
-class PlaneShear:
-    """Parameters of steady plane shear, validated on construction.
+@dataclass(frozen=True, init=False)
+class PlaneShear(FlowCase):
+    """Steady plane shear: the flow (gap, walls, gravity) and its rheology, validated.
 
     Parameters
     ----------
@@ -76,8 +76,8 @@ class PlaneShear:
     wall_phi : float or None
         ``phi_0``, the volume fraction at the moving wall (3.4c).  Without gravity also
         the default for ``base_phi``.  Not needed for constant-phi shear without gravity.
-    ell : float
-        Non-local length ``ell`` in ``d_p``, > 0 (default 10).
+    ell : float, optional
+        Non-local length ``ell`` in ``d_p``, > 0 (default 10): sets that of ``rheology``.
     base_phi : float or None
         ``phi_1``, the volume fraction at the stationary wall (3.4d), no-gravity case.
     mean_phi : float or None
@@ -92,58 +92,82 @@ class PlaneShear:
     base_at : float or None
         ``y_b`` in ``d_p``, in (0, W]: where the non-shearing base conditions (3.3),
         (3.4e) are imposed (gravity case, default ``W``); the material below is rigid.
-    constant_phi : bool
+    constant_phi : bool, optional
         Hold ``phi`` uniform (the incompressible comparison of figure 2b): ``phi``
-        equals ``mean_phi`` without gravity and ``wall_phi`` with gravity.  The closure
-        then drops out; under gravity ``p_c`` follows from the balance alone and the
-        ``Pi`` of the O(ell^2) term is replaced by ``p_c`` (equal at leading order).
-    closure : CriticalStateClosure
-        ``Pi(phi)``; default :class:`NottJackson1992` (3.5).
+        equals ``mean_phi`` without gravity and ``wall_phi`` with gravity; under gravity
+        ``p_c`` follows from the balance alone.  Sets that of ``rheology``.
+    closure : CriticalStateClosure, optional
+        ``Pi(phi)`` (default :class:`NottJackson1992` (3.5)): sets that of ``rheology``.
+    rheology : DsouzaNott, optional
+        The rheology; ``ell``, ``closure`` and ``constant_phi``, where given, override its
+        own.  ``case.ell``, ``case.closure`` and ``case.constant_phi`` read it.
     """
 
     gap: float
     slip: float
     friction_ratio: float
-    wall_phi: float | None = None
-    ell: float = 10.0
-    base_phi: float | None = None
-    mean_phi: float | None = None
-    mid_velocity: float | None = None
-    gravity: bool = False
-    normal_stress: float | None = None
-    base_at: float | None = None
-    constant_phi: bool = False
-    closure: CriticalStateClosure = field(default_factory=NottJackson1992)
+    wall_phi: float | None
+    base_phi: float | None
+    mean_phi: float | None
+    mid_velocity: float | None
+    gravity: bool
+    normal_stress: float | None
+    base_at: float | None
+    rheology: DsouzaNott
 
-    def __post_init__(self) -> None:
+    geometry = PLANAR
+    #: End values ``(s(0), s(L))`` of the shear-rate shape for the band at the moving
+    #: wall (and the gravity base) and for the band at the stationary wall.
+    BAND_AT_MOVING_WALL = (1.0, 0.0)
+    BAND_AT_STATIONARY_WALL = (0.0, 1.0)
+
+    def __init__(
+        self,
+        gap: float,
+        slip: float,
+        friction_ratio: float,
+        wall_phi: float | None = None,
+        ell: float | None = None,
+        base_phi: float | None = None,
+        mean_phi: float | None = None,
+        mid_velocity: float | None = None,
+        gravity: bool = False,
+        normal_stress: float | None = None,
+        base_at: float | None = None,
+        constant_phi: bool | None = None,
+        closure: CriticalStateClosure | None = None,
+        rheology: DsouzaNott | None = None,
+    ) -> None:
         set_ = object.__setattr__
-        for name in ("gap", "slip", "friction_ratio", "ell"):
-            set_(self, name, _finite(name, getattr(self, name)))
-        for name in (
-            "wall_phi",
-            "base_phi",
-            "mean_phi",
-            "mid_velocity",
-            "normal_stress",
-            "base_at",
-        ):
-            if getattr(self, name) is not None:
-                set_(self, name, _finite(name, getattr(self, name)))
-        if self.gap <= 0:
-            raise ParameterError(f"gap must be > 0 (W in d_p), got {self.gap!r}")
-        if self.ell <= 0:
-            raise ParameterError(f"ell must be > 0 (in d_p), got {self.ell!r}")
+        set_(
+            self,
+            "rheology",
+            rheology_of(rheology, ell=ell, closure=closure, constant_phi=constant_phi),
+        )
+        set_(self, "gap", length("gap", gap, "W in d_p"))
+        for name, value in (("slip", slip), ("friction_ratio", friction_ratio)):
+            set_(self, name, finite(name, value))
+        optional = {
+            "wall_phi": wall_phi,
+            "base_phi": base_phi,
+            "mean_phi": mean_phi,
+            "mid_velocity": mid_velocity,
+            "normal_stress": normal_stress,
+            "base_at": base_at,
+        }
+        for name, value in optional.items():
+            set_(self, name, None if value is None else finite(name, value))
+        set_(self, "gravity", bool(gravity))
         if self.slip < 0:
             raise ParameterError(f"slip must be >= 0 (K), got {self.slip!r}")
         if not 0 < self.friction_ratio <= 1:
             raise ParameterError(
                 f"friction_ratio must be in (0, 1] (mu_w/mu), got {self.friction_ratio!r}"
             )
-        closure = self.closure
         if self.gravity:
-            self._validate_gravity(closure)
+            self._validate_gravity(self.closure)
         else:
-            self._validate_no_gravity(closure)
+            self._validate_no_gravity(self.closure)
 
     def _validate_gravity(self, closure: CriticalStateClosure) -> None:
         for name in ("mean_phi", "base_phi", "mid_velocity"):
@@ -195,104 +219,83 @@ class PlaneShear:
         """Length of the deforming layer: ``y_b`` with gravity, ``W`` without."""
         return float(self.base_at) if self.gravity else self.gap
 
-    def replace(self, **changes: object) -> PlaneShear:
-        """A copy with some parameters changed (validated again)."""
-        return replace(self, **changes)
+    @property
+    def domain(self) -> tuple[float, float]:
+        """The deforming layer ``(0, extent)``."""
+        return (0.0, self.extent)
+
+    @property
+    def span(self) -> tuple[float, float]:
+        """The whole gap ``(0, W)`` (the fields extend rigidly below ``y_b``)."""
+        return (0.0, self.gap)
+
+    @property
+    def has_family(self) -> bool:
+        """Whether the velocity is a one-parameter family (no gravity)."""
+        return not self.gravity
+
+    @property
+    def mid_point(self) -> float:
+        """Where ``mid_velocity`` is measured: ``W/2``."""
+        return self.gap / 2
 
     def inputs(self) -> dict[str, object]:
         """Every input as plain values (closure parameters flattened), for metadata."""
+        rheology = self.rheology.inputs()
         out: dict[str, object] = {}
-        for f in fields(self):
-            if f.name == "closure":
-                continue
-            out[f.name] = getattr(self, f.name)
-        out["closure"] = type(self.closure).__name__
-        if is_dataclass(self.closure):
-            out.update({f.name: getattr(self.closure, f.name) for f in fields(self.closure)})
-        else:
-            for name in ("phi_min", "phi_max"):
-                out[name] = getattr(self.closure, name)
+        for name in ("gap", "slip", "friction_ratio", "wall_phi"):
+            out[name] = getattr(self, name)
+        out["ell"] = rheology.pop("ell")
+        for name in ("base_phi", "mean_phi", "mid_velocity", "gravity", "normal_stress", "base_at"):
+            out[name] = getattr(self, name)
+        out["constant_phi"] = rheology.pop("constant_phi")
+        out.update(rheology)
         return out
 
     # ------------------------------------------------------------------ phi(y)
-    def volume_fraction_problem(self) -> SecondOrderProblem:
-        """The volume-fraction problem: (2.9b) with the y-balance (3.1b).
+    @property
+    def pressure_constants(self) -> int:
+        """The uniform ``P`` without gravity; none with (``p_c`` is hydrostatic)."""
+        return 0 if self.gravity else 1
 
-        The field is ``phi`` on ``[0, L]`` and the equation
-        ``phi'' = (Pi(phi) - p_c) / (ell^2 Pi'(phi))``.
-        No gravity: ``p_c = P`` is the one unknown constant, with ``phi(0) = phi_0``,
-        ``phi(W) = phi_1`` and the mean (3.4a).  Gravity: ``p_c = N + integral_0^y phi``
-        (the balance integrated with (3.4b)), with ``phi(0) = phi_0`` and
-        ``phi'(y_b) = 0`` (3.4e).
-        """
+    def volume_fraction_conditions(self) -> tuple[Condition, ...]:
+        """No gravity: ``phi(0) = phi_0``, ``phi(W) = phi_1`` (3.4c,d) and the mean (3.4a).
+        Gravity: ``phi(0) = phi_0`` and ``phi'(y_b) = 0`` (3.4e)."""
+        if self.gravity:
+            return (
+                Condition(((1.0, EndValue("phi", "a")),), self.wall_phi),
+                Condition(((1.0, EndValue("phi", "b", 1)),), 0.0),
+            )
+        return (
+            Condition(((1.0, EndValue("phi", "a")),), self.wall_phi),
+            Condition(((1.0, EndValue("phi", "b")),), self.base_phi),
+            Condition(((1.0 / self.gap, Integral("phi")),), self.mean_phi),
+        )
+
+    def critical_pressure(
+        self, x: Array, values: LocalValues, constants: Array
+    ) -> tuple[Array, dict[Any, Array], Array]:
+        """``p_c`` from the y-balance (3.1b): ``P`` (no gravity) or ``N + integral_0^y phi``
+        (gravity, with (3.4b)), and its partials."""
+        if self.gravity:
+            p_c = self.normal_stress + values("phi", "integral")
+            return p_c, {"integral": 1.0}, np.zeros((x.size, 0))
+        return np.full(x.shape, constants[0], dtype=constants.dtype), {}, np.ones((x.size, 1))
+
+    def critical_pressure_field(self, phi: FieldSolution, constants: Array) -> Field:
+        """``p_c(y)`` from a volume-fraction solution: ``P`` (no gravity) or
+        ``N + integral_0^y phi`` (gravity)."""
+        if self.gravity:
+            N = self.normal_stress
+            return lambda y: N + phi.running_integral(y)
+        P = float(constants[0])
+        return lambda y: np.full(np.shape(y), P)
+
+    def volume_fraction_problem(self) -> Problem:
+        """The volume-fraction problem of this case (stage 1 of the solve)."""
         if self.constant_phi:
             raise ParameterError("constant_phi has no volume-fraction problem")
-        Pi = self.closure
-        ell2 = self.ell**2
-
-        def rate(phi: Array, p_c: Array | float) -> Array:
-            """``(Pi - p_c)/(ell^2 Pi')``: ``phi''`` by (2.9b)."""
-            P0, P1, _ = Pi.pressure_and_derivatives(phi)
-            return (P0 - p_c) / (ell2 * P1)
-
-        def rate_and_partials(phi: Array, p_c: Array | float) -> tuple[Array, Array, Array]:
-            """:func:`rate` and its partial derivatives in ``phi`` and ``p_c``."""
-            P0, P1, P2 = Pi.pressure_and_derivatives(phi)
-            inverse = 1.0 / (ell2 * P1)
-            value = (P0 - p_c) * inverse
-            return value, 1.0 / ell2 - value * P2 / P1, -inverse
-
-        def admissible(phi: Array) -> bool:
-            return bool(phi.min() > Pi.phi_min and phi.max() < Pi.phi_max)
-
-        if self.gravity:
-            N, phi0 = self.normal_stress, self.wall_phi
-
-            def equation(y: Array, f: FieldValues, p: Array) -> Array:
-                return f.d2w - rate(f.w, N + f.running_integral)
-
-            def jacobian(y: Array, f: FieldValues, p: Array):
-                value, d_phi, d_pc = rate_and_partials(f.w, N + f.running_integral)
-                partials = {"d2w": 1.0, "w": -d_phi, "running_integral": -d_pc}
-                return f.d2w - value, partials, np.zeros((y.size, 0))
-
-            def conditions(ends: Mapping[str, float], p: Array) -> Array:
-                return np.array([ends["w_a"] - phi0, ends["dw_b"]])
-
-            condition_partials = {"w_a": np.array([1.0, 0.0]), "dw_b": np.array([0.0, 1.0])}
-            parameters = 0
-        else:
-            W, phi0, phi1, mean = self.gap, self.wall_phi, self.base_phi, self.mean_phi
-
-            def equation(y: Array, f: FieldValues, p: Array) -> Array:
-                return f.d2w - rate(f.w, p[0])
-
-            def jacobian(y: Array, f: FieldValues, p: Array):
-                value, d_phi, d_pc = rate_and_partials(f.w, p[0])
-                return f.d2w - value, {"d2w": 1.0, "w": -d_phi}, -d_pc[:, None]
-
-            def conditions(ends: Mapping[str, float], p: Array) -> Array:
-                return np.array(
-                    [ends["w_a"] - phi0, ends["w_b"] - phi1, ends["integral"] / W - mean]
-                )
-
-            condition_partials = {
-                "w_a": np.array([1.0, 0.0, 0.0]),
-                "w_b": np.array([0.0, 1.0, 0.0]),
-                "integral": np.array([0.0, 0.0, 1.0 / W]),
-            }
-            parameters = 1
-
-        no_dp = np.zeros((2 + parameters, parameters))
-        return SecondOrderProblem(
-            domain=(0.0, self.extent),
-            equation=equation,
-            equation_jacobian=jacobian,
-            conditions=conditions,
-            conditions_jacobian=lambda ends, p: (condition_partials, no_dp),
-            parameters=parameters,
-            admissible=admissible,
-        )
+        return volume_fraction_problem(self)
 
     def volume_fraction_guess(self) -> tuple[Callable[[Array], Array], Array]:
         """A starting profile ``phi(y)`` and constants for :meth:`volume_fraction_problem`.
@@ -324,87 +327,77 @@ class PlaneShear:
         # P: the layer average of p_c = Pi - ell^2 Pi' phi'' (2.9b) over the guess, whose
         # curvature is (phi - plateau)/d^2 (trapezoidal rule on 101 points).
         phi = guess(W * _UNIT_POINTS)
-        p_c = Pi.pressure(phi) - (ell / d) ** 2 * Pi.pressure_derivative(phi) * (phi - plateau)
+        p_c = self.rheology.critical_state_pressure(phi, (phi - plateau) / d**2)
         return guess, np.array([(p_c.sum() - 0.5 * (p_c[0] + p_c[-1])) / (p_c.size - 1)])
 
-    def critical_pressure(self, phi: Callable[[Array], Array], running_integral, constants):
-        """``p_c(y)`` from a volume-fraction solution: ``P`` (no gravity) or
-        ``N + integral_0^y phi`` (gravity)."""
+    def continuation(self) -> tuple[dict[str, float], dict[str, float]]:
+        """Wall values of the nearly uniform state (the mean without gravity,
+        ``Pi^-1(N)`` with gravity) and the requested ones."""
         if self.gravity:
-            N = self.normal_stress
-            return lambda y: N + running_integral(y)
-        P = float(constants[0])
-        return lambda y: np.full(np.shape(y), P)
+            start = {"wall_phi": float(self.closure.volume_fraction(self.normal_stress))}
+        else:
+            start = {"wall_phi": self.mean_phi, "base_phi": self.mean_phi}
+        return start, {name: getattr(self, name) for name in start}
+
+    def volume_fraction_inputs(self) -> str:
+        """The inputs that decide whether (2.9b) has a solution, for error messages."""
+        if self.gravity:
+            names = ("gap", "ell", "wall_phi", "normal_stress", "base_at")
+        else:
+            names = ("gap", "ell", "wall_phi", "base_phi", "mean_phi")
+        text = ", ".join(f"{n}={getattr(self, n):g}" for n in names)
+        if not self.gravity and self.gap < self.ell:
+            text += (
+                " (a gap much below ell leaves phi nearly linear between the wall values, "
+                "so a mean far from them cannot be met)"
+            )
+        return text
+
+    def constant_phi_fields(self) -> tuple[Field, Field]:
+        """``phi`` and ``p_c`` of constant-phi shear: ``phi = phi_bar`` and ``P = Pi(phi_bar)``
+        without gravity; ``phi = phi_0`` and ``p_c = N + phi_0 y`` with gravity."""
+        if self.gravity:
+            phi_c, N = self.wall_phi, self.normal_stress
+
+            def p_c(y: Array) -> Array:
+                return N + phi_c * np.asarray(y, dtype=float)
+        else:
+            phi_c = self.mean_phi
+            P = float(self.closure.pressure(phi_c))
+
+            def p_c(y: Array) -> Array:
+                return np.full(np.shape(y), P)
+
+        def phi(y: Array) -> Array:
+            return np.full(np.shape(y), phi_c)
+
+        return phi, p_c
 
     # ------------------------------------------------------------------ u(y)
-    def shear_shape_problem(self, coefficient: Callable[[Array], Array]) -> SecondOrderProblem:
-        """The linear problem for the shape ``s`` of the shear rate, ``u' = c s``.
+    def shear_stress_profile(self, p_c: Field) -> Field:
+        """``sigma_yx/mu``: uniform by the x-balance (3.1a), ``-(mu_w/mu) p_c(0)`` by the
+        friction condition (3.2b) at the moving wall."""
+        tau = -self.friction_ratio * float(p_c(np.array([0.0]))[0])
+        return lambda y: np.full(np.shape(y), tau)
 
-        With ``v = u'`` the velocity equation (3.1a) reads ``v'' = lambda(y) v`` (see
-        :meth:`velocity_coefficient`).  The conditions are the end values
-        ``(s(0), s(L))``; the members need ``(1, 0)`` (``u'(L) = 0``: the base (3.3)
-        with gravity, the extreme member with all the shear at the moving wall
-        without) and ``(0, 1)`` (the other extreme, no gravity).
-        :meth:`velocity_from_shape` then imposes the slip conditions.
-        """
+    @property
+    def shape_end_values(self) -> tuple[tuple[float, float], ...]:
+        """The shapes needed: ``(1, 0)`` (``u'(L) = 0``: the base (3.3) with gravity, the
+        member with all the shear at the moving wall without), and ``(0, 1)`` without
+        gravity (the other extreme)."""
+        if self.gravity:
+            return (self.BAND_AT_MOVING_WALL,)
+        return (self.BAND_AT_MOVING_WALL, self.BAND_AT_STATIONARY_WALL)
 
-        memo: list = [None, None]  # the last points and lambda there
-
-        def lam(y: Array) -> Array:
-            if memo[0] is not y:
-                memo[0], memo[1] = y, coefficient(y)
-            return memo[1]
-
-        def equation(y: Array, f: FieldValues, p: Array) -> Array:
-            return f.d2w - lam(y) * f.w
-
-        def jacobian(y: Array, f: FieldValues, p: Array):
-            partials = {"d2w": 1.0, "w": -lam(y)}
-            return f.d2w - lam(y) * f.w, partials, np.zeros((y.size, 0))
-
-        def conditions(ends: Mapping[str, float], p: Array) -> Array:
-            return np.array([ends["w_a"], ends["w_b"]])
-
-        partials = {"w_a": np.array([1.0, 0.0]), "w_b": np.array([0.0, 1.0])}
-        return SecondOrderProblem(
-            domain=(0.0, self.extent),
-            equation=equation,
-            equation_jacobian=jacobian,
-            conditions=conditions,
-            conditions_jacobian=lambda ends, p: (partials, np.zeros((2, 0))),
-            linear=True,
-        )
-
-    #: End values ``(s(0), s(L))`` of the shear-rate shape for the band at the moving
-    #: wall (and the gravity base) and for the band at the stationary wall.
-    BAND_AT_MOVING_WALL = (1.0, 0.0)
-    BAND_AT_STATIONARY_WALL = (0.0, 1.0)
-
-    def velocity_from_shape(
-        self, s_at_moving_wall: float, s_integral: float
-    ) -> tuple[float, float]:
+    def velocity_from_shape(self, shape: CollocationSolution) -> tuple[float, float]:
         """``u(0)`` and the amplitude ``c`` of ``u' = c s`` from the slip conditions (3.2a);
         then ``u(y) = u(0) + c integral_0^y s``.
 
-        ``s_at_moving_wall`` is ``s(0)`` and ``s_integral`` ``integral_0^L s``.  Slip at
-        the moving wall, ``u(0) = 1 + K c s(0)``, and at the far end either slip at
-        ``y = W`` (``u(W) = -K c s(W)``) or ``u(y_b) = 0`` at the base; both give
-        ``c (integral_0^L s + K) = -1`` because ``s`` vanishes at one end.
+        Slip at the moving wall, ``u(0) = 1 + K c s(0)``, and at the far end either slip
+        at ``y = W`` (``u(W) = -K c s(W)``) or ``u(y_b) = 0`` at the base; both give
+        ``c (integral_0^L s + K) = -1`` because ``s`` vanishes at one end and is 1 at
+        the other.
         """
         K = self.slip
-        c = -1.0 / (s_integral + K)
-        return 1.0 + K * c * s_at_moving_wall, c
-
-    def velocity_coefficient(
-        self, phi: Callable[[Array], Array], p_c: Callable[[Array], Array]
-    ) -> Callable[[Array], Array]:
-        """``lambda(y) = (p_c + tau/mu) / (ell^2 Pi)`` with ``tau/mu = -(mu_w/mu) p_c(0)``.
-
-        ``Pi`` is ``Pi(phi(y))``, or ``p_c(y)`` under :attr:`constant_phi`.
-        """
-        r, ell2 = self.friction_ratio, self.ell**2
-        p_wall = float(p_c(np.array([0.0]))[0])
-        if self.constant_phi:
-            return lambda y: (p_c(y) - r * p_wall) / (ell2 * p_c(y))
-        Pi = self.closure
-        return lambda y: (p_c(y) - r * p_wall) / (ell2 * Pi.pressure(phi(y)))
+        c = -1.0 / (shape.integral + K)
+        return 1.0 + K * c * float(shape.w[0]), c

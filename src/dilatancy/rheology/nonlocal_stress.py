@@ -19,16 +19,17 @@ from numpy.typing import ArrayLike, NDArray
 
 from dilatancy.errors import ParameterError
 from dilatancy.rheology.closures import CriticalStateClosure, NottJackson1992
+from dilatancy.rheology.dsouza_nott import (
+    bulk_plastic_modulus,
+    critical_state_pressure,
+    deviatoric_stress_over_mu,
+    mean_pressure,
+)
 from dilatancy.rheology.tensors import check_tensor, double_dot
 
 __all__ = ["NonlocalStress", "bulk_plastic_modulus", "nonlocal_stress"]
 
 Array = NDArray[np.float64]
-
-
-def bulk_plastic_modulus(mu: float, n: float) -> float:
-    """``mu_b = (n - 1)/(n mu)``, below (2.9)."""
-    return (n - 1) / (n * mu)
 
 
 @dataclass(frozen=True)
@@ -103,13 +104,13 @@ def nonlocal_stress(
     gdot = np.sqrt(2 * double_dot(D_dev, D_dev))
     if np.any(gdot <= 0):
         raise ParameterError("the shear rate gdot = (2 D':D')^(1/2) must be > 0")
-    Pi = closure.pressure(phi)
-    ell2 = ell**2
+    Pi, dPi, _ = closure.pressure_and_derivatives(phi)
     mu_b = bulk_plastic_modulus(mu, n)
-    p_c = Pi - ell2 * closure.pressure_derivative(phi) * lap_phi  # (2.9b)
-    p = p_c * (1 - mu_b * div_u / gdot) + ell2 * Pi * mu_b * lap_div_u / gdot  # (2.9c)
-    deviatoric = (2 * mu / gdot)[..., None, None] * (
-        p_c[..., None, None] * D_dev - ell2 * Pi[..., None, None] * lap_D_dev
-    )  # (2.9a)
-    sigma = -p[..., None, None] * np.eye(3) + deviatoric
+    p_c = critical_state_pressure(Pi, dPi, lap_phi, ell)
+    p = mean_pressure(p_c, Pi, gdot, div_u, lap_div_u, mu_b, ell)
+    tensor = (..., None, None)
+    deviatoric = mu * deviatoric_stress_over_mu(
+        D_dev, lap_D_dev, p_c[tensor], Pi[tensor], gdot[tensor], ell
+    )
+    sigma = -p[tensor] * np.eye(3) + deviatoric
     return NonlocalStress(sigma=sigma, p=p, p_c=p_c)

@@ -1,32 +1,41 @@
-"""Chebyshev collocation of :class:`SecondOrderProblem` with Newton's method.
+"""Chebyshev collocation of a :class:`~dilatancy.solvers.problem.Problem` with Newton's method.
 
-The unknowns are the values of ``w`` at ``N + 1`` Lobatto points and the constants ``p``.
-The equation is collocated at the ``N - 1`` interior points and the ``2 + k`` conditions
-complete a square system, solved by Newton's method with the analytic Jacobian and a
+The unknowns are the values of each of the ``F`` fields at ``N + 1`` Lobatto points and
+the ``k`` constants.  Each field's equation is collocated at the ``N - 1`` interior
+points and the ``2 F + k`` linear conditions complete a square system, solved by Newton's
+method with the problem's linearisation (or the complex step of its residual) and a
 backtracking line search.  The resolution is raised until the Chebyshev coefficients of
-``w`` have decayed below the requested tolerance (the next resolution is estimated from
-the observed decay rate), so the truncation error is spectrally small and reported.
+every field have decayed below the requested tolerance (the next resolution is estimated
+from the observed decay rate), so the truncation error is spectrally small and reported.
 """
 
 from __future__ import annotations
 
 import math
 from collections.abc import Callable, Mapping
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
-import scipy.linalg
 import scipy.linalg.lapack
 from numpy.typing import ArrayLike, NDArray
 
 from dilatancy.errors import ConvergenceError
-from dilatancy.solvers.problem import END_VALUES, FieldValues, SecondOrderProblem
+from dilatancy.solvers.problem import (
+    Condition,
+    Integral,
+    LocalValues,
+    Order,
+    Problem,
+    complex_step_linearisation,
+)
 from dilatancy.solvers.spectral import Grid, grid, running_integral_row
 
-__all__ = ["CollocationSolution", "solve", "solve_at", "solve_linear"]
+__all__ = ["CollocationSolution", "FieldSolution", "solve", "solve_at", "solve_linear"]
 
 Array = NDArray[np.float64]
-Guess = Callable[[Array], ArrayLike]
+#: A starting iterate: for each field a function of the points (shape (m,) -> (m,)),
+#: or for a one-field problem that function alone (a previous solution works as either).
+Guess = Mapping[str, Callable[[Array], ArrayLike]] | Callable[[Array], ArrayLike]
 
 _gesv = scipy.linalg.lapack.dgesv
 #: Smallest to largest LU pivot below which a Newton system counts as singular.
@@ -37,83 +46,134 @@ _PIVOT_RATIO_MIN = 1e-13
 TAIL_SAFETY = 0.1
 
 
-@dataclass
+@dataclass(frozen=True)
+class FieldSolution:
+    """The polynomial interpolant of one field through its values at the grid points."""
+
+    grid: Grid
+    values: Array
+
+    def _at(self, values: Array, x: ArrayLike) -> Array:
+        x = np.asarray(x, dtype=float)
+        own = self.grid.y
+        # Fast paths: the collocation points themselves, or their interior.
+        if x.shape == own.shape and np.array_equal(x, own):
+            return values.copy()
+        if x.shape == (own.size - 2,) and np.array_equal(x, own[1:-1]):
+            return values[1:-1].copy()
+        if x.size == 1 and (x == own[0] or x == own[-1]):  # an end point (a wall)
+            return values[[0 if x == own[0] else -1]].reshape(x.shape)
+        return (self.grid.interpolation_matrix(x.ravel()) @ values).reshape(x.shape)
+
+    def __call__(self, x: ArrayLike) -> Array:
+        """The field at ``x`` (points of the domain), shape (m,)."""
+        return self._at(self.values, x)
+
+    def derivative(self, x: ArrayLike, order: int = 1) -> Array:
+        """``d^order w / dx^order`` at ``x``, shape (m,)."""
+        values = self.values
+        for _ in range(order):
+            values = self.grid.D @ values
+        return self._at(values, x)
+
+    def running_integral(self, x: ArrayLike) -> Array:
+        """``integral_a^x w dx`` at ``x``, shape (m,).
+
+        At a single point (the mid-plane, say) through a cached row of the operator.
+        """
+        x = np.asarray(x, dtype=float)
+        if x.size == 1:
+            g = self.grid
+            row = running_integral_row(g.domain, g.size, float(x.ravel()[0]))
+            return np.full(x.shape, row @ self.values)
+        return self._at(self.grid.cumulative @ self.values, x)
+
+    def weighted_integral(self, weight: Callable[[Array], Array] | None = None) -> float:
+        """``integral_a^b weight(x) w dx`` (Clenshaw-Curtis)."""
+        g = self.grid
+        w = self.values if weight is None else weight(g.y) * self.values
+        return float(g.quadrature @ w)
+
+    @property
+    def integral(self) -> float:
+        """``integral_a^b w dx``."""
+        return float(self.grid.quadrature @ self.values)
+
+
+@dataclass(frozen=True)
 class CollocationSolution:
-    """A converged collocation solution: the polynomial interpolant of ``w`` and ``p``.
+    """A converged collocation solution: the interpolants of the fields and the constants.
+
+    A one-field solution also behaves as that field (``sol(x)``, ``sol.derivative``,
+    ``sol.running_integral``, ``sol.integral``, ``sol.w``), and any solution is a
+    :data:`Guess` for a nearby problem.
 
     Attributes
     ----------
-    problem : SecondOrderProblem
+    problem : Problem
         The problem solved.
     grid : Grid
         The collocation points and operators.
-    w : ndarray, shape (N+1,)
-        Values at ``grid.y``.
-    p : ndarray, shape (k,)
+    values : dict of str to ndarray, each shape (N+1,)
+        The fields at ``grid.y``.
+    constants : ndarray, shape (k,)
         The unknown constants.
     residual : float
         Max-norm of the discrete residual at the returned iterate.
     newton_iterations : int
         Newton iterations at the final resolution.
     coefficient_tail : float
-        Size of the trailing Chebyshev coefficients relative to ``max |w|``: an estimate
-        of the relative truncation error.
-    history : list of (int, int, float)
+        Size of the trailing Chebyshev coefficients relative to the field's ``max |w|``
+        (the largest over the fields): an estimate of the relative truncation error.
+    history : tuple of (int, int, float)
         ``(points, newton_iterations, coefficient_tail)`` for every resolution tried.
     """
 
-    problem: SecondOrderProblem
+    problem: Problem
     grid: Grid
-    w: Array
-    p: Array
+    values: Mapping[str, Array]
+    constants: Array
     residual: float
     newton_iterations: int
     coefficient_tail: float
-    history: list[tuple[int, int, float]] = field(default_factory=list)
+    history: tuple[tuple[int, int, float], ...] = ()
 
     @property
     def points(self) -> int:
         """Number of collocation points ``N + 1``."""
         return self.grid.size
 
-    def _at(self, values: Array, y: ArrayLike) -> Array:
-        y = np.asarray(y, dtype=float)
-        own = self.grid.y
-        # Fast paths: the collocation points themselves, or their interior.
-        if y.shape == own.shape and np.array_equal(y, own):
-            return values.copy()
-        if y.shape == (own.size - 2,) and np.array_equal(y, own[1:-1]):
-            return values[1:-1].copy()
-        if y.size == 1 and (y == own[0] or y == own[-1]):  # an end point (a wall)
-            return values[[0 if y == own[0] else -1]].reshape(y.shape)
-        return (self.grid.interpolation_matrix(y.ravel()) @ values).reshape(y.shape)
+    def field(self, name: str) -> FieldSolution:
+        """The interpolant of the field ``name``."""
+        return FieldSolution(self.grid, self.values[name])
 
-    def __call__(self, y: ArrayLike) -> Array:
-        """``w`` at ``y`` (points of the domain), shape (m,)."""
-        return self._at(self.w, y)
+    def _only(self) -> FieldSolution:
+        return FieldSolution(self.grid, self.w)
 
-    def derivative(self, y: ArrayLike, order: int = 1) -> Array:
-        """``d^order w / dy^order`` at ``y``, shape (m,)."""
-        values = self.w
-        for _ in range(order):
-            values = self.grid.D @ values
-        return self._at(values, y)
+    def __getitem__(self, name: str) -> FieldSolution:
+        return self.field(name)
 
-    def running_integral(self, y: ArrayLike) -> Array:
-        """``integral_a^y w dy`` at ``y``, shape (m,).
+    @property
+    def w(self) -> Array:
+        """The values of the one field at the grid points (one-field problems)."""
+        (name,) = self.problem.fields
+        return self.values[name]
 
-        At a single point (the mid-plane, say) through a cached row of the operator.
-        """
-        y = np.asarray(y, dtype=float)
-        if y.size == 1:
-            g = self.grid
-            row = running_integral_row(g.domain, g.size, float(y.ravel()[0]))
-            return np.full(y.shape, row @ self.w)
-        return self._at(self.grid.cumulative @ self.w, y)
+    def __call__(self, x: ArrayLike) -> Array:
+        """The one field at ``x`` (one-field problems)."""
+        return self._only()(x)
+
+    def derivative(self, x: ArrayLike, order: int = 1) -> Array:
+        """``d^order w/dx^order`` of the one field at ``x``."""
+        return self._only().derivative(x, order)
+
+    def running_integral(self, x: ArrayLike) -> Array:
+        """``integral_a^x w dx`` of the one field."""
+        return self._only().running_integral(x)
 
     @property
     def integral(self) -> float:
-        """``integral_a^b w dy``."""
+        """``integral_a^b w dx`` of the one field."""
         return float(self.grid.quadrature @ self.w)
 
 
@@ -169,150 +229,164 @@ def _solve_linear(J: Array, rhs: Array, rnorm: float) -> Array:
     return x
 
 
-class _EndValues(dict):
-    """End values of ``w`` by name (:data:`END_VALUES`), the costlier ones on first use."""
-
-    def __init__(self, g: Grid, w: Array) -> None:
-        super().__init__(w_a=float(w[0]), w_b=float(w[-1]))
-        self._grid, self._w = g, w
-
-    def __missing__(self, key: str) -> float:
-        g, w = self._grid, self._w
-        if key == "dw_a":
-            value = float(g.D[0] @ w)
-        elif key == "dw_b":
-            value = float(g.D[-1] @ w)
-        elif key == "integral":
-            value = float(g.quadrature @ w)
-        else:
-            raise KeyError(f"{key!r} is not an end value (one of {', '.join(END_VALUES)})")
-        self[key] = value
-        return value
-
-
-def _set_condition_rows(J: Array, g: Grid, partials: Mapping[str, Array]) -> None:
-    """Write ``sum_name partials[name] (d end value / d w)`` into the condition rows of ``J``
-    (the last ``2 + k`` rows, first ``N + 1`` columns)."""
-    n = g.size
-    rows = J[n - 2 :, :n]
-    rows[:] = 0.0
-    for name, c in partials.items():
-        if name == "w_a":  # d w(a) / d w: the first unit vector
-            rows[:, 0] += c
-        elif name == "w_b":
-            rows[:, -1] += c
-        elif name in ("dw_a", "dw_b", "integral"):
-            row = {"dw_a": g.D[0], "dw_b": g.D[-1], "integral": g.quadrature}[name]
-            rows += c[:, None] * row
-        else:
-            raise KeyError(f"{name!r} is not an end value (one of {', '.join(END_VALUES)})")
+def _condition_matrix(
+    problem: Problem, g: Grid, conditions: tuple[Condition, ...]
+) -> tuple[Array, Array]:
+    """``(C, v)``: the conditions are ``C @ z = v`` for the unknowns ``z`` (fields, then
+    constants); ``C`` shape (2F + k, F (N+1) + k)."""
+    n, k = g.size, problem.constants
+    offsets = {name: i * n for i, name in enumerate(problem.fields)}
+    C = np.zeros((len(conditions), len(problem.fields) * n + k))
+    for i, condition in enumerate(conditions):
+        for coefficient, functional in condition.terms:
+            row = C[i, offsets[functional.field] : offsets[functional.field] + n]
+            if isinstance(functional, Integral):
+                weights = g.quadrature
+                if functional.weight is not None:
+                    weights = weights * functional.weight(g.y)
+                row += coefficient * weights
+            elif functional.order == 0:
+                row[0 if functional.end == "a" else -1] += coefficient
+            elif functional.order == 1:
+                row += coefficient * g.D[0 if functional.end == "a" else -1]
+            else:
+                raise ValueError(f"end values of order 0 or 1 only, got {functional.order!r}")
+        for coefficient, j in condition.constants:
+            C[i, len(problem.fields) * n + j] += coefficient
+    return C, np.array([c.value for c in conditions], dtype=float)
 
 
 class _Discretisation:
     """The collocation equations of a problem on one grid: residual and Jacobian."""
 
-    def __init__(self, problem: SecondOrderProblem, g: Grid) -> None:
+    def __init__(self, problem: Problem, g: Grid) -> None:
         self.problem, self.grid = problem, g
-        n, k = g.size, problem.parameters
-        self.y = g.y[1:-1]
-        self.operators = {
-            "dw": g.D[1:-1],
-            "d2w": g.D2[1:-1],
-            "running_integral": g.cumulative[1:-1],
+        n, k, F = g.size, problem.constants, len(problem.fields)
+        self.size = F * n + k
+        self.x = g.y[1:-1]
+        self.operators: dict[Order, Array] = {
+            1: g.D[1:-1],
+            2: g.D2[1:-1],
+            "integral": g.cumulative[1:-1],
         }
+        self.index = {name: i for i, name in enumerate(problem.fields)}
+        self.C, self.condition_values = _condition_matrix(problem, g, problem.conditions)
         # Fortran order: LAPACK factorises it without a transposing copy.
-        self.J = np.zeros((n + k, n + k), order="F")
-        self.block = self.J[: n - 2, :n]
-        # J[i, i + 1], i < n - 2 (the collocation point of row i), as a strided view.
-        self.diagonal = self.J.reshape(-1, order="F")[n + k : (n - 1) * (n + k) : n + k + 1]
-        self._condition_partials: object = None
-        self._uniform_partials: list | None = None
-        self._base_diagonal = np.zeros(n - 2)
+        self.J = np.zeros((self.size, self.size), order="F")
+        self.J[F * (n - 2) :] = self.C
+        flat = self.J.reshape(-1, order="F")
+        self.blocks, self.diagonals = {}, {}
+        for e in range(F):
+            for f in range(F):
+                rows = slice(e * (n - 2), (e + 1) * (n - 2))
+                self.blocks[e, f] = self.J[rows, f * n : (f + 1) * n]
+                # J[e (n-2) + i, f n + i + 1]: the collocation point of row i, as a view.
+                start = e * (n - 2) + (f * n + 1) * self.size
+                self.diagonals[e, f] = flat[
+                    start : start + (n - 2) * (self.size + 1) : self.size + 1
+                ]
 
-    def fields(self, w: Array) -> FieldValues:
-        operators = self.operators
-        return FieldValues(w[1:-1], lambda name: operators[name] @ w)
+    def split(self, z: Array) -> dict[str, Array]:
+        n = self.grid.size
+        return {name: z[i * n : (i + 1) * n] for name, i in self.index.items()}
 
-    def residual(self, w: Array, p: Array) -> Array:
+    def local_values(self, z: Array) -> LocalValues:
+        n, operators, index = self.grid.size, self.operators, self.index
+
+        def compute(name: str, order: Order) -> Array:
+            start = index[name] * n
+            w = z[start : start + n]
+            return w[1:-1] if order == 0 else operators[order] @ w
+
+        return LocalValues(compute)
+
+    def constants_of(self, z: Array) -> Array:
+        return z[len(self.index) * self.grid.size :]
+
+    def residual(self, z: Array) -> Array:
         problem = self.problem
+        R = problem.residual(self.x, self.local_values(z), self.constants_of(z))
         return np.concatenate(
-            [
-                problem.equation(self.y, self.fields(w), p),
-                problem.conditions(_EndValues(self.grid, w), p),
-            ]
+            [*(R[name] for name in problem.fields), self.C @ z - self.condition_values]
         )
 
-    def linearise(self, w: Array, p: Array) -> tuple[Array, Array]:
-        """The residual, shape (N+1+k,), and the Jacobian, shape (N+1+k, N+1+k), at ``(w, p)``.
+    def linearise(self, z: Array) -> tuple[Array, Array]:
+        """The residual, shape (F(N+1)+k,), and the Jacobian, shape (F(N+1)+k,)*2, at ``z``.
 
         The Jacobian is a buffer reused between calls: use it before the next call.
-        When the partials in ``w'``, ``w''`` and the running integral are the same
-        floats as in the previous call, only the diagonal (the partial in ``w``) is
-        rewritten.
         """
-        problem, J, block, n = self.problem, self.J, self.block, self.grid.size
-        ends = _EndValues(self.grid, w)
-        R, partials, dR_dp = problem.equation_jacobian(self.y, self.fields(w), p)
-        operator_partials = [(name, partials.get(name)) for name in self.operators]
-        uniform = all(not isinstance(c, np.ndarray) for _, c in operator_partials)
-        if not (uniform and operator_partials == self._uniform_partials):
-            first = True
-            for name, coefficient in operator_partials:
-                op = self.operators[name]
-                if coefficient is None:
-                    continue
-                if isinstance(coefficient, np.ndarray):
-                    coefficient = coefficient[:, None]
-                if first:
-                    np.multiply(op, coefficient, out=block)
-                    first = False
-                else:
-                    block += op * coefficient
-            if first:
-                block[:] = 0.0
-            self._base_diagonal = self.diagonal.copy()
-            self._uniform_partials = operator_partials if uniform else None
-        if "w" in partials:
-            np.add(self._base_diagonal, partials["w"], out=self.diagonal)
+        problem, J, n = self.problem, self.J, self.grid.size
+        F = len(problem.fields)
+        values, c = self.local_values(z), self.constants_of(z)
+        if problem.linearisation is not None:
+            R, partials, dR_dc = problem.linearisation(self.x, values, c)
         else:
-            self.diagonal[:] = self._base_diagonal
-        if problem.parameters:
-            J[: n - 2, n:] = dR_dp
-        c_partials, dg_dp = problem.conditions_jacobian(ends, p)
-        if c_partials is not self._condition_partials:  # constant partials: assemble once
-            _set_condition_rows(J, self.grid, c_partials)
-            self._condition_partials = c_partials
-        if problem.parameters:
-            J[n - 2 :, n:] = dg_dp
-        return np.concatenate([R, problem.conditions(ends, p)]), J
+            R, partials, dR_dc = complex_step_linearisation(problem, self.x, values, c)
+        index, blocks, operators = self.index, self.blocks, self.operators
+        written = set()
+        diagonal_terms = []
+        for (equation, name, order), coefficient in partials.items():
+            key = (index[equation], index[name])
+            if order == 0:
+                diagonal_terms.append((key, coefficient))
+                continue
+            if isinstance(coefficient, np.ndarray):
+                coefficient = coefficient[:, None]
+            if key in written:
+                blocks[key] += operators[order] * coefficient
+            else:
+                np.multiply(operators[order], coefficient, out=blocks[key])
+                written.add(key)
+        if len(written) < len(blocks):
+            for key, block in blocks.items():
+                if key not in written:
+                    block[:] = 0.0
+        for key, coefficient in diagonal_terms:
+            self.diagonals[key] += coefficient
+        if problem.constants:
+            for equation, e in index.items():
+                J[e * (n - 2) : (e + 1) * (n - 2), F * n :] = dR_dc[equation]
+        r = np.concatenate(
+            [*(R[name] for name in problem.fields), self.C @ z - self.condition_values]
+        )
+        return r, J
+
+
+def _relative_step(disc: _Discretisation, z: Array, step: Array) -> float:
+    """Largest update relative to the size of its field, or of its constant."""
+    F, n, k = len(disc.index), disc.grid.size, disc.problem.constants
+    size = np.abs(step)
+    relative = 0.0
+    for i in range(F):
+        part = slice(i * n, (i + 1) * n)
+        scale = float(np.abs(z[part]).max()) or 1.0
+        relative = max(relative, float(size[part].max()) / scale)
+    if k:
+        scale = np.maximum(np.abs(z[-k:]), 1e-300)
+        relative = max(relative, float((size[-k:] / scale).max()))
+    return relative
+
+
+def _admissible(disc: _Discretisation, z: Array) -> bool:
+    check = disc.problem.admissible
+    return check is None or check(disc.split(z))
 
 
 def _newton(
-    problem: SecondOrderProblem,
-    g: Grid,
-    w0: Array,
-    p0: Array,
-    tol: float,
-    max_iterations: int,
-) -> tuple[Array, Array, float, int]:
+    disc: _Discretisation, z0: Array, tol: float, max_iterations: int
+) -> tuple[Array, float, int]:
     """Newton iteration on a fixed grid."""
-    n, k = g.size, problem.parameters
-    disc = _Discretisation(problem, g)
-    w, p = w0.astype(float).copy(), np.asarray(p0, dtype=float).copy()
-    r, J = disc.linearise(w, p)
+    problem, n = disc.problem, disc.grid.size
+    z = z0.astype(float).copy()
+    r, J = disc.linearise(z)
     rnorm = float(np.abs(r).max())
     previous_step = np.inf  # relative size of the last update
     undamped = False  # whether the last update was a full Newton step
     for iteration in range(1, max_iterations + 1):
         step = _solve_linear(J, -r, rnorm)
-        dw, dp = step[:n], step[n:]
-        size = np.abs(step)
-        relative_step = float(size[:n].max()) / (float(np.abs(w).max()) or 1.0)
-        if k:
-            scale_p = np.maximum(np.abs(p), 1e-300)
-            relative_step = max(relative_step, float((size[n:] / scale_p).max()))
-        # Stop after this step when it is below tol (relative to w and to each constant);
-        # when quadratic convergence predicts the next one well below tol
+        relative_step = _relative_step(disc, z, step)
+        # Stop after this step when it is below tol (relative to each field and each
+        # constant); when quadratic convergence predicts the next one well below tol
         # (s_next ~ s^3 / s_prev^2); or when the steps have stopped shrinking at a small
         # size (the roundoff floor).
         converged = relative_step <= tol
@@ -322,17 +396,17 @@ def _newton(
         floor = relative_step <= 1e-7 and relative_step >= 0.5 * previous_step
         previous_step = relative_step
         if problem.linear or converged or quadratic or floor:
-            w, p = w + dw, p + dp
-            if problem.admissible is not None and not problem.admissible(w):
+            z = z + step
+            if not _admissible(disc, z):
                 raise ConvergenceError(
                     f"Newton iterate left the admissible set ({n} points)", rnorm
                 )
-            return w, p, float(np.abs(disc.residual(w, p)).max()), iteration
+            return z, float(np.abs(disc.residual(z)).max()), iteration
         lam = 1.0
         while True:
-            trial_w, trial_p = w + lam * dw, p + lam * dp
-            if problem.admissible is None or problem.admissible(trial_w):
-                r_trial, J = disc.linearise(trial_w, trial_p)
+            trial = z + lam * step
+            if _admissible(disc, trial):
+                r_trial, J = disc.linearise(trial)
                 rn_trial = float(np.abs(r_trial).max())
                 if np.isfinite(rn_trial) and (rn_trial < rnorm or lam < 1e-3):
                     break
@@ -342,7 +416,7 @@ def _newton(
                     f"Newton line search failed with {n} points, iteration {iteration}", rnorm
                 )
         undamped = lam == 1.0  # after a damped step the quadratic estimate does not apply
-        w, p, r, rnorm = trial_w, trial_p, r_trial, rn_trial
+        z, r, rnorm = trial, r_trial, rn_trial
     raise ConvergenceError(
         f"Newton's method did not converge in {max_iterations} iterations with {n} points "
         f"(last relative update {previous_step:.1e}, target {tol:.0e})",
@@ -350,28 +424,75 @@ def _newton(
     )
 
 
+def _starting_values(problem: Problem, g: Grid, guess: Guess, constants: ArrayLike) -> Array:
+    if isinstance(guess, CollocationSolution):
+        functions = {name: guess.field(name) for name in problem.fields}
+    elif callable(guess):
+        if len(problem.fields) != 1:
+            raise ValueError("a problem with several fields needs a guess for each field")
+        functions = {problem.fields[0]: guess}
+    else:
+        functions = guess
+    parts = [
+        np.asarray(functions[name](g.y), dtype=float).reshape(g.size) for name in problem.fields
+    ]
+    parts.append(np.asarray(constants, dtype=float).reshape(problem.constants))
+    return np.concatenate(parts)
+
+
+def _tails(disc: _Discretisation, Z: Array) -> Array:
+    """Coefficient tail (largest over the fields) of each column of ``Z`` (shape
+    (F (N+1) + k, m)), shape (m,)."""
+    F, n = len(disc.index), disc.grid.size
+    if F == 1:
+        return _tail(disc.grid, Z[:n])
+    stacked = Z[: F * n].reshape(F, n, -1).transpose(1, 0, 2).reshape(n, -1)
+    return _tail(disc.grid, stacked).reshape(F, -1).max(axis=0)
+
+
+def _solution(
+    disc: _Discretisation,
+    z: Array,
+    residual: float,
+    iterations: int,
+    tail: float,
+    history: tuple[tuple[int, int, float], ...] = (),
+) -> CollocationSolution:
+    values = disc.split(z)
+    return CollocationSolution(
+        disc.problem,
+        disc.grid,
+        {name: v.copy() for name, v in values.items()},
+        disc.constants_of(z).copy(),
+        residual,
+        iterations,
+        tail,
+        (*history, (disc.grid.size, iterations, tail)),
+    )
+
+
 def solve_at(
-    problem: SecondOrderProblem,
+    problem: Problem,
     guess: Guess,
     points: int,
-    parameters: ArrayLike = (),
+    constants: ArrayLike = (),
     tol: float = 1e-10,
     max_iterations: int = 50,
+    history: tuple[tuple[int, int, float], ...] = (),
 ) -> CollocationSolution:
     """Solve on one fixed grid of ``points`` Lobatto points (no refinement).
 
-    ``guess(y)`` gives the starting ``w`` (shape (m,) for ``y`` shape (m,)), e.g. a
-    previous :class:`CollocationSolution`; ``parameters`` the starting ``p``.  The
-    returned ``coefficient_tail`` tells how well the solution is resolved.
+    ``guess`` gives the starting fields (see :data:`Guess`, e.g. a previous
+    :class:`CollocationSolution`); ``constants`` the starting constants.  The returned
+    ``coefficient_tail`` tells how well the solution is resolved; its ``history`` is
+    ``history`` (earlier resolutions) plus this one.
     """
     g = grid(problem.domain, points)
-    w0 = np.asarray(guess(g.y), dtype=float).reshape(g.size)
-    p0 = np.asarray(parameters, dtype=float).reshape(problem.parameters)
-    w, p, rnorm, iterations = _newton(problem, g, w0, p0, tol, max_iterations)
-    tail = float(_tail(g, w))
-    return CollocationSolution(
-        problem, g, w, p, rnorm, iterations, tail, [(g.size, iterations, tail)]
+    disc = _Discretisation(problem, g)
+    z, rnorm, iterations = _newton(
+        disc, _starting_values(problem, g, guess, constants), tol, max_iterations
     )
+    return _solution(disc, z, rnorm, iterations, float(_tails(disc, z[:, None])[0]), history)
 
 
 def _unresolved(solution: CollocationSolution, tol: float) -> ConvergenceError:
@@ -383,25 +504,31 @@ def _unresolved(solution: CollocationSolution, tol: float) -> ConvergenceError:
     )
 
 
+def _worst_field(solution: CollocationSolution) -> Array:
+    """The values of the least resolved field (what the next resolution is judged on)."""
+    g = solution.grid
+    tails = {name: float(_tail(g, v)) for name, v in solution.values.items()}
+    return solution.values[max(tails, key=tails.__getitem__)]
+
+
 def solve(
-    problem: SecondOrderProblem,
+    problem: Problem,
     guess: Guess,
-    parameters: ArrayLike = (),
+    constants: ArrayLike = (),
     tol: float = 1e-10,
     initial_points: int = 65,
     max_points: int = 1025,
     max_iterations: int = 50,
 ) -> CollocationSolution:
-    """Solve a :class:`SecondOrderProblem` to spectral accuracy.
+    """Solve a :class:`~dilatancy.solvers.problem.Problem` to spectral accuracy.
 
     Parameters
     ----------
-    problem : SecondOrderProblem
+    problem : Problem
         The problem.
-    guess : callable
-        Starting ``w``: ``guess(y)`` of shape (m,) for ``y`` shape (m,), such as a
-        previous :class:`CollocationSolution`.
-    parameters : array_like, shape (k,)
+    guess : Guess
+        Starting fields, such as a previous :class:`CollocationSolution`.
+    constants : array_like, shape (k,)
         Starting values of the unknown constants.
     tol : float
         Target relative accuracy: Newton stops when the update is below ``tol``, and the
@@ -422,22 +549,21 @@ def solve(
         ``max_points``; the message carries the residual.
     """
     points = max(5, int(initial_points))
-    history: list[tuple[int, int, float]] = []
-    current, p = guess, parameters
+    history: tuple[tuple[int, int, float], ...] = ()
+    current, c = guess, constants
     while True:
-        solution = solve_at(problem, current, points, p, tol, max_iterations)
-        history.extend(solution.history)
-        solution.history = history
+        solution = solve_at(problem, current, points, c, tol, max_iterations, history)
+        history = solution.history
         if solution.coefficient_tail <= TAIL_SAFETY * tol:
             return solution
         if points >= max_points:
             raise _unresolved(solution, tol)
-        points = _next_points(solution.grid, solution.w, tol, max_points)
-        current, p = solution, solution.p
+        points = _next_points(solution.grid, _worst_field(solution), tol, max_points)
+        current, c = solution, solution.constants
 
 
 def solve_linear(
-    problem: SecondOrderProblem,
+    problem: Problem,
     condition_values: ArrayLike,
     tol: float = 1e-10,
     initial_points: int = 33,
@@ -445,40 +571,46 @@ def solve_linear(
 ) -> list[CollocationSolution]:
     """Solve a linear problem for several right-hand sides of its conditions at once.
 
-    For a problem with ``problem.linear`` whose equation is homogeneous in ``(w, p)``
-    and whose conditions are linear (``g(0, 0) = 0``), solve ``g = values[j]`` for each
-    row ``j`` of ``condition_values`` (shape (m, 2 + k)) with one LU factorisation per
-    grid; the grid is refined until every solution is resolved to ``tol``.
+    For a problem with ``problem.linear`` whose residual is homogeneous in the fields and
+    constants, solve with the condition values ``condition_values[j]`` (shape
+    (m, 2F + k)) in place of the problem's own, for each row ``j``, with one LU
+    factorisation per grid; the grid is refined until every solution is resolved to
+    ``tol``.
     """
     if not problem.linear:
         raise ValueError("solve_linear needs a linear problem")
     values = np.atleast_2d(np.asarray(condition_values, dtype=float))
     points = max(5, int(initial_points))
-    history: list[tuple[int, int, float]] = []
+    history: tuple[tuple[int, int, float], ...] = ()
     while True:
         g = grid(problem.domain, points)
-        n, k = g.size, problem.parameters
         disc = _Discretisation(problem, g)
-        zero_w, zero_p = np.zeros(n), np.zeros(k)
-        r0, J = disc.linearise(zero_w, zero_p)
-        rhs = np.zeros((n + k, values.shape[0]))
-        rhs[: n - 2] = -r0[: n - 2, None]
-        rhs[n - 2 :] = values.T - r0[n - 2 :, None]
+        m = disc.size - len(problem.conditions)  # collocation rows
+        r0, J = disc.linearise(np.zeros(disc.size))
+        rhs = np.zeros((disc.size, values.shape[0]))
+        rhs[:m] = -r0[:m, None]
+        rhs[m:] = values.T
         x = _solve_linear(J, rhs, 0.0)
-        residuals = np.abs(J @ x - rhs).max(axis=0)  # J does not depend on (w, p)
-        tails = _tail(g, x[:n])
-        solutions = [
-            CollocationSolution(
-                problem, g, x[:n, j], x[n:, j], float(residuals[j]), 1, float(t), [(n, 1, float(t))]
-            )
-            for j, t in enumerate(tails)
-        ]
-        worst = max(solutions, key=lambda sol: sol.coefficient_tail)
-        history.append((n, 1, worst.coefficient_tail))
-        if worst.coefficient_tail <= TAIL_SAFETY * tol:
-            for sol in solutions:
-                sol.history = list(history)
-            return solutions
+        residuals = np.abs(J @ x - rhs).max(axis=0)  # J does not depend on the unknowns
+        tails = _tails(disc, x)
+        worst_tail = float(tails.max())
+        if worst_tail <= TAIL_SAFETY * tol:
+            history = (*history, (g.size, 1, worst_tail))
+            return [
+                CollocationSolution(
+                    problem,
+                    g,
+                    disc.split(x[:, j].copy()),
+                    disc.constants_of(x[:, j]).copy(),
+                    float(residuals[j]),
+                    1,
+                    float(tails[j]),
+                    history,
+                )
+                for j in range(x.shape[1])
+            ]
+        worst = _solution(disc, x[:, int(np.argmax(tails))], float(residuals.max()), 1, worst_tail)
+        history = (*history, (g.size, 1, worst_tail))
         if points >= max_points:
             raise _unresolved(worst, tol)
-        points = _next_points(worst.grid, worst.w, tol, max_points)
+        points = _next_points(worst.grid, _worst_field(worst), tol, max_points)

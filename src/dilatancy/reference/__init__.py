@@ -1,0 +1,1 @@
+"""Independent formulations used as test oracles and benchmark baselines."""
