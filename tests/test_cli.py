@@ -232,10 +232,12 @@ def test_console_script_error_has_no_traceback(tmp_path):
 def test_figures_command_writes_plots_and_data(tmp_path, capsys):
     code, _out, err = run(["figures", "--output", str(tmp_path), "--points", "41"], capsys)
     assert code == 0, err
-    for name in ("figure2.png", "figure3.png"):
+    for name in ("figure2.png", "figure3.png", "annular.png"):
         assert (tmp_path / name).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     csvs = sorted(p.name for p in tmp_path.glob("*.csv"))
     assert csvs == [
+        "annular_annulus.csv",
+        "annular_annulus_constant_phi.csv",
         "figure2_dw_dp.csv",
         "figure2_dw_half_dp.csv",
         "figure2_dw_half_dp_constant_phi.csv",

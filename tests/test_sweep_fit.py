@@ -356,7 +356,7 @@ def test_fit_survives_trial_points_without_a_solution(monkeypatch):
     from dilatancy.errors import ConvergenceError
 
     data = synthetic(seed=2, noise_u=1e-9, noise_phi=1e-9)
-    solve = fitting.solve_plane_shear
+    solve = fitting.solve_steady
     failures = []
 
     def flaky(case, **kwargs):
@@ -365,7 +365,7 @@ def test_fit_survives_trial_points_without_a_solution(monkeypatch):
             raise ConvergenceError("volume-fraction problem did not converge", 1.0)
         return solve(case, **kwargs)
 
-    monkeypatch.setattr(fitting, "solve_plane_shear", flaky)
+    monkeypatch.setattr(fitting, "solve_steady", flaky)
     fit = fit_profile(
         data,
         {"gap": 40.0, "mean-phi": 0.585, "wall-phi": 0.56},

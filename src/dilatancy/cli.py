@@ -1,4 +1,5 @@
-"""Command line: ``dilatancy plane-shear``, ``dilatancy figures``.
+"""Command line: ``dilatancy plane-shear``, ``annular-shear``, ``sweep``, ``fit``,
+``figures`` and ``dem``.
 
 Every failure the user can cause (bad or missing option, value out of range, a solve
 that does not converge) prints one line ``dilatancy: error: ...`` and exits non-zero,
@@ -20,9 +21,10 @@ from dilatancy import presets
 from dilatancy.errors import DilatancyError, ParameterError
 from dilatancy.io import check_output_directory, check_output_file
 from dilatancy.options import (
+    ANNULAR_SHEAR_OPTIONS,
+    FLOWS,
     OUTPUT_OPTIONS,
     PLANE_SHEAR_OPTIONS,
-    REQUIRED,
     case_from_options,
     cli_message,
     field_name,
@@ -61,10 +63,12 @@ def _add_options(
     parser: argparse.ArgumentParser,
     options: dict[str, tuple[type, str]],
     values_as_text: bool = False,
+    required: Sequence[str] = (),
 ) -> None:
-    """One ``--name`` per option; ``values_as_text`` keeps numbers as text (sweep ranges)."""
+    """One ``--name`` per option; ``values_as_text`` keeps numbers as text (sweep ranges);
+    the help of the ``required`` ones says so."""
     for name, (kind, text) in options.items():
-        if name in REQUIRED:
+        if name in required:
             text = f"{text} (required, here or in --case)"
         if kind is bool:
             parser.add_argument(
@@ -81,6 +85,19 @@ def _add_options(
             )
         else:
             parser.add_argument(f"--{name}", type=kind, default=None, metavar="X", help=text)
+
+
+#: Every option of every flow (sweep and fit take the flow as --flow).
+ALL_FLOW_OPTIONS = {**PLANE_SHEAR_OPTIONS, **ANNULAR_SHEAR_OPTIONS}
+
+
+def _add_flow_option(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument(
+        "--flow",
+        choices=list(FLOWS),
+        default="plane-shear",
+        help="the flow (default plane-shear); each takes the options of its own command",
+    )
 
 
 def _add_input_options(
@@ -155,25 +172,32 @@ def build_parser() -> argparse.ArgumentParser:
     )
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_OneLineParser)
 
-    ps = sub.add_parser("plane-shear", help="steady plane Couette flow, with or without gravity")
-    _add_options(ps, PLANE_SHEAR_OPTIONS)
-    _add_options(ps, OUTPUT_OPTIONS)
-    ps.add_argument(
-        "--case",
-        type=Path,
-        metavar="FILE.toml",
-        help="read options from TOML (keys as the options: friction-ratio or friction_ratio)",
-    )
-    ps.add_argument(
-        "--output",
-        type=Path,
-        required=True,
-        metavar="FILE",
-        help="profile file: .csv (plain) or .nc (NetCDF), any case (required)",
-    )
+    flow_help = {
+        "plane-shear": "steady plane Couette flow, with or without gravity",
+        "annular-shear": "steady annular (cylindrical Couette) shear, the inner wall moving",
+    }
+    for flow, spec in FLOWS.items():
+        fp = sub.add_parser(flow, help=flow_help[flow])
+        _add_options(fp, spec.options, required=spec.required)
+        _add_options(fp, OUTPUT_OPTIONS)
+        fp.add_argument(
+            "--case",
+            type=Path,
+            metavar="FILE.toml",
+            help="read options from TOML (keys as the options: friction-ratio or friction_ratio)",
+        )
+        fp.add_argument(
+            "--output",
+            type=Path,
+            required=True,
+            metavar="FILE",
+            help=f"profile file: .csv (columns {spec.coordinate},u,phi,...) or .nc (NetCDF), "
+            "any case (required)",
+        )
 
-    sw = sub.add_parser("sweep", help="plane shear over a grid of parameters, summarised")
-    _add_options(sw, PLANE_SHEAR_OPTIONS, values_as_text=True)
+    sw = sub.add_parser("sweep", help="a flow over a grid of parameters, summarised")
+    _add_flow_option(sw)
+    _add_options(sw, ALL_FLOW_OPTIONS, values_as_text=True)
     sw.add_argument("--case", type=Path, metavar="FILE.toml", help="fixed options from TOML")
     sw.add_argument(
         "--workers", type=int, default=None, metavar="N", help="processes (default: all cores)"
@@ -186,11 +210,15 @@ def build_parser() -> argparse.ArgumentParser:
         help="summary: .nc (parameters as dimensions) or .csv (a row per case) (required)",
     )
 
-    ft = sub.add_parser("fit", help="fit plane-shear parameters to a measured profile")
+    ft = sub.add_parser("fit", help="fit a flow's parameters to a measured profile")
     ft.add_argument(
-        "profile", type=Path, metavar="PROFILE.csv", help="columns y,u [,phi,u_err,phi_err]"
+        "profile",
+        type=Path,
+        metavar="PROFILE.csv",
+        help="columns y,u [,phi,u_err,phi_err] (annular shear: r instead of y)",
     )
-    _add_options(ft, PLANE_SHEAR_OPTIONS)
+    _add_flow_option(ft)
+    _add_options(ft, ALL_FLOW_OPTIONS)
     ft.add_argument("--case", type=Path, metavar="FILE.toml", help="options from TOML")
     ft.add_argument(
         "--free",
@@ -345,24 +373,25 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
-def merged_options(args: argparse.Namespace) -> dict[str, Any]:
-    """Options from ``--case`` overridden by those given on the command line."""
-    options = read_case_file(args.case) if getattr(args, "case", None) else {}
-    for name in {**PLANE_SHEAR_OPTIONS, **OUTPUT_OPTIONS}:
+def merged_options(args: argparse.Namespace, flow: str = "plane-shear") -> dict[str, Any]:
+    """Options from ``--case`` overridden by those given on the command line (any flow's
+    options: :func:`case_from_options` refuses those of another flow)."""
+    options = read_case_file(args.case, flow) if getattr(args, "case", None) else {}
+    for name in {**ALL_FLOW_OPTIONS, **OUTPUT_OPTIONS}:
         value = getattr(args, field_name(name), None)
         if value is not None:
             options[name] = value
     return options
 
 
-def _plane_shear(args: argparse.Namespace) -> None:
-    from dilatancy.simulation import solve_plane_shear
+def _steady_flow(args: argparse.Namespace) -> None:
+    from dilatancy.simulation import solve_steady
 
-    options = merged_options(args)
+    options = merged_options(args, args.command)
     points = _check_points(options.get("points", 201))
     form = check_output_file(args.output, PROFILE_FORMATS)
-    case = case_from_options(options)
-    solution = solve_plane_shear(case)
+    case = case_from_options(options, args.command)
+    solution = solve_steady(case)
     path = solution.write(args.output, points=points, format=form)
     print(f"wrote {path}")
 
@@ -388,9 +417,9 @@ def _figures(args: argparse.Namespace) -> None:
 def _sweep(args: argparse.Namespace) -> None:
     from dilatancy.sweep import SWEEP_FORMATS, ProgressBar, parse_values, run_sweep, write_sweep
 
-    fixed = read_case_file(args.case) if args.case else {}
+    fixed = read_case_file(args.case, args.flow) if args.case else {}
     axes = {}
-    for name, (kind, _) in PLANE_SHEAR_OPTIONS.items():
+    for name, (kind, _) in ALL_FLOW_OPTIONS.items():
         value = getattr(args, field_name(name), None)
         if value is None:
             continue
@@ -409,10 +438,11 @@ def _sweep(args: argparse.Namespace) -> None:
     if args.workers is not None and args.workers < 1:
         raise ParameterError(f"--workers must be >= 1, got {args.workers}")
     check_output_file(args.output, SWEEP_FORMATS)
-    case_from_options({**fixed, **{k: v[0] for k, v in axes.items()}})  # check the options
+    # Check the options (those of another flow, the ranges) before starting the grid.
+    case_from_options({**fixed, **{k: v[0] for k, v in axes.items()}}, args.flow)
     bar = ProgressBar()
     try:
-        ds = run_sweep(fixed, axes, workers=args.workers, progress=bar)
+        ds = run_sweep(fixed, axes, workers=args.workers, progress=bar, flow=args.flow)
     finally:
         bar.finish()
     write_sweep(ds, args.output)
@@ -425,14 +455,15 @@ def _fit(args: argparse.Namespace) -> None:
     from dilatancy.io import write_json
     from dilatancy.plotting import plot_fit, save_figure
 
-    options = merged_options(args)
+    options = merged_options(args, args.flow)
     check_output_file(args.output, {".json": "json"})
     plot = args.plot or args.output.with_suffix(".png")
     check_output_file(plot, {".png": "png"}, "--plot")
     _require_matplotlib("fit")
-    data = read_profile(args.profile)
+    coordinate = FLOWS[args.flow].coordinate
+    data = read_profile(args.profile, coordinate)
     free = [option_name(name) for name in args.free.split(",") if name.strip()]
-    result = fit_profile(data, options, free, bin_width=args.bin_width)
+    result = fit_profile(data, options, free, bin_width=args.bin_width, flow=args.flow)
     report = result.to_json()
     report["profile"] = str(args.profile)
     report["bin_width"] = args.bin_width
@@ -441,9 +472,10 @@ def _fit(args: argparse.Namespace) -> None:
         + ("(at its bound)" if k in result.at_bound else f"+- {result.stderr[k]:.2g}")
         for k, v in result.values.items()
     )
-    model = result.solution.fields(np.linspace(0.0, result.solution.case.gap, 401))
+    model = result.solution.fields(np.linspace(*result.solution.span, 401))
     # Plot first, then the report: if either cannot be written, neither is left behind.
-    save_figure(plot_fit(result.data, model, f"{args.profile.name}: {summary}"), plot)
+    title = f"{args.profile.name}: {summary}"
+    save_figure(plot_fit(result.data, model, title, coordinate), plot)
     try:
         write_json(report, args.output)
     except BaseException:
@@ -587,7 +619,8 @@ def _require_matplotlib(command: str) -> None:
 
 
 COMMANDS = {
-    "plane-shear": _plane_shear,
+    "plane-shear": _steady_flow,
+    "annular-shear": _steady_flow,
     "dem": _dem,
     "sweep": _sweep,
     "fit": _fit,

@@ -1,4 +1,5 @@
-"""The model curves of figures 2 and 3 of Dsouza & Nott (2020): data and plots."""
+"""The model curves of figures 2 and 3 of Dsouza & Nott (2020), and of an annular cell
+with the same walls: data and plots."""
 
 from __future__ import annotations
 
@@ -9,10 +10,11 @@ from dilatancy.presets import (
     FIGURE2_HALF_WALL_PHI,
     FIGURE2_WALL_PHI,
     FIGURE3_WALL_PHI,
+    annular_cases,
     figure2_cases,
     figure3_cases,
 )
-from dilatancy.simulation import solve_plane_shear
+from dilatancy.simulation import solve_steady
 
 __all__ = ["write_figures"]
 
@@ -23,6 +25,8 @@ LABELS = {
     "fully_rough": r"fully rough, $\mu_w/\mu=1$",
     "base_at_W": r"base conditions at $y=W$",
     "base_at_ell": r"base conditions at $y=\ell$",
+    "annulus": r"annulus: $K=1.65$, $\mu_w/\mu=0.33$",
+    "annulus_constant_phi": r"annulus, constant $\phi$",
 }
 
 
@@ -33,8 +37,11 @@ def write_figures(
     figure3_wall_phi: float = FIGURE3_WALL_PHI,
     points: int = 201,
 ) -> list[Path]:
-    """Solve every case of figures 2 and 3 and write ``figure2.png``, ``figure3.png`` and
-    one CSV per case (``figure2_<case>.csv``, ``figure3_<case>.csv``) into ``output``.
+    """Solve every case of figures 2 and 3 and of the annular cell
+    (:func:`~dilatancy.presets.annular_cases`, with ``figure2_wall_phi``) and write
+    ``figure2.png``, ``figure3.png``, ``annular.png`` and one CSV per case
+    (``figure2_<case>.csv``, ``figure3_<case>.csv``, ``annular_<case>.csv``) into
+    ``output``.
 
     Returns the paths written.
     """
@@ -52,13 +59,18 @@ def write_figures(
             figure3_cases(figure3_wall_phi),
             rf"Plane shear with gravity: $W=23$, $N=23\rho_p g d_p$, $\phi_0={figure3_wall_phi:g}$",
         ),
+        "annular": (
+            annular_cases(figure2_wall_phi),
+            rf"Annular shear: $R_i=20$, $R_o=60$, $\bar\phi=0.585$ (area mean), $\ell=10$, "
+            rf"$\phi_0={figure2_wall_phi:g}$; band at the inner wall",
+        ),
     }
     for name, (cases, title) in figures.items():
         profiles = {}
         for key, case in cases.items():
-            solution = solve_plane_shear(case)
+            solution = solve_steady(case)
             written.append(solution.write(out / f"{name}_{key}.csv", points=points))
             profiles[key] = solution.to_dataset(points)
-        fig = plot_profiles(profiles, LABELS, title)
+        fig = plot_profiles(profiles, LABELS, title, coordinate=solution.coordinate)
         written.append(save_figure(fig, out / f"{name}.png"))
     return written

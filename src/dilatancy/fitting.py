@@ -1,8 +1,9 @@
-"""Fitting plane-shear parameters to measured profiles (DEM or experiment).
+"""Fitting a flow's parameters to measured profiles (DEM or experiment).
 
 The paper fits the slip coefficient ``K`` and ``mu_w/mu`` to the DEM velocity profile and
-takes ``phi_0`` from the DEM.  Here any numeric plane-shear option may be free; the model
-is compared with the data at the data's ``y``, residuals weighted by the standard errors
+takes ``phi_0`` from the DEM.  Here any numeric option of the flow (plane or annular
+shear) may be free; the model is compared with the data at the data's coordinate (``y``,
+or ``r`` in annular shear), residuals weighted by the standard errors
 ``u_err`` / ``phi_err`` when the file has them, and minimised by bounded least squares
 (:func:`scipy.optimize.least_squares`).  The no-gravity mid-plane velocity is fitted
 through the family coordinate ``t`` in ``[0, 1]``, which keeps every trial member
@@ -26,9 +27,9 @@ from scipy.optimize import least_squares
 
 from dilatancy.errors import ConvergenceError, ParameterError
 from dilatancy.io import read_profile_csv
-from dilatancy.options import case_from_options, closure_from_options
-from dilatancy.simulation import solve_plane_shear
-from dilatancy.solution import PlaneShearSolution
+from dilatancy.options import case_from_options, closure_from_options, flow_options
+from dilatancy.simulation import solve_steady
+from dilatancy.solution import ShearSolution
 
 __all__ = ["FitResult", "bin_average_points", "fit_profile", "read_profile"]
 
@@ -46,6 +47,10 @@ BOUNDS: dict[str, tuple[float | None, float | None]] = {
     "base-at": (1e-3, None),
     "gap": (1e-3, np.inf),
     "mid-velocity": (None, None),
+    "outer-slip": (0.0, np.inf),
+    "outer-phi": (None, None),
+    "inner-radius": (1e-3, np.inf),
+    "outer-radius": (1e-3, np.inf),
 }
 
 
@@ -54,8 +59,9 @@ BOUNDS: dict[str, tuple[float | None, float | None]] = {
 FAILED_TRIAL_FACTOR = 1e3
 
 
-def read_profile(path: str | os.PathLike[str]) -> dict[str, Array]:
-    """Read a profile CSV with columns ``y,u`` and optionally ``phi, u_err, phi_err``."""
+def read_profile(path: str | os.PathLike[str], coordinate: str = "y") -> dict[str, Array]:
+    """Read a profile CSV with columns ``y,u`` (``coordinate`` ``"r"``: ``r,u``) and
+    optionally ``phi, u_err, phi_err``."""
     try:
         data = read_profile_csv(path)
     except OSError as exc:
@@ -64,23 +70,23 @@ def read_profile(path: str | os.PathLike[str]) -> dict[str, Array]:
         raise ParameterError(f"profile {path} is not a text CSV file") from None
     except ValueError as exc:
         raise ParameterError(f"profile {path} is not a usable CSV: {exc}") from None
-    for column in ("y", "u"):
+    for column in (coordinate, "u"):
         if column not in data:
-            raise ParameterError(f"profile {path} has no column {column!r} (needs y,u)")
+            raise ParameterError(f"profile {path} has no column {column!r} (needs {coordinate},u)")
     for name, values in data.items():
         if not np.all(np.isfinite(values)):
             raise ParameterError(f"profile {path}: column {name!r} has non-finite values")
     for name in ("u_err", "phi_err"):
         if name in data and np.any(data[name] <= 0):
             raise ParameterError(f"profile {path}: column {name!r} must be > 0")
-    if data["y"].size < 2:
+    if data[coordinate].size < 2:
         raise ParameterError(f"profile {path} has fewer than 2 rows")
     return data
 
 
 @dataclass
 class FitResult:
-    """A fit of plane-shear parameters to a profile.
+    """A fit of a flow's parameters to a profile.
 
     Attributes
     ----------
@@ -98,7 +104,7 @@ class FitResult:
         Whether the residuals were weighted by the data's standard errors.
     fixed : dict
         The fixed options.
-    solution : PlaneShearSolution
+    solution : ShearSolution
         The model at the optimum.
     at_bound : list of str
         Free options that ended on a bound: their standard errors (from the unconstrained
@@ -113,7 +119,7 @@ class FitResult:
     residual_rms: float
     weighted: bool
     fixed: dict[str, Any]
-    solution: PlaneShearSolution
+    solution: ShearSolution
     at_bound: list[str] = field(default_factory=list)
     data: dict[str, Array] = field(repr=False, default_factory=dict)
 
@@ -142,22 +148,36 @@ def _bounds(name: str, options: Mapping[str, Any]) -> tuple[float, float]:
         return closure.phi_min + eps, closure.phi_max - eps
     if name == "base-at":
         return lo, float(options["gap"])
+    if name == "inner-radius" and "outer-radius" in options:
+        return lo, float(options["outer-radius"]) * (1 - 1e-9)
     if name == "mid-velocity":
         return 0.0, 1.0  # the family coordinate t
     return lo, hi
 
 
-def bin_average_points(y: Array, width: float, gap: float, order: int = 8) -> tuple[Array, Array]:
+def bin_average_points(
+    y: Array,
+    width: float,
+    gap: float,
+    order: int = 8,
+    start: float = 0.0,
+    curved: bool = False,
+) -> tuple[Array, Array]:
     """Gauss-Legendre points and weights averaging over each bin ``[y - w/2, y + w/2]``
-    (clipped to the gap), for comparing a model with bin-averaged data.
+    (clipped to ``[start, start + gap]``), for comparing a model with bin-averaged data.
+    ``curved``: ring averages, weighted by the radius (the area of each ring element), as
+    the annular DEM measures them.
 
     Returns ``points`` and ``weights``, shape (len(y), order); ``weights`` rows sum to 1.
     """
     nodes, weights = np.polynomial.legendre.leggauss(order)
-    lo = np.clip(y - width / 2, 0.0, gap)
-    hi = np.clip(y + width / 2, 0.0, gap)
+    lo = np.clip(y - width / 2, start, start + gap)
+    hi = np.clip(y + width / 2, start, start + gap)
     points = 0.5 * (lo + hi)[:, None] + 0.5 * (hi - lo)[:, None] * nodes[None, :]
-    return points, np.broadcast_to(weights / 2, points.shape)
+    if not curved:
+        return points, np.broadcast_to(weights / 2, points.shape)
+    w = weights[None, :] * points
+    return points, w / w.sum(axis=1, keepdims=True)
 
 
 def fit_profile(
@@ -165,8 +185,10 @@ def fit_profile(
     options: Mapping[str, Any],
     free: Sequence[str],
     bin_width: float | None = None,
+    flow: str = "plane-shear",
 ) -> FitResult:
-    """Fit the ``free`` options to ``data`` (columns ``y, u`` [, ``phi, u_err, phi_err``]).
+    """Fit the ``free`` options of ``flow`` to ``data`` (columns ``y, u`` [, ``phi, u_err,
+    phi_err``]; ``r`` for ``y`` in annular shear).
 
     ``bin_width`` (d_p): compare the data with the model averaged over bins of that width
     centred on the data's ``y`` (DEM profiles are bin averages assigned to bin centres);
@@ -180,27 +202,42 @@ def fit_profile(
     free = list(dict.fromkeys(free))
     if not free:
         raise ParameterError("--free names no parameter")
+    spec = flow_options(flow)
+    fittable = [name for name in BOUNDS if name in spec.options]
     for name in free:
-        if name not in BOUNDS:
-            known = ", ".join(BOUNDS)
-            raise ParameterError(f"--free: cannot fit {name!r} (free parameters: {known})")
+        if name not in fittable:
+            known = ", ".join(fittable)
+            raise ParameterError(
+                f"--free: cannot fit {name!r} in {flow} (free parameters: {known})"
+            )
     options = dict(options)
     gravity = bool(options.get("gravity", False))
     if "mid-velocity" in free and gravity:
         raise ParameterError("--free mid-velocity applies only without gravity")
-    y = np.asarray(data["y"], dtype=float)
+    coordinate = spec.coordinate
+    y = np.asarray(data[coordinate], dtype=float)
     u = np.asarray(data["u"], dtype=float)
-    gap = options.get("gap")
-    if gap is not None and (np.any(y < 0) or np.any(y > gap)):
-        raise ParameterError(f"profile y must lie in [0, {gap:g}] (the gap)")
+    if flow == "annular-shear":
+        ends = [options.get("inner-radius"), options.get("outer-radius")]
+        start_at = ends[0]
+        gap = None if None in ends else float(ends[1]) - float(ends[0])
+        where = "the annulus"
+    else:
+        start_at, gap, where = 0.0, options.get("gap"), "the gap"
+    if gap is not None and (np.any(y < start_at) or np.any(y > start_at + gap)):
+        raise ParameterError(
+            f"profile {coordinate} must lie in [{start_at:g}, {start_at + gap:g}] ({where})"
+        )
     if bin_width is not None:
         if gap is None:
-            raise ParameterError("--bin-width needs --gap")
+            raise ParameterError(f"--bin-width needs the extent of {where}")
         if not 0 < bin_width <= gap:
             raise ParameterError(
-                f"--bin-width must be in (0, {gap:g}] (the gap), got {bin_width!r}"
+                f"--bin-width must be in (0, {gap:g}] ({where}), got {bin_width!r}"
             )
-        quad_points, quad_weights = bin_average_points(y, bin_width, float(gap))
+        quad_points, quad_weights = bin_average_points(
+            y, bin_width, float(gap), start=float(start_at), curved=flow == "annular-shear"
+        )
     use_phi = "phi" in data
     weighted = "u_err" in data or "phi_err" in data
     u_err = np.asarray(data.get("u_err", np.ones_like(u)), dtype=float)
@@ -211,7 +248,9 @@ def fit_profile(
 
     defaults = {"slip": 1.0, "friction-ratio": 0.5, "ell": 10.0}
     if "wall-phi" in options:
-        defaults["base-phi"] = options["wall-phi"]
+        defaults["base-phi"] = defaults["outer-phi"] = options["wall-phi"]
+    if "slip" in options:
+        defaults["outer-slip"] = options["slip"]
     fitted_family = "mid-velocity" in free
     start = []
     for name in free:
@@ -231,23 +270,23 @@ def fit_profile(
     start = np.asarray(start, dtype=float)
     state: dict[str, Any] = {"warm": None}
 
-    def model(theta: Array) -> PlaneShearSolution:
+    def model(theta: Array) -> ShearSolution:
         changes = {n: float(v) for n, v in zip(free, theta, strict=True) if n != "mid-velocity"}
         case_options = {**base, **changes}
         if fitted_family:
             # A placeholder selection: the member is chosen by t below.
             case_options["mid-velocity"] = 0.5
-        case = case_from_options(case_options)
+        case = case_from_options(case_options, flow)
         warm = state["warm"]
-        if warm is not None and warm.case.extent != case.extent:
+        if warm is not None and warm.case.domain != case.domain:
             warm = None
-        solution = solve_plane_shear(case, warm_start=warm, select=not fitted_family)
+        solution = solve_steady(case, warm_start=warm, select=not fitted_family)
         state["warm"] = solution
         if fitted_family:
             solution = solution.member(float(theta[free.index("mid-velocity")]))
         return solution
 
-    def predictions(solution: PlaneShearSolution) -> dict[str, Array]:
+    def predictions(solution: ShearSolution) -> dict[str, Array]:
         if bin_width is None:
             return solution.fields(y)
         fields = solution.fields(quad_points.ravel())
@@ -367,7 +406,7 @@ def _to_mid_velocity(covariance, values, free, solution):
     and its error is propagated through ``dm/dt = m_A - m_B`` (holding the others).
     """
     i = free.index("mid-velocity")
-    m = float(solution.velocity(np.array([solution.case.gap / 2]))[0])
+    m = float(solution.velocity(np.array([solution.case.mid_point]))[0])
     m_a, m_b = solution.extreme_mid_velocities
     A = np.eye(len(free))
     A[i, i] = m_a - m_b

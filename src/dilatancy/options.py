@@ -1,21 +1,26 @@
-"""Plane-shear options by their public names (``"friction-ratio"``), shared by the command
-line, case files, sweeps and fits, and the translation to :class:`PlaneShear`."""
+"""Options of the flows by their public names (``"friction-ratio"``), shared by the command
+line, case files, sweeps and fits, and the translation to :class:`PlaneShear` and
+:class:`AnnularShear`."""
 
 from __future__ import annotations
 
 import re
 from collections.abc import Mapping
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 from dilatancy.closure_file import read_closure_file
 from dilatancy.errors import ParameterError
+from dilatancy.flows.annular_shear import AnnularShear
 from dilatancy.flows.plane_shear import PlaneShear
 from dilatancy.io import read_toml
 from dilatancy.rheology.closures import CriticalStateClosure, NottJackson1992
 
 __all__ = [
+    "ANNULAR_SHEAR_OPTIONS",
     "CLOSURE_PARAMETERS",
+    "FLOWS",
     "OUTPUT_OPTIONS",
     "PLANE_SHEAR_OPTIONS",
     "REQUIRED",
@@ -50,12 +55,73 @@ PLANE_SHEAR_OPTIONS: dict[str, tuple[type, str]] = {
         "closure.toml of 'dilatancy dem calibrate' (instead of --alpha, --phi-min, --phi-max)",
     ),
 }
+#: The rheology's options, the same for every flow.
+RHEOLOGY_OPTIONS = {
+    k: PLANE_SHEAR_OPTIONS[k]
+    for k in ("ell", "constant-phi", "phi-min", "phi-max", "alpha", "closure")
+}
+#: Annular-shear options (MODEL.md section 6): CLI name -> (type, help).
+ANNULAR_SHEAR_OPTIONS: dict[str, tuple[type, str]] = {
+    "inner-radius": (float, "R_i in d_p from the axis (> 0); the inner wall moves at u_w"),
+    "outer-radius": (float, "R_o in d_p from the axis (> R_i); the outer wall is fixed"),
+    "slip": (float, "slip coefficient K at the inner wall (>= 0)"),
+    "outer-slip": (float, "slip coefficient K_o at the outer wall (>= 0; default --slip)"),
+    "friction-ratio": (float, "wall friction ratio mu_w/mu at the inner wall, in (0, 1]"),
+    "wall-phi": (float, "phi at the inner wall (also the default at the outer wall)"),
+    "outer-phi": (float, "phi at the outer wall (default --wall-phi)"),
+    "mean-phi": (float, "area mean of phi over the annulus"),
+    "mid-velocity": (
+        float,
+        "u((R_i+R_o)/2)/u_w: the member of the family (default: all the shear at the inner "
+        "wall, s(R_o) = 0)",
+    ),
+    **RHEOLOGY_OPTIONS,
+}
 #: The options that set the closure's parameters directly.
 CLOSURE_PARAMETERS = ("alpha", "phi-min", "phi-max")
 OUTPUT_OPTIONS: dict[str, tuple[type, str]] = {
-    "points": (int, "output points, uniform in y from 0 to W inclusive (2 to 100000; default 201)"),
+    "points": (
+        int,
+        "output points, uniform over the gap, walls included (2 to 100000; default 201)",
+    ),
 }
 REQUIRED = ("gap", "slip", "friction-ratio")
+
+
+@dataclass(frozen=True)
+class FlowOptions:
+    """The options of one flow: names, required ones, the coordinate and the case class."""
+
+    name: str
+    options: dict[str, tuple[type, str]]
+    required: tuple[str, ...]
+    coordinate: str
+    case: type
+    flags: tuple[str, ...]
+
+
+#: The flows by command name.
+FLOWS: dict[str, FlowOptions] = {
+    "plane-shear": FlowOptions(
+        "plane-shear", PLANE_SHEAR_OPTIONS, REQUIRED, "y", PlaneShear, ("gravity", "constant-phi")
+    ),
+    "annular-shear": FlowOptions(
+        "annular-shear",
+        ANNULAR_SHEAR_OPTIONS,
+        ("inner-radius", "outer-radius", "slip", "friction-ratio", "mean-phi"),
+        "r",
+        AnnularShear,
+        ("constant-phi",),
+    ),
+}
+
+
+def flow_options(flow: str) -> FlowOptions:
+    """The :class:`FlowOptions` of ``flow`` (``"plane-shear"`` or ``"annular-shear"``)."""
+    try:
+        return FLOWS[flow]
+    except KeyError:
+        raise ParameterError(f"--flow must be one of {', '.join(FLOWS)}, got {flow!r}") from None
 
 
 def option_name(name: str) -> str:
@@ -69,16 +135,17 @@ def field_name(option: str) -> str:
     return option.replace("-", "_")
 
 
-def read_case_file(path: Path) -> dict[str, Any]:
+def read_case_file(path: Path, flow: str = "plane-shear") -> dict[str, Any]:
+    """The options of a case file (TOML, keys as the options of ``flow``)."""
     data = read_toml(path, "--case")
-    known = {**PLANE_SHEAR_OPTIONS, **OUTPUT_OPTIONS}
+    known = {**flow_options(flow).options, **OUTPUT_OPTIONS}
     out: dict[str, Any] = {}
     for spelled, value in data.items():
         key = option_name(spelled)
         if key in out:
             raise ParameterError(f"--case: {key} is given twice in {path}")
         if key not in known:
-            raise ParameterError(f"--case: unknown option {key!r} in {path}")
+            raise ParameterError(f"--case: unknown option {key!r} of {flow} in {path}")
         kind = known[key][0]
         if kind is str:
             if not isinstance(value, str):
@@ -117,20 +184,27 @@ def closure_from_options(options: Mapping[str, Any]) -> CriticalStateClosure:
     return NottJackson1992(**{field_name(k): options[k] for k in direct})
 
 
-def case_from_options(options: dict[str, Any]) -> PlaneShear:
-    """Build a :class:`PlaneShear` from CLI-named options (``"friction-ratio"`` etc.)."""
-    for name in REQUIRED:
+def case_from_options(
+    options: dict[str, Any], flow: str = "plane-shear"
+) -> PlaneShear | AnnularShear:
+    """Build the case of ``flow`` (:class:`PlaneShear` or :class:`AnnularShear`) from
+    CLI-named options (``"friction-ratio"`` etc.); an option of another flow is refused."""
+    spec = flow_options(flow)
+    for name in options:
+        if name not in spec.options and name not in OUTPUT_OPTIONS:
+            raise ParameterError(f"--{name} is not an option of {flow}")
+    for name in spec.required:
         if name not in options:
             raise ParameterError(f"missing required option --{name}")
     closure = closure_from_options(options)
     fields = {
         field_name(k): v
         for k, v in options.items()
-        if k in PLANE_SHEAR_OPTIONS and k not in (*CLOSURE_PARAMETERS, "closure")
+        if k in spec.options and k not in (*CLOSURE_PARAMETERS, "closure")
     }
-    for flag in ("gravity", "constant-phi"):
+    for flag in spec.flags:
         fields[field_name(flag)] = bool(options.get(flag, False))
-    return PlaneShear(closure=closure, **fields)
+    return spec.case(closure=closure, **fields)
 
 
 def _dem_option_names() -> set[str]:
@@ -143,7 +217,8 @@ def _dem_option_names() -> set[str]:
 
 
 _OPTION_NAMES = {
-    field_name(k): f"--{k}" for k in {**PLANE_SHEAR_OPTIONS, **OUTPUT_OPTIONS}
+    field_name(k): f"--{k}"
+    for k in {**PLANE_SHEAR_OPTIONS, **ANNULAR_SHEAR_OPTIONS, **OUTPUT_OPTIONS}
 } | {name: "--" + name.replace("_", "-") for name in _dem_option_names()}
 # Compound names (mean_phi) are renamed anywhere; one-word names (gap) only where they
 # open the message, so that prose such as "without gravity" stays prose.

@@ -28,7 +28,14 @@ STYLES: dict[str, dict[str, Any]] = {
     "fully_rough": {"color": "black", "ls": ":"},
     "base_at_W": {"color": "tab:blue", "ls": "-"},
     "base_at_ell": {"color": "tab:red", "ls": "-."},
+    "annulus": {"color": "tab:blue", "ls": "-"},
+    "annulus_constant_phi": {"color": "tab:red", "ls": "-."},
+    "plane": {"color": "tab:gray", "ls": ":"},
 }
+
+
+#: Axis label of each flow's coordinate.
+COORDINATE_LABELS = {"y": r"$y/d_p$ (from the moving wall)", "r": r"$r/d_p$ (from the axis)"}
 
 
 def plot_profiles(
@@ -36,13 +43,15 @@ def plot_profiles(
     labels: Mapping[str, str],
     title: str,
     data: Mapping[str, xr.Dataset] | None = None,
+    coordinate: str = "y",
 ) -> Any:
-    """Two panels, (a) ``phi(y)`` and (b) ``u(y)/u_w``, with ``y`` down from the moving wall.
+    """Two panels, (a) ``phi`` and (b) ``u/u_w`` against the flow's coordinate: ``y`` down
+    from the moving wall (plane shear) or ``r`` out from the axis (annular shear).
 
     Parameters
     ----------
     profiles : mapping of str to xarray.Dataset
-        Model profiles (variables ``u``, ``phi`` on coordinate ``y``), one per curve.
+        Model profiles (variables ``u``, ``phi`` on the coordinate), one per curve.
     labels : mapping of str to str
         Legend label per key of ``profiles``.
     title : str
@@ -60,15 +69,16 @@ def plot_profiles(
     ax_phi, ax_u = fig.subplots(1, 2, sharey=True)
     for key, ds in profiles.items():
         style = STYLES.get(key, {})
-        ax_phi.plot(ds["phi"], ds["y"], label=labels.get(key, key), **style)
-        ax_u.plot(ds["u"], ds["y"], label=labels.get(key, key), **style)
+        ax_phi.plot(ds["phi"], ds[coordinate], label=labels.get(key, key), **style)
+        ax_u.plot(ds["u"], ds[coordinate], label=labels.get(key, key), **style)
     for key, ds in (data or {}).items():
-        ax_phi.plot(ds["phi"], ds["y"], "--o", ms=3, label=key)
-        ax_u.plot(ds["u"], ds["y"], "--o", ms=3, label=key)
+        ax_phi.plot(ds["phi"], ds[coordinate], "--o", ms=3, label=key)
+        ax_u.plot(ds["u"], ds[coordinate], "--o", ms=3, label=key)
     ax_phi.set_xlabel(r"volume fraction $\phi$")
-    ax_u.set_xlabel(r"velocity $u_x/u_w$")
-    ax_phi.set_ylabel(r"$y/d_p$ (from the moving wall)")
-    ax_phi.invert_yaxis()
+    ax_u.set_xlabel(r"velocity $u_x/u_w$" if coordinate == "y" else r"velocity $u_\theta/u_w$")
+    ax_phi.set_ylabel(COORDINATE_LABELS[coordinate])
+    if coordinate == "y":
+        ax_phi.invert_yaxis()
     ax_phi.set_title("(a)", loc="left")
     ax_u.set_title("(b)", loc="left")
     ax_u.legend(fontsize="small", loc="lower right")
@@ -84,12 +94,14 @@ def save_figure(fig: Any, path: str | os.PathLike[str]) -> Path:
     return atomic_write(path, lambda tmp: fig.savefig(tmp, format="png", dpi=150))
 
 
-def plot_fit(data: Mapping[str, Any], model: Mapping[str, Any], title: str) -> Any:
-    """Data (with error bars when given) against the fitted model: u(y) and phi(y).
+def plot_fit(
+    data: Mapping[str, Any], model: Mapping[str, Any], title: str, coordinate: str = "y"
+) -> Any:
+    """Data (with error bars when given) against the fitted model: u and phi against the
+    flow's coordinate (``"y"``, or ``"r"`` in annular shear, drawn outwards).
 
-    ``data`` and ``model`` map ``"y"``, ``"u"`` (and ``"phi"``) to arrays, e.g. a profile
-    read by :func:`dilatancy.fitting.read_profile` and
-    :meth:`dilatancy.PlaneShearSolution.fields`.
+    ``data`` and ``model`` map the coordinate, ``"u"`` (and ``"phi"``) to arrays, e.g. a
+    profile read by :func:`dilatancy.fitting.read_profile` and the solution's ``fields``.
     """
     from matplotlib.figure import Figure
 
@@ -100,18 +112,19 @@ def plot_fit(data: Mapping[str, Any], model: Mapping[str, Any], title: str) -> A
     for ax, name in zip(axes[0], panels, strict=True):
         ax.errorbar(
             data[name],
-            data["y"],
+            data[coordinate],
             xerr=data.get(f"{name}_err"),
             fmt="o",
             ms=3,
             color="tab:gray",
             label="data",
         )
-        ax.plot(model[name], model["y"], "-", color="tab:blue", label="fit")
+        ax.plot(model[name], model[coordinate], "-", color="tab:blue", label="fit")
         ax.set_xlabel(labels[name])
         ax.grid(alpha=0.3)
-    axes[0][0].set_ylabel(r"$y/d_p$ (from the moving wall)")
-    axes[0][0].invert_yaxis()
+    axes[0][0].set_ylabel(COORDINATE_LABELS[coordinate])
+    if coordinate == "y":
+        axes[0][0].invert_yaxis()
     axes[0][-1].legend(fontsize="small")
     fig.suptitle(title, fontsize="medium")
     # Fixed margins (tight_layout costs a fifth of a second, a fifth of the whole command).

@@ -1,4 +1,5 @@
-"""Named parameter sets: the plane-shear cases of Dsouza & Nott (2020), figures 2 and 3.
+"""Named parameter sets: the plane-shear cases of Dsouza & Nott (2020), figures 2 and 3,
+and an annular cell with the same walls.
 
 P. V. Dsouza & P. R. Nott, "A non-local constitutive model for slow granular flow that
 incorporates dilatancy", J. Fluid Mech. (Rapids), 2020.
@@ -12,12 +13,14 @@ measured values.
 
 from __future__ import annotations
 
+from dilatancy.flows.annular_shear import AnnularShear
 from dilatancy.flows.plane_shear import PlaneShear
 
 __all__ = [
     "FIGURE2_HALF_WALL_PHI",
     "FIGURE2_WALL_PHI",
     "FIGURE3_WALL_PHI",
+    "annular_cases",
     "figure2_cases",
     "figure3_cases",
 ]
@@ -83,4 +86,38 @@ def figure3_cases(wall_phi: float = FIGURE3_WALL_PHI) -> dict[str, PlaneShear]:
     return {
         "base_at_W": PlaneShear(**common),
         "base_at_ell": PlaneShear(base_at=10.0, **common),
+    }
+
+
+#: Radii of the annular cell, in d_p: an inner cylinder of 20 d_p and the gap of figure 2.
+ANNULUS_INNER_RADIUS = 20.0
+ANNULUS_OUTER_RADIUS = 60.0
+
+
+def annular_cases(wall_phi: float = FIGURE2_WALL_PHI) -> dict[str, AnnularShear]:
+    """An annular cell with the walls of figure 2: ``R_i = 20``, ``R_o = 60`` (the gap
+    ``W = 40`` of figure 2), ``K = 1.65`` and ``mu_w/mu = 0.33`` at both walls (friction
+    only at the inner one), ``phi_bar = 0.585`` (area mean), ``ell = 10``, and the member
+    with all the shear at the moving inner wall (the family's default).
+
+    In the spirit of the experiment of Vatsa et al. (J. Fluid Mech. 2025), a 2-D cell of
+    discs sheared by its inner cylinder, but not its dimensions or its discs: the closure
+    is the default (3.5) for spheres, so that the curves compare with figure 2.
+
+    Returns
+    -------
+    dict of str to AnnularShear
+        ``"annulus"`` (variable phi) and ``"annulus_constant_phi"``.
+    """
+    common = {
+        "inner_radius": ANNULUS_INNER_RADIUS,
+        "outer_radius": ANNULUS_OUTER_RADIUS,
+        "slip": 1.65,
+        "friction_ratio": 0.33,
+        "mean_phi": 0.585,
+        "ell": 10.0,
+    }
+    return {
+        "annulus": AnnularShear(wall_phi=wall_phi, **common),
+        "annulus_constant_phi": AnnularShear(constant_phi=True, **common),
     }

@@ -355,6 +355,17 @@ class ShearSolution:
 class PlaneShearSolution(ShearSolution):
     """Steady plane-shear fields from :func:`dilatancy.solve_plane_shear` (``x`` is ``y``)."""
 
+    #: The keys of :meth:`summary`, in output order.
+    SUMMARY: ClassVar[tuple[str, ...]] = (
+        "slip_moving_wall",
+        "slip_stationary_wall",
+        "shear_decay_length",
+        "phi_wall",
+        "phi_centre",
+        "shear_stress_over_mu",
+        "stress_ratio_at_base_over_mu",
+    )
+
     @property
     def shear_stress_over_mu(self) -> float:
         """``sigma_yx / mu = -(mu_w/mu) p_c(0)``, uniform."""
@@ -424,6 +435,16 @@ class AnnularShearSolution(ShearSolution):
 
     COLUMNS: ClassVar[list[str]] = ANNULAR_CSV_COLUMNS
     DESCRIPTIONS: ClassVar[dict[str, str]] = ANNULAR_DESCRIPTIONS
+    #: The keys of :meth:`summary`, in output order.
+    SUMMARY: ClassVar[tuple[str, ...]] = (
+        "slip_inner_wall",
+        "slip_outer_wall",
+        "shear_decay_length",
+        "phi_wall",
+        "phi_centre",
+        "torque_over_mu",
+        "stress_ratio_at_outer_wall_over_mu",
+    )
 
     @property
     def torque_over_mu(self) -> float:

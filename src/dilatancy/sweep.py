@@ -1,7 +1,8 @@
-"""Parameter sweeps of plane shear: a grid of cases solved on all cores, summarised.
+"""Parameter sweeps of a flow: a grid of cases solved on all cores, summarised.
 
 Each swept option becomes a dimension of the result; every case contributes the scalar
-:meth:`~dilatancy.solution.PlaneShearSolution.summary` and a ``status`` (0 solved, 1 the
+``summary()`` of its solution (:class:`~dilatancy.solution.PlaneShearSolution`,
+:class:`~dilatancy.solution.AnnularShearSolution`) and a ``status`` (0 solved, 1 the
 solver did not converge, 2 the parameters are inadmissible, e.g. a mid-plane velocity
 outside the family).  A failed case never stops the sweep and never passes for a number:
 its summary is NaN and its status says why.  Cases along the last axis are solved in
@@ -24,22 +25,21 @@ import xarray as xr
 
 from dilatancy.errors import ConvergenceError, DilatancyError, ParameterError
 from dilatancy.io import check_output_file, write_csv, write_netcdf
-from dilatancy.options import PLANE_SHEAR_OPTIONS, case_from_options, field_name
-from dilatancy.simulation import solve_plane_shear
-from dilatancy.solution import PlaneShearSolution
+from dilatancy.options import case_from_options, field_name, flow_options
+from dilatancy.simulation import solve_steady
+from dilatancy.solution import AnnularShearSolution, PlaneShearSolution, ShearSolution
 
-__all__ = ["SUMMARY", "ProgressBar", "parse_values", "run_sweep", "write_sweep"]
+__all__ = ["SUMMARY", "ProgressBar", "parse_values", "run_sweep", "summary_names", "write_sweep"]
 
-#: Summary quantities, in output order (see PlaneShearSolution.summary).
-SUMMARY = (
-    "slip_moving_wall",
-    "slip_stationary_wall",
-    "shear_decay_length",
-    "phi_wall",
-    "phi_centre",
-    "shear_stress_over_mu",
-    "stress_ratio_at_base_over_mu",
-)
+#: Summary quantities of plane shear, in output order (see PlaneShearSolution.summary).
+SUMMARY = PlaneShearSolution.SUMMARY
+
+
+def summary_names(flow: str) -> tuple[str, ...]:
+    """The summary quantities of ``flow``, in output order."""
+    return {"plane-shear": SUMMARY, "annular-shear": AnnularShearSolution.SUMMARY}[flow]
+
+
 STATUS = {0: "solved", 1: "did not converge", 2: "inadmissible parameters"}
 
 
@@ -78,24 +78,27 @@ def _stop(pool: ProcessPoolExecutor) -> None:
         process.join(timeout=5)
 
 
-def _solve_row(base: Mapping[str, Any], rows: Sequence[Mapping[str, float]]) -> list:
+def _solve_row(
+    base: Mapping[str, Any], rows: Sequence[Mapping[str, float]], flow: str = "plane-shear"
+) -> list:
     """Solve one row of cases in order, warm-starting each from the previous one."""
     out = []
-    previous: PlaneShearSolution | None = None
+    names = summary_names(flow)
+    previous: ShearSolution | None = None
     for changes in rows:
         try:
-            case = case_from_options({**base, **changes})
+            case = case_from_options({**base, **changes}, flow)
             warm = (
-                previous if previous is not None and previous.case.extent == case.extent else None
+                previous if previous is not None and previous.case.domain == case.domain else None
             )
-            solution = solve_plane_shear(case, warm_start=warm)
+            solution = solve_steady(case, warm_start=warm)
             summary = solution.summary()
-            out.append((0, [summary[k] for k in SUMMARY]))
+            out.append((0, [summary[k] for k in names]))
             previous = solution
         except ConvergenceError:
-            out.append((1, [np.nan] * len(SUMMARY)))
+            out.append((1, [np.nan] * len(names)))
         except (ParameterError, DilatancyError):
-            out.append((2, [np.nan] * len(SUMMARY)))
+            out.append((2, [np.nan] * len(names)))
     return out
 
 
@@ -133,31 +136,37 @@ def run_sweep(
     axes: Mapping[str, np.ndarray],
     workers: int | None = None,
     progress: Callable[[int, int, float], None] | None = None,
+    flow: str = "plane-shear",
 ) -> xr.Dataset:
-    """Solve plane shear on the grid ``axes`` (option name -> values) around ``base``.
+    """Solve ``flow`` on the grid ``axes`` (option name -> values) around ``base``.
 
     Parameters
     ----------
     base : mapping
-        Fixed plane-shear options by their public names (``"friction-ratio"`` ...).
+        Fixed options of the flow by their public names (``"friction-ratio"`` ...).
     axes : mapping of str to ndarray
         Swept options and their values; the grid is their outer product, in this order.
     workers : int, optional
         Processes (default: the number of cores).
     progress : callable, optional
         ``progress(done, total, elapsed_seconds)`` after each finished row.
+    flow : str
+        ``"plane-shear"`` or ``"annular-shear"``.
 
     Returns
     -------
     xarray.Dataset
-        One variable per :data:`SUMMARY` entry plus ``status``, with the swept options as
+        One variable per summary quantity (:func:`summary_names`) plus ``status``, with
+        the swept options as
         dimensions (``friction-ratio`` -> ``friction_ratio``) and ``base`` in the attributes.
     """
     if not axes:
         raise ParameterError("a sweep needs at least one swept option")
+    options = flow_options(flow).options
+    names_out = summary_names(flow)
     for name in axes:
-        if name not in PLANE_SHEAR_OPTIONS or PLANE_SHEAR_OPTIONS[name][0] is not float:
-            raise ParameterError(f"cannot sweep {name!r}: not a numeric plane-shear option")
+        if name not in options or options[name][0] is not float:
+            raise ParameterError(f"cannot sweep {name!r}: not a numeric {flow} option")
         if name in base:
             raise ParameterError(f"--{name} is both fixed and swept")
     names = list(axes)
@@ -176,7 +185,7 @@ def run_sweep(
         for index in lead
     ]
     status = np.zeros(shape, dtype=np.int8)
-    data = np.full((len(SUMMARY), *shape), np.nan)
+    data = np.full((len(names_out), *shape), np.nan)
     workers = workers or os.cpu_count() or 1
     start = time.perf_counter()
     done = 0
@@ -192,13 +201,13 @@ def run_sweep(
 
     if workers == 1 or len(rows) == 1:
         for index, row in zip(lead, rows, strict=True):
-            store(index, _solve_row(dict(base), row))
+            store(index, _solve_row(dict(base), row, flow))
     else:
         context = multiprocessing.get_context("fork" if sys.platform == "linux" else "spawn")
         pool = ProcessPoolExecutor(max_workers=workers, mp_context=context)
         try:
             futures = {
-                pool.submit(_solve_row, dict(base), row): index
+                pool.submit(_solve_row, dict(base), row, flow): index
                 for index, row in zip(lead, rows, strict=True)
             }
             for future in as_completed(futures):
@@ -212,7 +221,7 @@ def run_sweep(
 
     dims = [field_name(n) for n in names]
     ds = xr.Dataset(
-        {name: (dims, data[k]) for k, name in enumerate(SUMMARY)},
+        {name: (dims, data[k]) for k, name in enumerate(names_out)},
         coords={d: v for d, v in zip(dims, values, strict=True)},
     )
     ds["status"] = (
@@ -224,6 +233,7 @@ def run_sweep(
         },
     )
     ds.attrs.update({field_name(k): v for k, v in base.items()})
+    ds.attrs["flow"] = flow
     ds.attrs["swept"] = " ".join(dims)
     ds.attrs["cases"] = total
     ds.attrs["failed"] = int(np.count_nonzero(status))
@@ -241,7 +251,8 @@ def write_sweep(ds: xr.Dataset, path: str | os.PathLike[str]) -> None:
         write_netcdf(ds, path)
         return
     table = ds.to_dataframe().reset_index()
-    columns = [*ds.attrs["swept"].split(), *SUMMARY, "status"]
+    summary = summary_names(ds.attrs.get("flow", "plane-shear"))
+    columns = [*ds.attrs["swept"].split(), *summary, "status"]
     write_csv(
         xr.Dataset({c: ("row", table[c].to_numpy(dtype=float)) for c in columns}), path, columns
     )

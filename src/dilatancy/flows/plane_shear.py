@@ -59,7 +59,6 @@ Field = Callable[[Array], Array]
 _UNIT_POINTS = np.linspace(0.0, 1.0, 101)
 
 
-
 @dataclass(frozen=True, init=False)
 class PlaneShear(FlowCase):
     """Steady plane shear: the flow (gap, walls, gravity) and its rheology, validated.

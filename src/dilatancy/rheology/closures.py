@@ -19,6 +19,13 @@ from dilatancy.errors import ParameterError
 __all__ = ["CLOSURE_FORMS", "CriticalStateClosure", "NottJackson1992", "PowerLawClosure"]
 
 
+def _real_or_complex(phi: ArrayLike) -> NDArray[np.float64]:
+    """``phi`` as a float array, or complex if it is (the complex-step derivative of a
+    solver's residual evaluates the closure at ``phi + i h``)."""
+    phi = np.asarray(phi)
+    return phi if np.iscomplexobj(phi) else phi.astype(float, copy=False)
+
+
 @runtime_checkable
 class CriticalStateClosure(Protocol):
     """Interface of a critical-state closure ``p_c = Pi(phi)``.
@@ -48,7 +55,8 @@ class CriticalStateClosure(Protocol):
         ...
 
     def pressure_and_derivatives(self, phi: ArrayLike) -> tuple[NDArray[np.float64], ...]:
-        """``(Pi, Pi', Pi'')`` at once (what Newton's method needs), each shaped as ``phi``."""
+        """``(Pi, Pi', Pi'')`` at once (what Newton's method needs), each shaped as ``phi``;
+        unchecked, and written so that complex ``phi`` pass (the complex-step derivative)."""
         ...
 
     def check_volume_fraction(self, phi: ArrayLike, name: str = "phi") -> None:
@@ -121,7 +129,7 @@ class NottJackson1992:
             For ``phi`` outside ``(phi_min, phi_max)`` (the formula is not the closure
             there); :meth:`pressure_and_derivatives`, for Newton iterates, does not check.
         """
-        phi = np.asarray(phi, dtype=float)
+        phi = _real_or_complex(phi)
         self.check_volume_fraction(phi)
         return self.alpha * (phi - self.phi_min) ** 2 / (self.phi_max - phi) ** 5
 
@@ -149,7 +157,7 @@ class NottJackson1992:
         With ``a = phi - phi_min`` and ``b = phi_max - phi``: ``Pi'/Pi = 2/a + 5/b`` and
         ``Pi''/Pi = 2/a^2 + 20/(a b) + 30/b^2 = (Pi'/Pi)^2 - 2/a^2 + 5/b^2``.
         """
-        phi = np.asarray(phi, dtype=float)
+        phi = _real_or_complex(phi)
         a, b = phi - self.phi_min, self.phi_max - phi
         ia, ib = 1.0 / a, 1.0 / b
         ib2 = ib * ib
