@@ -151,9 +151,13 @@ def family_fraction(
     members: tuple[VelocityMember, VelocityMember], mid_point: float, mid_velocity: float
 ) -> float:
     """The family coordinate of the member with ``u(mid_point)/u_w = mid_velocity``."""
+    return _fraction(*_mid_velocities(members, mid_point), mid_velocity)
+
+
+def _mid_velocities(members: tuple[VelocityMember, ...], mid_point: float) -> tuple[float, ...]:
+    """``u(mid_point)/u_w`` of each member."""
     mid = np.array([mid_point])
-    m_a, m_b = (float(m.velocity(mid)[0]) for m in members)
-    return _fraction(m_a, m_b, mid_velocity)
+    return tuple(float(m.velocity(mid)[0]) for m in members)
 
 
 @dataclass(frozen=True)
@@ -241,8 +245,7 @@ class ShearSolution:
         shear at the moving wall, then at the other wall."""
         if len(self.members) == 1:
             return None
-        mid = np.array([self.case.mid_point])
-        m_a, m_b = (float(m.velocity(mid)[0]) for m in self.members)
+        m_a, m_b = _mid_velocities(self.members, self.case.mid_point)
         return m_a, m_b
 
     @property

@@ -31,7 +31,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from dilatancy.errors import ParameterError
-from dilatancy.flows.base import FlowCase, rheology_of
+from dilatancy.flows.base import UNIFORM_PRESSURE, FlowCase, rheology_of
 from dilatancy.flows.geometry import CYLINDRICAL
 from dilatancy.flows.steady_shear import volume_fraction_problem
 from dilatancy.rheology.closures import CriticalStateClosure
@@ -204,7 +204,7 @@ class AnnularShear(FlowCase):
         self, x: Array, values: LocalValues, constants: Array
     ) -> tuple[Array, dict[Any, Array], Array]:
         """``p_c = P`` (the radial balance), with its partials."""
-        return np.full(x.shape, constants[0], dtype=constants.dtype), {}, np.ones((x.size, 1))
+        return constants[:1], {}, UNIFORM_PRESSURE  # shape (1,): broadcast
 
     def critical_pressure_field(self, phi: FieldSolution, constants: Array) -> Field:
         """``p_c(r) = P``."""

@@ -5,12 +5,19 @@ from __future__ import annotations
 from dataclasses import fields
 from typing import Any
 
+import numpy as np
+
 from dilatancy.errors import ParameterError
 from dilatancy.rheology.closures import CriticalStateClosure
 from dilatancy.rheology.dsouza_nott import DsouzaNott
 from dilatancy.solvers.collocation import CollocationSolution
 
-__all__ = ["FlowCase", "rheology_of"]
+__all__ = ["UNIFORM_PRESSURE", "FlowCase", "rheology_of"]
+
+#: ``d p_c / d P`` of a uniform ``p_c = P``, shape (1, 1): broadcast over the points by a
+#: flow's ``critical_pressure`` (read only).
+UNIFORM_PRESSURE = np.ones((1, 1))
+UNIFORM_PRESSURE.setflags(write=False)
 
 
 def rheology_of(rheology: DsouzaNott | None, **given: Any) -> DsouzaNott:

@@ -41,7 +41,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from dilatancy.errors import DegenerateProblemError, ParameterError
-from dilatancy.flows.base import FlowCase, rheology_of
+from dilatancy.flows.base import UNIFORM_PRESSURE, FlowCase, rheology_of
 from dilatancy.flows.geometry import PLANAR
 from dilatancy.flows.steady_shear import volume_fraction_problem
 from dilatancy.rheology.closures import CriticalStateClosure
@@ -274,12 +274,13 @@ class PlaneShear(FlowCase):
     def critical_pressure(
         self, x: Array, values: LocalValues, constants: Array
     ) -> tuple[Array, dict[Any, Array], Array]:
-        """``p_c`` from the y-balance (3.1b): ``P`` (no gravity) or ``N + integral_0^y phi``
-        (gravity, with (3.4b)), and its partials."""
+        """``p_c`` from the y-balance (3.1b): ``P`` (no gravity, shape (1,)) or
+        ``N + integral_0^y phi`` (gravity, with (3.4b)), and its partials."""
         if self.gravity:
             p_c = self.normal_stress + values("phi", "integral")
             return p_c, {"integral": 1.0}, np.zeros((x.size, 0))
-        return np.full(x.shape, constants[0], dtype=constants.dtype), {}, np.ones((x.size, 1))
+        # P itself (shape (1,), broadcast over the points).
+        return constants[:1], {}, UNIFORM_PRESSURE
 
     def critical_pressure_field(self, phi: FieldSolution, constants: Array) -> Field:
         """``p_c(y)`` from a volume-fraction solution: ``P`` (no gravity) or

@@ -68,8 +68,9 @@ class ShearFlow(Protocol):
     def critical_pressure(
         self, x: Array, values: LocalValues, constants: Array
     ) -> tuple[Array, dict[Any, Array], Array]:
-        """``p_c`` at the collocation points from the balance, with its partials in the
-        local quantities of ``phi`` (``{order: array}``) and in the constants (m, k)."""
+        """``p_c`` at the collocation points from the balance (shape (m,), or (1,) if
+        uniform), with its partials in the local quantities of ``phi`` (``{order: array}``)
+        and in the constants (shape (m, k), or (1, k) if the same at every point)."""
         ...
 
     def critical_pressure_field(self, phi: FieldSolution, constants: Array) -> Field:
@@ -138,9 +139,8 @@ def volume_fraction_problem(flow: ShearFlow) -> Problem:
         for order, coefficient in geometry.scalar_laplacian_partials(x).items():
             partials["phi", "phi", order] = d_lap * coefficient
         for order, coefficient in dpc.items():
-            partials["phi", "phi", order] = (
-                partials.get(("phi", "phi", order), 0.0) + d_pc * coefficient
-            )
+            key = ("phi", "phi", order)
+            partials[key] = partials.get(key, 0.0) + d_pc * coefficient
         return {"phi": R}, partials, {"phi": d_pc[:, None] * dpc_dc}
 
     def admissible(fields: dict[str, Array]) -> bool:
@@ -171,22 +171,18 @@ def shear_rate_problem(flow: ShearFlow, coefficient: Field) -> Problem:
     """
     geometry = flow.geometry
     a, b = flow.domain
-    x_interior: list[Array] = []  # lambda at the points of the last grid
-
-    def lam(x: Array) -> Array:
-        if not x_interior or x_interior[0].shape != x.shape or not np.array_equal(x_interior[0], x):
-            x_interior[:] = [x, coefficient(x)]
-        return x_interior[1]
 
     def residual(x: Array, v: LocalValues, c: Array) -> dict[str, Array]:
-        return {"s": geometry.shear_laplacian(x, v, "s") - lam(x) * v("s")}
+        return {"s": geometry.shear_laplacian(x, v, "s") - coefficient(x) * v("s")}
 
     def linearisation(x: Array, v: LocalValues, c: Array):
+        lam = coefficient(x)
         partials = {
             ("s", "s", order): p for order, p in geometry.shear_laplacian_partials(x).items()
         }
-        partials["s", "s", 0] = partials.get(("s", "s", 0), 0.0) - lam(x)
-        return residual(x, v, c), partials, {"s": _NO_CONSTANTS[: x.size]}
+        partials["s", "s", 0] = partials.get(("s", "s", 0), 0.0) - lam
+        R = geometry.shear_laplacian(x, v, "s") - lam * v("s")
+        return {"s": R}, partials, {"s": _NO_CONSTANTS[: x.size]}
 
     conditions = (
         Condition(((1.0, EndValue("s", "a")),), 1.0),

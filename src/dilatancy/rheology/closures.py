@@ -23,7 +23,7 @@ def _real_or_complex(phi: ArrayLike) -> NDArray[np.float64]:
     """``phi`` as a float array, or complex if it is (the complex-step derivative of a
     solver's residual evaluates the closure at ``phi + i h``)."""
     phi = np.asarray(phi)
-    return phi if np.iscomplexobj(phi) else phi.astype(float, copy=False)
+    return phi if phi.dtype.kind == "c" else phi.astype(float, copy=False)
 
 
 @runtime_checkable

@@ -131,7 +131,10 @@ class DsouzaNott:
         if not partials:
             return R
         # dR/dphi = 1/ell^2 - (Pi''/Pi') (lap phi + R), from differentiating R above.
-        d_phi = 1.0 / ell2 - (d2Pi / dPi) * (lap_phi + R)
+        d_phi = lap_phi + R
+        d_phi *= d2Pi
+        d_phi /= dPi
+        np.subtract(1.0 / ell2, d_phi, out=d_phi)
         return R, d_phi, -1.0, -inverse
 
     def shear_rate_coefficient(self, phi: Array, p_c: Array, shear_stress_over_mu: Array) -> Array:

@@ -14,6 +14,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 import scipy.linalg.lapack
@@ -46,8 +47,7 @@ _PIVOT_RATIO_MIN = 1e-13
 TAIL_SAFETY = 0.1
 
 
-@dataclass(frozen=True)
-class FieldSolution:
+class FieldSolution(NamedTuple):
     """The polynomial interpolant of one field through its values at the grid points."""
 
     grid: Grid
@@ -262,6 +262,7 @@ class _Discretisation:
     def __init__(self, problem: Problem, g: Grid) -> None:
         self.problem, self.grid = problem, g
         n, k, F = g.size, problem.constants, len(problem.fields)
+        self.n, self.fields = n, problem.fields
         self.size = F * n + k
         self.x = g.y[1:-1]
         self.operators: dict[Order, Array] = {
@@ -270,7 +271,13 @@ class _Discretisation:
             "integral": g.cumulative[1:-1],
         }
         self.index = {name: i for i, name in enumerate(problem.fields)}
+        self.slices = {name: slice(i * n, (i + 1) * n) for i, name in enumerate(problem.fields)}
+        self.constants_slice = slice(F * n, F * n + k)
         self.C, self.condition_values = _condition_matrix(problem, g, problem.conditions)
+        # The float operator coefficients of the last linearisation (None: some were
+        # arrays) and the diagonals of the operator part they gave.
+        self._constant_terms: list | None = None
+        self._operator_diagonals: dict[tuple[int, int], Array] = {}
         # Fortran order: LAPACK factorises it without a transposing copy.
         self.J = np.zeros((self.size, self.size), order="F")
         self.J[F * (n - 2) :] = self.C
@@ -287,21 +294,19 @@ class _Discretisation:
                 ]
 
     def split(self, z: Array) -> dict[str, Array]:
-        n = self.grid.size
-        return {name: z[i * n : (i + 1) * n] for name, i in self.index.items()}
+        return {name: z[part] for name, part in self.slices.items()}
 
     def local_values(self, z: Array) -> LocalValues:
-        n, operators, index = self.grid.size, self.operators, self.index
+        operators, slices = self.operators, self.slices
 
         def compute(name: str, order: Order) -> Array:
-            start = index[name] * n
-            w = z[start : start + n]
+            w = z[slices[name]]
             return w[1:-1] if order == 0 else operators[order] @ w
 
         return LocalValues(compute)
 
     def constants_of(self, z: Array) -> Array:
-        return z[len(self.index) * self.grid.size :]
+        return z[self.constants_slice]
 
     def residual(self, z: Array) -> Array:
         problem = self.problem
@@ -315,34 +320,46 @@ class _Discretisation:
 
         The Jacobian is a buffer reused between calls: use it before the next call.
         """
-        problem, J, n = self.problem, self.J, self.grid.size
+        problem, J, n = self.problem, self.J, self.n
         F = len(problem.fields)
-        values, c = self.local_values(z), self.constants_of(z)
+        values, c = self.local_values(z), z[self.constants_slice]
         if problem.linearisation is not None:
             R, partials, dR_dc = problem.linearisation(self.x, values, c)
         else:
             R, partials, dR_dc = complex_step_linearisation(problem, self.x, values, c)
         index, blocks, operators = self.index, self.blocks, self.operators
-        written = set()
-        diagonal_terms = []
+        diagonals = self.diagonals
+        operator_terms, diagonal_terms = [], []
+        constant = True  # whether every operator coefficient is a float
         for (equation, name, order), coefficient in partials.items():
             key = (index[equation], index[name])
             if order == 0:
                 diagonal_terms.append((key, coefficient))
-                continue
-            if isinstance(coefficient, np.ndarray):
-                coefficient = coefficient[:, None]
-            if key in written:
-                blocks[key] += operators[order] * coefficient
             else:
-                np.multiply(operators[order], coefficient, out=blocks[key])
-                written.add(key)
-        if len(written) < len(blocks):
+                operator_terms.append((key, order, coefficient))
+                constant = constant and not isinstance(coefficient, np.ndarray)
+        if constant and operator_terms == self._constant_terms:
+            # The same float coefficients as the last call (compared by value): the
+            # operator part of the blocks is unchanged; restore its diagonals.
+            for key, base in self._operator_diagonals.items():
+                diagonals[key][:] = base
+        else:
+            written = set()
+            for key, order, coefficient in operator_terms:
+                if isinstance(coefficient, np.ndarray):
+                    coefficient = coefficient[:, None]
+                if key in written:
+                    blocks[key] += operators[order] * coefficient
+                else:
+                    np.multiply(operators[order], coefficient, out=blocks[key])
+                    written.add(key)
             for key, block in blocks.items():
                 if key not in written:
                     block[:] = 0.0
+            self._operator_diagonals = {key: d.copy() for key, d in diagonals.items()}
+            self._constant_terms = operator_terms if constant else None
         for key, coefficient in diagonal_terms:
-            self.diagonals[key] += coefficient
+            diagonals[key] += coefficient
         if problem.constants:
             for equation, e in index.items():
                 J[e * (n - 2) : (e + 1) * (n - 2), F * n :] = dR_dc[equation]
@@ -354,16 +371,15 @@ class _Discretisation:
 
 def _relative_step(disc: _Discretisation, z: Array, step: Array) -> float:
     """Largest update relative to the size of its field, or of its constant."""
-    F, n, k = len(disc.index), disc.grid.size, disc.problem.constants
     size = np.abs(step)
     relative = 0.0
-    for i in range(F):
-        part = slice(i * n, (i + 1) * n)
+    for part in disc.slices.values():
         scale = float(np.abs(z[part]).max()) or 1.0
         relative = max(relative, float(size[part].max()) / scale)
-    if k:
-        scale = np.maximum(np.abs(z[-k:]), 1e-300)
-        relative = max(relative, float((size[-k:] / scale).max()))
+    if disc.problem.constants:
+        part = disc.constants_slice
+        scale = np.maximum(np.abs(z[part]), 1e-300)
+        relative = max(relative, float((size[part] / scale).max()))
     return relative
 
 
@@ -376,7 +392,7 @@ def _newton(
     disc: _Discretisation, z0: Array, tol: float, max_iterations: int
 ) -> tuple[Array, float, int]:
     """Newton iteration on a fixed grid."""
-    problem, n = disc.problem, disc.grid.size
+    problem, n = disc.problem, disc.n
     z = z0.astype(float).copy()
     r, J = disc.linearise(z)
     rnorm = float(np.abs(r).max())
@@ -443,7 +459,7 @@ def _starting_values(problem: Problem, g: Grid, guess: Guess, constants: ArrayLi
 def _tails(disc: _Discretisation, Z: Array) -> Array:
     """Coefficient tail (largest over the fields) of each column of ``Z`` (shape
     (F (N+1) + k, m)), shape (m,)."""
-    F, n = len(disc.index), disc.grid.size
+    F, n = len(disc.index), disc.n
     if F == 1:
         return _tail(disc.grid, Z[:n])
     stacked = Z[: F * n].reshape(F, n, -1).transpose(1, 0, 2).reshape(n, -1)
@@ -467,7 +483,7 @@ def _solution(
         residual,
         iterations,
         tail,
-        (*history, (disc.grid.size, iterations, tail)),
+        (*history, (disc.n, iterations, tail)),
     )
 
 
