@@ -26,5 +26,5 @@ clean:
 	rm -rf $(VENV) results build src/*.egg-info .pytest_cache
 
 bench: $(STAMP)
-	$(BIN)/python benchmarks/bench_plane_shear.py
+	$(BIN)/python benchmarks/bench_steady_shear.py
 	$(BIN)/python benchmarks/bench_dem.py

@@ -339,3 +339,41 @@ def test_sweep_and_fit_take_the_annular_flow(tmp_path, capsys):
     assert fit.values["friction-ratio"] == pytest.approx(0.8, rel=1e-6)
     # Each ring's weights (proportional to r) sum to one.
     assert np.max(np.abs(weights.sum(axis=1) - 1)) < 1e-15
+
+
+@pytest.mark.parametrize("flow", ["plane", "annular"])
+def test_starting_profiles_take_the_wall_values_and_stay_in_the_domain(flow):
+    """Walls at the closure's lower bound and a long ell (a fit's trial point): the starting
+    profile must not dip below the walls (it once did, by the tail of the other layer, and
+    evaluating the closure there ended the fit)."""
+    from dilatancy.rheology.closures import PowerLawClosure
+
+    closure = PowerLawClosure(alpha=191.0, phi_c=0.5893, beta=0.85, phi_max=0.7405)
+    wall = closure.phi_c + 1e-6 * (closure.phi_max - closure.phi_c)
+    if flow == "plane":
+        case = PlaneShear(
+            gap=40,
+            slip=1,
+            friction_ratio=0.5,
+            wall_phi=wall,
+            mean_phi=0.62,
+            ell=300,
+            closure=closure,
+        )
+        x = np.linspace(0, 40, 401)
+    else:
+        case = AnnularShear(
+            inner_radius=20,
+            outer_radius=60,
+            slip=1,
+            friction_ratio=0.5,
+            wall_phi=wall,
+            mean_phi=0.62,
+            ell=300,
+            closure=closure,
+        )
+        x = np.linspace(20, 60, 401)
+    guess, constants = case.volume_fraction_guess()
+    phi = guess(x)
+    assert phi[0] == pytest.approx(wall, abs=1e-15) and phi[-1] == pytest.approx(wall, abs=1e-15)
+    assert phi.min() >= wall - 1e-15 and np.all(np.isfinite(constants))

@@ -3,11 +3,11 @@
 import importlib.util
 from pathlib import Path
 
-BENCH = Path(__file__).resolve().parents[1] / "benchmarks" / "bench_plane_shear.py"
+BENCH = Path(__file__).resolve().parents[1] / "benchmarks" / "bench_steady_shear.py"
 
 
 def test_benchmark_smoke(capsys):
-    spec = importlib.util.spec_from_file_location("bench_plane_shear", BENCH)
+    spec = importlib.util.spec_from_file_location("bench_steady_shear", BENCH)
     module = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(module)
     assert module.main(["--smoke"]) == 0  # both solvers meet the tolerance and agree

@@ -225,20 +225,24 @@ class AnnularShear(FlowCase):
         d = min(0.4 * self.ell, G / 4)
         E = math.exp(-G / d)
         area = 0.5 * (R_o**2 - R_i**2)
-        # Area means of exp(-(r - R_i)/d) and exp(-(R_o - r)/d) (integrals in closed form).
+        # Layer shapes (exp(-t/d) - E)/(1 - E), t the distance from a wall: 1 there, 0 at the
+        # other wall, so that the guess takes the wall values exactly.  Their area means,
+        # from the integrals of exp(-(r - R_i)/d) r and exp(-(R_o - r)/d) r in closed form:
         m0 = (R_i * d * (1 - E) + d * d * (1 - E) - d * G * E) / area
         m1 = (R_o * d * (1 - E) - d * d * (1 - E) + d * G * E) / area
+        m0, m1 = (m0 - E) / (1 - E), (m1 - E) / (1 - E)
         phi0, phi1, mean = self.wall_phi, self.outer_phi, self.mean_phi
         plateau = (mean - m0 * phi0 - m1 * phi1) / (1 - m0 - m1)
         plateau = min(max(plateau, mean), 0.5 * (mean + Pi.phi_max))
 
         def guess(r: Array) -> Array:
-            e0, e1 = np.exp(-(r - R_i) / d), np.exp(-(R_o - r) / d)
+            e0 = (np.exp(-(r - R_i) / d) - E) / (1 - E)
+            e1 = (np.exp(-(R_o - r) / d) - E) / (1 - E)
             return plateau + (phi0 - plateau) * e0 + (phi1 - plateau) * e1
 
         r = np.linspace(R_i, R_o, 201)
-        e0, e1 = np.exp(-(r - R_i) / d), np.exp(-(R_o - r) / d)
-        lap = (phi0 - plateau) * e0 * (1 / d**2 - 1 / (d * r)) + (phi1 - plateau) * e1 * (
+        x0, x1 = np.exp(-(r - R_i) / d) / (1 - E), np.exp(-(R_o - r) / d) / (1 - E)
+        lap = (phi0 - plateau) * x0 * (1 / d**2 - 1 / (d * r)) + (phi1 - plateau) * x1 * (
             1 / d**2 + 1 / (d * r)
         )
         p_c = self.rheology.critical_state_pressure(guess(r), lap)

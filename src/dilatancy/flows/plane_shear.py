@@ -315,19 +315,26 @@ class PlaneShear(FlowCase):
 
         W, phi0, phi1, mean = self.gap, self.wall_phi, self.base_phi, self.mean_phi
         d = min(0.4 * ell, W / 4)
-        # Mean of the two boundary-layer shapes exp(-y/d), exp(-(W-y)/d) over [0, W].
-        m = d * (1 - math.exp(-W / d)) / W
+        # Boundary-layer shapes e(0) = 1, e(W) = 0 (and mirrored), so that the guess takes
+        # the wall values exactly and stays between them and the plateau; m their mean.
+        E = math.exp(-W / d)
+        m = (d * (1 - E) - W * E) / ((1 - E) * W)
         plateau = (mean - m * (phi0 + phi1)) / (1 - 2 * m)
         plateau = min(max(plateau, mean), 0.5 * (mean + Pi.phi_max))
 
+        def layer(distance: Array) -> Array:
+            return (np.exp(-distance / d) - E) / (1 - E)
+
         def guess(y: Array) -> Array:
-            e0, e1 = np.exp(-y / d), np.exp(-(W - y) / d)
-            return plateau + (phi0 - plateau) * e0 + (phi1 - plateau) * e1
+            return plateau + (phi0 - plateau) * layer(y) + (phi1 - plateau) * layer(W - y)
 
         # P: the layer average of p_c = Pi - ell^2 Pi' phi'' (2.9b) over the guess, whose
-        # curvature is (phi - plateau)/d^2 (trapezoidal rule on 101 points).
-        phi = guess(W * _UNIT_POINTS)
-        p_c = self.rheology.critical_state_pressure(phi, (phi - plateau) / d**2)
+        # curvature is (phi - plateau + E (phi0 + phi1 - 2 plateau)/(1 - E))/d^2
+        # (trapezoidal rule on 101 points).
+        y = W * _UNIT_POINTS
+        phi = guess(y)
+        curvature = (phi - plateau + E * (phi0 + phi1 - 2 * plateau) / (1 - E)) / d**2
+        p_c = self.rheology.critical_state_pressure(phi, curvature)
         return guess, np.array([(p_c.sum() - 0.5 * (p_c[0] + p_c[-1])) / (p_c.size - 1)])
 
     def continuation(self) -> tuple[dict[str, float], dict[str, float]]:

@@ -184,6 +184,8 @@ def _tail(g: Grid, w: Array) -> Array:
     () or (m,).
     """
     k = max(3, g.size // 16)
+    if w.ndim == 1:
+        return np.float64(np.abs(g.to_coefficients[-k:] @ w).max() / (np.abs(w).max() or 1.0))
     scale = np.abs(w).max(axis=0)
     scale = np.where(scale > 0, scale, 1.0)
     return np.abs(g.to_coefficients[-k:] @ w).max(axis=0) / scale
@@ -461,7 +463,7 @@ def _tails(disc: _Discretisation, Z: Array) -> Array:
     (F (N+1) + k, m)), shape (m,)."""
     F, n = len(disc.index), disc.n
     if F == 1:
-        return _tail(disc.grid, Z[:n])
+        return _tail(disc.grid, Z[:n] if Z.shape[1] > 1 else Z[:n, 0]).reshape(-1)
     stacked = Z[: F * n].reshape(F, n, -1).transpose(1, 0, 2).reshape(n, -1)
     return _tail(disc.grid, stacked).reshape(F, -1).max(axis=0)
 
