@@ -377,3 +377,29 @@ def test_starting_profiles_take_the_wall_values_and_stay_in_the_domain(flow):
     phi = guess(x)
     assert phi[0] == pytest.approx(wall, abs=1e-15) and phi[-1] == pytest.approx(wall, abs=1e-15)
     assert phi.min() >= wall - 1e-15 and np.all(np.isfinite(constants))
+
+
+def test_every_inadmissible_state_is_the_same_error_type():
+    """A mid-gap velocity outside the family, a non-compressive p_c and a shear rate that
+    would change sign are all InadmissibleError (a ParameterError: status 2 in sweeps)."""
+    from dilatancy import InadmissibleError
+    from dilatancy.flows.steady_shear import solve_stages
+
+    annulus = AnnularShear(inner_radius=20, outer_radius=60, **VARIABLE)
+    with pytest.raises(InadmissibleError, match="mid_velocity must be in"):
+        solve_annular_shear(annulus.replace(mid_velocity=10.0))
+    dense_walls = PlaneShear(
+        gap=10, slip=1, friction_ratio=0.5, wall_phi=0.62, mean_phi=0.56, ell=30
+    )
+    with pytest.raises(InadmissibleError, match="positive critical-state pressure"):
+        solve_plane_shear(dense_walls)
+
+    class Overloaded(AnnularShear):
+        """A shear stress beyond what the rheology can carry: lambda < 0 inside."""
+
+        def shear_stress_profile(self, p_c):
+            return lambda r: -5.0 * p_c(r)
+
+    overloaded = Overloaded(inner_radius=20, outer_radius=60, **VARIABLE)
+    with pytest.raises(InadmissibleError, match="no admissible velocity"):
+        solve_stages(overloaded, 1e-10)

@@ -1,6 +1,11 @@
 """dilatancy: the non-local critical-state model with dilatancy of Dsouza & Nott (2020)."""
 
-from dilatancy.errors import ConvergenceError, DegenerateProblemError, ParameterError
+from dilatancy.errors import (
+    ConvergenceError,
+    DegenerateProblemError,
+    InadmissibleError,
+    ParameterError,
+)
 from dilatancy.flows.annular_shear import AnnularShear
 from dilatancy.flows.plane_shear import PlaneShear
 from dilatancy.rheology.closures import CriticalStateClosure, NottJackson1992
@@ -15,6 +20,7 @@ __all__ = [
     "CriticalStateClosure",
     "DegenerateProblemError",
     "DsouzaNott",
+    "InadmissibleError",
     "NottJackson1992",
     "ParameterError",
     "PlaneShear",

@@ -11,6 +11,7 @@ __all__ = [
     "ConvergenceError",
     "DegenerateProblemError",
     "DilatancyError",
+    "InadmissibleError",
     "OutputError",
     "ParameterError",
 ]
@@ -26,6 +27,13 @@ class ParameterError(DilatancyError, ValueError):
 
 class OutputError(DilatancyError, OSError):
     """A file or directory that cannot be written; the message names it and the reason."""
+
+
+class InadmissibleError(ParameterError):
+    """Inputs for which the model has no admissible solution: a mid-gap velocity outside the
+    family, a volume fraction that needs a non-compressive ``p_c``, a shear rate that would
+    change sign.  A property of the inputs, not a failure of the solver (sweeps file it with
+    the inadmissible parameters)."""
 
 
 class DegenerateProblemError(ParameterError):

@@ -55,11 +55,11 @@ def solve_steady(
     Raises
     ------
     ConvergenceError
-        When a stage does not converge, or no admissible velocity exists (the message
-        carries the residual).
-    ParameterError
-        When ``mid_velocity`` lies outside the admissible range of the family (the
-        message gives the range), or the volume fraction needs a ``p_c <= 0``.
+        When a stage does not converge (the message carries the residual).
+    InadmissibleError
+        A :class:`ParameterError`: when ``mid_velocity`` lies outside the admissible range
+        of the family (the message gives the range), the volume fraction needs a
+        ``p_c <= 0``, or no admissible velocity exists.
     """
     _check_tolerance(tol)
     previous = warm_start.phi_solution if warm_start is not None else None

@@ -21,7 +21,7 @@ from typing import TYPE_CHECKING, Any, ClassVar
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from dilatancy.errors import ParameterError
+from dilatancy.errors import InadmissibleError, ParameterError
 from dilatancy.io import check_output_file, write_csv, write_netcdf
 from dilatancy.solvers.collocation import CollocationSolution, FieldSolution
 
@@ -139,7 +139,7 @@ def _fraction(m_a: float, m_b: float, mid_velocity: float) -> float:
     lo, hi = min(m_a, m_b), max(m_a, m_b)
     slack = RANGE_SLACK * max(1.0, hi - lo)
     if not lo - slack <= mid_velocity <= hi + slack:
-        raise ParameterError(
+        raise InadmissibleError(
             f"mid_velocity must be in [{lo:.6g}, {hi:.6g}] for these parameters "
             f"(outside, the shear rate would change sign in the layer), got {mid_velocity!r}"
         )

@@ -7,7 +7,7 @@ from typing import Any
 
 import numpy as np
 
-from dilatancy.errors import ParameterError
+from dilatancy.errors import InadmissibleError
 from dilatancy.rheology.closures import CriticalStateClosure
 from dilatancy.rheology.dsouza_nott import DsouzaNott
 from dilatancy.solvers.collocation import CollocationSolution
@@ -65,7 +65,7 @@ class FlowCase:
         balance with ``p_c <= 0`` (walls much denser than the mean for a long ``ell``), but
         the model needs a compressive ``p_c`` (and ``lambda > 0``)."""
         if solution.constants.size and not solution.constants[0] > 0:
-            raise ParameterError(
+            raise InadmissibleError(
                 f"no solution with a positive critical-state pressure "
                 f"(p_c = {solution.constants[0]:.3g}) for {self.volume_fraction_inputs()}"
             )

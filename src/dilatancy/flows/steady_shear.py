@@ -26,7 +26,7 @@ from typing import Any, Protocol
 import numpy as np
 from numpy.typing import NDArray
 
-from dilatancy.errors import ConvergenceError
+from dilatancy.errors import ConvergenceError, InadmissibleError
 from dilatancy.flows.geometry import Geometry
 from dilatancy.rheology.dsouza_nott import DsouzaNott
 from dilatancy.solvers.collocation import CollocationSolution, FieldSolution, solve, solve_linear
@@ -298,8 +298,10 @@ def solve_stages(
     Raises
     ------
     ConvergenceError
-        When a stage does not converge, or the shear rate of a member changes sign (no
-        admissible velocity); the message carries the residual.
+        When a stage does not converge; the message carries the residual.
+    InadmissibleError
+        When the shear rate of a member would change sign (no admissible velocity), or the
+        flow refuses the volume fraction (:meth:`ShearFlow.check_volume_fraction_solution`).
     """
     convergence: dict[str, dict[str, Any]] = {}
     vf: CollocationSolution | None = None
@@ -341,10 +343,9 @@ def solve_stages(
     )
     for shape in shapes:  # lambda > 0 keeps every shape one-signed; check, never assume
         if shape.w.min() < -1e-9 * np.abs(shape.w).max():
-            raise ConvergenceError(
+            raise InadmissibleError(
                 "the shear rate of an extreme member changes sign inside the layer "
-                "(lambda is not positive): no admissible velocity",
-                shape.residual,
+                "(lambda is not positive): no admissible velocity"
             )
     convergence["u"] = _info(max(shapes, key=lambda sol: sol.points))
     return SteadyShearStages(
