@@ -188,3 +188,37 @@ def test_pooled_errors_average_the_block_variance_of_a_pressure():
     assert pooled[2]["phi_err"] == pytest.approx(2e-4)
     assert [c["drifting"] for c in pooled] == [False, True, False]
     assert pooled_errors(pooled, blocks=3) == pooled
+
+
+def test_two_dimensional_discs(tmp_path, smoke, capsys):
+    """``--dimension 2``: bidisperse discs in a plane.  phi is the area fraction (disc
+    area over the box area LAMMPS reports), in the dense range of sheared discs; the
+    closure's domain ends at the hexagonal packing 0.9069; pooling with spheres is refused."""
+    from dilatancy.dem.calibration import DISC_DIAMETERS
+
+    out = tmp_path / "discs"
+    assert (
+        main(["dem", "calibrate", "--preset", "smoke", "--dimension", "2", "--output", str(out)])
+        == 0
+    )
+    config = calibration_preset("smoke", dimension=2)
+    assert config.diameters == DISC_DIAMETERS and DISC_DIAMETERS[1] / DISC_DIAMETERS[
+        0
+    ] == pytest.approx(1.4)
+    counts = (60, 60)
+    assert particle_volume(config) == pytest.approx(
+        math.pi / 4 * sum(n * d**2 for n, d in zip(counts, DISC_DIAMETERS, strict=True))
+    )
+    data = np.genfromtxt(out / "calibration.csv", delimiter=",", names=True)
+    assert np.all((data["phi"] > 0.75) & (data["phi"] < 0.9069))
+    assert np.all(np.abs(data["pressure_yy"] / data["pressure"] - 1) < 0.15)
+    record = tomllib.loads((out / "calibration.toml").read_text())
+    assert record["calibration"]["dimension"] == 2
+    closure = read_closure_file(out / "closure.toml")
+    assert closure.phi_max <= 0.9069 and closure.phi_min < data["phi"].min()
+    deck = (out / "cases").glob("*/segment.1.in")
+    text = next(deck).read_text()
+    assert "dimension 2" in text and "enforce2d" in text and "linear 1 1 0" in text
+    capsys.readouterr()
+    code = main(["dem", "fit-closure", str(smoke), str(out), "--output", str(tmp_path / "x")])
+    assert code == 1 and "another contact law" in capsys.readouterr().err

@@ -580,7 +580,8 @@ def _report_closure(report: dict[str, Any], output: Path) -> None:
     form = closure["form"]
     fit = report["fits"][form]
     values = ", ".join(
-        f"{k} = {closure[k]:.4g} +- {closure['stderr'].get(k, float('nan')):.2g}"
+        f"{k} = {closure[k]:.4g}"
+        + (f" +- {closure['stderr'][k]:.2g}" if k in closure["stderr"] else " (fixed)")
         for k in closure
         if k not in ("form", "stderr")
     )

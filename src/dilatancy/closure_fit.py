@@ -149,16 +149,25 @@ class ClosureFit:
         return CLOSURE_FORMS[self.form](**self.values)
 
 
+#: The densest packing of equal particles, rounded up: spheres (fcc, pi/sqrt(18) = 0.74048)
+#: and discs (hexagonal, pi/sqrt(12) = 0.90690).  (3.5)'s ``phi_max`` is fitted below it;
+#: the power law's domain ends there (its default ``phi_max`` for spheres).
+CLOSE_PACKING = {3: 0.7405, 2: 0.9069}
+
+
 def fit_closure(
     points: Sequence[Mapping[str, float]],
     form: str = "nott-jackson-1992",
     fixed: Mapping[str, float] | None = None,
+    dimension: int = 3,
 ) -> ClosureFit:
     """Fit a closure to quasi-static points ``{pressure, phi, phi_err}``.
 
     The residuals are ``(Pi^-1(p) - phi) / phi_err``.  (3.5) is fitted in ``ln alpha``,
-    ``phi_min`` and ``phi_max`` (``phi_min`` below every ``phi``, ``phi_max`` above);
-    the power law in ``ln alpha``, ``phi_c`` (below every ``phi``) and ``beta``.
+    ``phi_min`` and ``phi_max`` (``phi_min`` below every ``phi``, ``phi_max`` above, up to
+    the close packing of :data:`CLOSE_PACKING` for ``dimension``: 3 spheres, 2 discs
+    with ``phi`` the area fraction); the power law in ``ln alpha``, ``phi_c`` (below every
+    ``phi``) and ``beta``, its domain ending at that close packing.
     ``fixed`` holds parameters not fitted (e.g. ``{"phi_min": 0.5}``).  Standard errors
     from the data errors, not rescaled by the reduced chi-square.
 
@@ -185,16 +194,22 @@ def fit_closure(
     if p.size < len(names):
         raise ParameterError(f"{p.size} points cannot fit {len(names)} closure parameters")
     lo_phi, hi_phi = float(phi.min()), float(phi.max())
+    if dimension not in CLOSE_PACKING:
+        raise ParameterError(f"dimension must be 2 or 3, got {dimension!r}")
+    densest = CLOSE_PACKING[dimension]
+    if not hi_phi < densest:
+        raise ParameterError(f"phi {hi_phi:g} is above the close packing {densest:.4f}")
     if form == "nott-jackson-1992":
-        start = {"phi_min": min(0.5, lo_phi - 0.05), "phi_max": hi_phi + 0.01}
+        start = {"phi_min": min(0.5, lo_phi - 0.05), "phi_max": min(hi_phi + 0.01, densest)}
         bounds = {
             "alpha": (-60.0, 20.0),
             "phi_min": (0.2, lo_phi - 1e-4),
-            "phi_max": (hi_phi + 1e-5, 0.7405),
+            "phi_max": (hi_phi + 1e-5, densest),
         }
     else:
         start = {"phi_c": lo_phi - 0.01, "beta": 1.5}
         bounds = {"alpha": (-20.0, 60.0), "phi_c": (0.3, lo_phi - 1e-5), "beta": (0.05, 20.0)}
+        fixed.setdefault("phi_max", densest)  # the end of its domain, not fitted
     start.update({k: v for k, v in fixed.items() if k != "alpha"})
     # alpha from the point of middle pressure (log scale), the other parameters as started.
     mid = int(np.argmin(np.abs(np.log(p) - np.log(p).mean())))

@@ -36,7 +36,13 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from dilatancy.dem.config import DIAMETERS, NUMBER_FRACTIONS, contact_parameters, from_preset
+from dilatancy.dem.config import (
+    DIAMETERS,
+    EFFECTIVE_MASS,
+    NUMBER_FRACTIONS,
+    contact_parameters,
+    from_preset,
+)
 from dilatancy.dem.lammps import (
     DemError,
     check_resumable,
@@ -65,6 +71,11 @@ Array = NDArray[np.float64]
 Progress = Callable[[float, float, float], None]
 
 LOOSE_SPACING = 1.2  # lattice spacing of the initial gas, > the largest diameter
+#: 2-D discs: a bidisperse mixture of diameter ratio 1.4, equal numbers, mean diameter d_p
+#: (the usual mixture that keeps discs from crystallising: O'Hern, Silbert, Liu & Nagel,
+#: Phys. Rev. E 68, 011306, 2003; a monodisperse 2-D packing orders hexagonally).
+DISC_DIAMETERS = (5.0 / 6.0, 7.0 / 6.0)
+DISC_NUMBER_FRACTIONS = (0.5, 0.5)
 #: Bins of the velocity profile across the cell (a check that the shear stays homogeneous).
 PROFILE_BINS = 5
 #: A case drifts when its phi_drift exceeds this many standard errors of the drift.
@@ -109,6 +120,11 @@ class DemCalibration:
         span stay within these of their common mean.
     seed : int
         Random seed of the initial configuration.
+    dimension : int
+        3: the spheres of the plane-shear runs (diameters 0.9, 1.0, 1.1); 2: bidisperse
+        discs (:data:`DISC_DIAMETERS`) in a plane (LAMMPS ``dimension 2``, ``fix
+        enforce2d``, unit areal density): ``phi`` is then the area fraction and stresses
+        are forces per length.
     """
 
     pressures: tuple[float, ...] = (0.25, 0.5, 1.0, 2.0, 4.0)
@@ -127,6 +143,7 @@ class DemCalibration:
     mu_tolerance: float = 0.03
     seed: int = 20200217
     strain_segment: float = field(default=1.0)
+    dimension: int = 3
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "pressures", tuple(float(p) for p in self.pressures))
@@ -168,12 +185,28 @@ class DemCalibration:
         for name in ("phi_tolerance", "mu_tolerance"):
             if not getattr(self, name) > 0:
                 raise ParameterError(f"{name} must be > 0")
+        if self.dimension not in (2, 3):
+            raise ParameterError(
+                f"dimension must be 2 (discs) or 3 (spheres), got {self.dimension!r}"
+            )
 
     # ------------------------------------------------------------ derived values
     @property
     def contact(self) -> dict[str, float]:
         """Contact law: the same stiffness and damping as the plane-shear run."""
-        return contact_parameters(self.working_pressure, self.overlap, self.restitution)
+        return contact_parameters(
+            self.working_pressure, self.overlap, self.restitution, self.dimension
+        )
+
+    @property
+    def diameters(self) -> tuple[float, ...]:
+        """Particle diameters (d_p) by atom type."""
+        return DISC_DIAMETERS if self.dimension == 2 else DIAMETERS
+
+    @property
+    def number_fractions(self) -> tuple[float, ...]:
+        """Number fraction of each diameter."""
+        return DISC_NUMBER_FRACTIONS if self.dimension == 2 else NUMBER_FRACTIONS
 
     def overlap_at(self, pressure: float) -> float:
         """Typical overlap / d_p at ``pressure`` (Hertz: ``delta ~ p^(2/3)``)."""
@@ -182,8 +215,9 @@ class DemCalibration:
     def timestep(self, pressure: float) -> float:
         """1/50 of the contact time at ``pressure``: the working contact law linearised at
         the overlap of that pressure (``k = 1.5 K_n sqrt(R_eff delta)``, damping
-        ``c = m_eff gamma_n sqrt(R_eff delta)``, ``R_eff = 1/4``, ``m_eff = pi/12``)."""
-        c, r_eff, m_eff = self.contact, 0.25, math.pi / 12
+        ``c = m_eff gamma_n sqrt(R_eff delta)``, ``R_eff = 1/4``, ``m_eff`` of
+        :data:`~dilatancy.dem.config.EFFECTIVE_MASS`)."""
+        c, r_eff, m_eff = self.contact, 0.25, EFFECTIVE_MASS[self.dimension]
         root = math.sqrt(r_eff * self.overlap_at(pressure))
         k, damping = 1.5 * c["kn"] * root, m_eff * c["gamma_n"] * root
         return math.pi / math.sqrt(k / m_eff - (damping / (2 * m_eff)) ** 2) / 50.0
@@ -247,6 +281,7 @@ CALIBRATION_HELP: dict[str, str] = {
     "phi_tolerance": "steady when phi over each strain unit stays within this",
     "mu_tolerance": "steady when mu over each strain unit stays within this",
     "seed": "random seed of the initial configurations",
+    "dimension": "3: spheres (default); 2: bidisperse discs (area fraction, force/length)",
 }
 
 CALIBRATION_PRESETS: dict[str, dict[str, Any]] = {
@@ -288,33 +323,40 @@ def case_name(pressure: float, inertia_number: float) -> str:
 
 
 def particle_volume(config: DemCalibration) -> float:
-    """Total volume of the spheres, pi/6 sum d^3 (with the diameters of the data file)."""
-    counts = _counts(config)
-    return math.pi / 6 * sum(n * d**3 for n, d in zip(counts, DIAMETERS, strict=True))
+    """Total volume of the spheres, pi/6 sum d^3, or (2-D) area of the discs, pi/4 sum d^2
+    (with the diameters of the data file)."""
+    pairs = zip(_counts(config), config.diameters, strict=True)
+    if config.dimension == 2:
+        return math.pi / 4 * sum(n * d**2 for n, d in pairs)
+    return math.pi / 6 * sum(n * d**3 for n, d in pairs)
 
 
 def _counts(config: DemCalibration) -> list[int]:
-    counts = [round(f * config.particles) for f in NUMBER_FRACTIONS]
-    counts[1] += config.particles - sum(counts)
+    counts = [round(f * config.particles) for f in config.number_fractions]
+    counts[-1] += config.particles - sum(counts)
     return counts
 
 
 def initial_configuration(config: DemCalibration, seed: int) -> str:
-    """A LAMMPS data file: the spheres on a jittered loose cubic lattice, triclinic box."""
+    """A LAMMPS data file: the particles on a jittered loose cubic (square, in 2-D) lattice,
+    triclinic box."""
     rng = np.random.default_rng(seed)
-    kinds = np.repeat([1, 2, 3], _counts(config))
+    diameters = config.diameters
+    kinds = np.repeat(np.arange(1, len(diameters) + 1), _counts(config))
     rng.shuffle(kinds)
-    n = math.ceil(config.particles ** (1 / 3))
+    dim = config.dimension
+    n = math.ceil(config.particles ** (1 / dim) - 1e-9)
     size = n * LOOSE_SPACING
+    z_range = f"0.0 {size!r} zlo zhi" if dim == 3 else "-0.5 0.5 zlo zhi"
     lines = [
         "dilatancy homogeneous shear: initial configuration",
         "",
         f"{config.particles} atoms",
-        "3 atom types",
+        f"{len(diameters)} atom types",
         "",
         f"0.0 {size!r} xlo xhi",
         f"0.0 {size!r} ylo yhi",
-        f"0.0 {size!r} zlo zhi",
+        z_range,
         "0.0 0.0 0.0 xy xz yz",
         "",
         "Atoms # sphere",
@@ -324,13 +366,20 @@ def initial_configuration(config: DemCalibration, seed: int) -> str:
         i, j, k = m % n, (m // n) % n, m // (n * n)
         jitter = rng.uniform(-0.05, 0.05, 3)
         x, y, z = ((np.array([i, j, k]) + 0.5) * LOOSE_SPACING + jitter).tolist()
-        lines.append(f"{m + 1} {kind} {DIAMETERS[kind - 1]!r} 1.0 {x!r} {y!r} {z!r}")
+        if dim == 2:
+            z = 0.0
+        lines.append(f"{m + 1} {kind} {diameters[kind - 1]!r} 1.0 {x!r} {y!r} {z!r}")
     return "\n".join(lines) + "\n"
+
+
+def _header(config: DemCalibration) -> list[str]:
+    """Units and dimension of every deck."""
+    return ["units lj", "atom_style sphere", f"dimension {config.dimension}"]
 
 
 def _preamble(config: DemCalibration, pressure: float) -> list[str]:
     c = config.contact
-    return [
+    lines = [
         "neighbor 0.3 bin",
         "neigh_modify delay 0 every 1 check yes",
         "comm_modify vel yes",
@@ -338,8 +387,11 @@ def _preamble(config: DemCalibration, pressure: float) -> list[str]:
         f"pair_style gran/hertz/history {c['kn']!r} {c['kt']!r} {c['gamma_n']!r} "
         f"{c['gamma_t']!r} {config.friction!r} 1",
         "pair_coeff * *",
-        "fix integrate all nve/sphere",
+        "fix integrate all nve/sphere" + (" disc" if config.dimension == 2 else ""),
     ]
+    if config.dimension == 2:
+        lines.append("fix plane all enforce2d")
+    return lines
 
 
 def preparation_deck(config: DemCalibration, pressure: float, restart_out: str) -> str:
@@ -347,21 +399,22 @@ def preparation_deck(config: DemCalibration, pressure: float, restart_out: str) 
     rate = math.sqrt(pressure)  # 1 / (time unit d_p sqrt(rho_p / p))
     dt = config.timestep(pressure)
     steps = math.ceil(60.0 / rate / dt)
+    # Proportional control of each box length (normalised error): slow enough for the
+    # stiff packing (gain x modulus / p well below the inverse crossing time).
+    axes = "xyz"[: config.dimension]
+    control = " ".join(f"{a} pressure {pressure!r} {0.005 * rate!r}" for a in axes)
     lines = [
         "# dilatancy homogeneous shear: isotropic compression to the pressure",
-        "units lj",
-        "atom_style sphere",
-        "dimension 3",
+        *_header(config),
         "boundary p p p",
         "newton off",
         "read_data data.initial",
+        # Discs: unit areal density (mass pi d^2 / 4), as the contact law assumes.
+        *(["set group all density/disc 1.0"] if config.dimension == 2 else []),
         *_preamble(config, pressure),
         f"fix damping all viscous {0.5 * rate!r}",
-        # Proportional control of each box length (normalised error): slow enough for the
-        # stiff packing (gain x modulus / p well below the inverse crossing time).
-        f"fix compress all deform/pressure 1 x pressure {pressure!r} {0.005 * rate!r} "
-        f"y pressure {pressure!r} {0.005 * rate!r} z pressure {pressure!r} {0.005 * rate!r} "
-        f"couple xyz normalize/pressure yes max/rate {0.01 * rate!r} remap x",
+        f"fix compress all deform/pressure 1 {control} "
+        f"couple {axes} normalize/pressure yes max/rate {0.01 * rate!r} remap x",
         "thermo 2000",
         "thermo_style custom step time ke press vol",
         f"run {steps}",
@@ -384,9 +437,7 @@ def segment_deck(
     gain = 0.5 * gdot  # normalised error: the cell height relaxes within a small strain
     lines = [
         "# dilatancy homogeneous shear: one segment at controlled P_yy",
-        "units lj",
-        "atom_style sphere",
-        "dimension 3",
+        *_header(config),
         "newton off",
         f"read_restart {restart_in}",
         "reset_timestep 0",
@@ -401,7 +452,8 @@ def segment_deck(
         # periodic cell never damps and which enters the kinetic stress through the
         # fluctuation velocities.  A uniform translation is a symmetry of the flow:
         # remove it.
-        f"fix no_drift all momentum {max(1, n // 10)} linear 1 1 1",
+        f"fix no_drift all momentum {max(1, n // 10)} linear 1 1 "
+        f"{1 if config.dimension == 3 else 0}",
         "variable box_volume equal vol",
         "variable box_height equal ly",
         "compute contacts all contact/atom",
@@ -756,7 +808,7 @@ CASE_COLUMNS = [
 
 
 #: Inputs that must agree for calibration runs to be pooled (the same contact law).
-CONTACT_INPUTS = ("working_pressure", "friction", "restitution", "overlap")
+CONTACT_INPUTS = ("working_pressure", "friction", "restitution", "overlap", "dimension")
 
 
 def write_calibration(
@@ -797,7 +849,8 @@ def pool_calibrations(directories: list[Path], output: str | Path) -> dict[str, 
             raise DemError(f"{directory} holds no finished calibration (no calibration.toml)")
         report = tomllib.loads(path.read_text())
         calibration = report["calibration"]
-        contact = {k: calibration[k] for k in CONTACT_INPUTS}
+        # Runs written before 2-D calibrations existed are of spheres.
+        contact = {k: calibration.get(k, 3 if k == "dimension" else None) for k in CONTACT_INPUTS}
         if reference is None:
             reference = {**calibration, "sources": []}
             first_contact = contact
@@ -899,7 +952,7 @@ def fit_and_write_closure(
     fits = {}
     for form in ("nott-jackson-1992", "power-law"):
         try:
-            fits[form] = fit_closure(points, form)
+            fits[form] = fit_closure(points, form, dimension=int(calibration.get("dimension", 3)))
         except ParameterError as exc:
             fits[form] = exc
     usable = {k: f for k, f in fits.items() if not isinstance(f, Exception)}

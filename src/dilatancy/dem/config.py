@@ -43,12 +43,21 @@ NUMBER_FRACTIONS = (0.3, 0.4, 0.3)
 MEAN_VOLUME = math.pi / 6 * sum(f * d**3 for d, f in zip(DIAMETERS, NUMBER_FRACTIONS, strict=True))
 
 
-def contact_parameters(pressure: float, overlap: float, restitution: float) -> dict[str, float]:
+#: Effective mass of a contact of two unit particles of unit density: spheres (3-D) and
+#: discs of unit areal density (2-D, ``set density/disc``).
+EFFECTIVE_MASS = {3: math.pi / 12, 2: math.pi / 8}
+
+
+def contact_parameters(
+    pressure: float, overlap: float, restitution: float, dimension: int = 3
+) -> dict[str, float]:
     """Contact parameters of ``pair_style gran/hertz/history`` and the time step.
 
-    ``K_n``: a contact of two unit spheres (``R_eff = 1/4``) carrying ``pressure d_p^2``
-    overlaps by ``overlap``: ``K_n sqrt(R_eff) delta^(3/2) = p``.  Linearised there
-    (stiffness ``k = 1.5 K_n sqrt(R_eff delta)``, mass ``m_eff = pi/12``), the damping
+    ``K_n``: a contact of two unit particles (``R_eff = 1/4``) carrying ``pressure d_p^2``
+    (3-D; ``pressure d_p``, a force per length, in 2-D: numerically the same with
+    ``d_p = 1``) overlaps by ``overlap``: ``K_n sqrt(R_eff) delta^(3/2) = p``.  Linearised
+    there (stiffness ``k = 1.5 K_n sqrt(R_eff delta)``, mass ``m_eff``
+    (:data:`EFFECTIVE_MASS`: pi/12 for spheres, pi/8 for discs)), the damping
     ``gamma_n`` gives the restitution ``e = exp(-pi zeta / sqrt(1 - zeta^2))``, and the
     contact time is ``t_c = pi / sqrt(k/m_eff - (c/2m_eff)^2)``; the time step is
     ``t_c / 50``.
@@ -61,13 +70,15 @@ def contact_parameters(pressure: float, overlap: float, restitution: float) -> d
         Target overlap / d_p at that pressure.
     restitution : float
         Normal restitution coefficient at that overlap, in (0, 1).
+    dimension : int
+        3 (spheres) or 2 (discs).
 
     Returns
     -------
     dict
         ``kn``, ``kt``, ``gamma_n``, ``gamma_t``, ``contact_time``, ``timestep``.
     """
-    r_eff, m_eff, delta, p = 0.25, math.pi / 12, overlap, pressure
+    r_eff, m_eff, delta, p = 0.25, EFFECTIVE_MASS[dimension], overlap, pressure
     kn = p / (math.sqrt(r_eff) * delta**1.5)
     k = 1.5 * kn * math.sqrt(r_eff * delta)
     log_e = math.log(restitution)
