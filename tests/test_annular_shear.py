@@ -403,3 +403,34 @@ def test_every_inadmissible_state_is_the_same_error_type():
     overloaded = Overloaded(inner_radius=20, outer_radius=60, **VARIABLE)
     with pytest.raises(InadmissibleError, match="no admissible velocity"):
         solve_stages(overloaded, 1e-10)
+
+
+def test_review_fixes_defaults_follow_immutability_and_fit_bounds(tmp_path):
+    """Outer defaults follow the inner values through replace; solutions are read-only;
+    a fitted wall radius stays outside the data; a free outer slip without a member that
+    uses it is refused."""
+    from dilatancy.fitting import fit_profile
+
+    case = AnnularShear(inner_radius=20, outer_radius=60, **VARIABLE)
+    moved = case.replace(slip=1.5, wall_phi=0.56)
+    assert moved.outer_slip == 1.5 and moved.outer_phi == 0.56
+    kept = case.replace(outer_slip=0.2).replace(slip=1.5)
+    assert kept.outer_slip == 0.2
+    sol = solve_annular_shear(case)
+    with pytest.raises(ValueError, match="read-only"):
+        sol.phi_solution.values["phi"][:] = 0.6
+    with pytest.raises(TypeError):
+        sol.phi_solution.values["phi"] = np.zeros(3)
+    ds = sol.to_dataset(11)
+    assert ds.attrs["mid_velocity"] == pytest.approx(sol.mid_velocity_range[0], abs=1e-12)
+
+    r = np.linspace(21.0, 59.0, 20)
+    data = {"r": r, **{k: sol.fields(r)[k] for k in ("u", "phi")}}
+    options = {"inner-radius": 20.0, "outer-radius": 62.0, "wall-phi": 0.55, "mean-phi": 0.6}
+    fit = fit_profile(
+        data, {**options, "friction-ratio": 0.8}, ["outer-radius", "slip"], flow="annular-shear"
+    )
+    assert fit.values["outer-radius"] == pytest.approx(60.0, rel=1e-6)
+    assert fit.values["slip"] == pytest.approx(0.5, rel=1e-6)
+    with pytest.raises(ParameterError, match="--free outer-slip: the default member"):
+        fit_profile(data, options, ["outer-slip", "slip"], flow="annular-shear")

@@ -87,8 +87,30 @@ def _add_options(
             parser.add_argument(f"--{name}", type=kind, default=None, metavar="X", help=text)
 
 
+def _merged_help(
+    plane: dict[str, tuple[type, str]], annular: dict[str, tuple[type, str]]
+) -> dict[str, tuple[type, str]]:
+    """Every option of both flows; where the two mean different things, the help says both."""
+    out = {}
+    for name in {**plane, **annular}:
+        texts = {
+            flow: spec[name][1]
+            for flow, spec in (("plane", plane), ("annular", annular))
+            if name in spec
+        }
+        kind = (plane.get(name) or annular[name])[0]
+        if len(set(texts.values())) == 1:
+            text = next(iter(texts.values()))
+            if len(texts) == 1:
+                text = f"{text} ({next(iter(texts))} shear only)"
+        else:
+            text = f"plane shear: {texts['plane']}; annular shear: {texts['annular']}"
+        out[name] = (kind, text)
+    return out
+
+
 #: Every option of every flow (sweep and fit take the flow as --flow).
-ALL_FLOW_OPTIONS = {**PLANE_SHEAR_OPTIONS, **ANNULAR_SHEAR_OPTIONS}
+ALL_FLOW_OPTIONS = _merged_help(PLANE_SHEAR_OPTIONS, ANNULAR_SHEAR_OPTIONS)
 
 
 def _add_flow_option(parser: argparse.ArgumentParser) -> None:
@@ -96,7 +118,8 @@ def _add_flow_option(parser: argparse.ArgumentParser) -> None:
         "--flow",
         choices=list(FLOWS),
         default="plane-shear",
-        help="the flow (default plane-shear); each takes the options of its own command",
+        help="the flow (default plane-shear); it takes the options of its own command, and "
+        "needs those that command requires",
     )
 
 
@@ -339,7 +362,7 @@ def build_parser() -> argparse.ArgumentParser:
         type=Path,
         required=True,
         metavar="DIR",
-        help="directory for figure2.png, figure3.png and one CSV per curve (required)",
+        help="directory for figure2.png, figure3.png, annular.png and one CSV per curve (required)",
     )
     fig.add_argument(
         "--figure2-wall-phi",
@@ -368,7 +391,7 @@ def build_parser() -> argparse.ArgumentParser:
         type=int,
         default=201,
         metavar="N",
-        help=f"points per curve, uniform in y (2 to {MAX_POINTS}; default 201)",
+        help=f"points per curve, uniform over the gap (2 to {MAX_POINTS}; default 201)",
     )
     return parser
 
@@ -465,6 +488,7 @@ def _fit(args: argparse.Namespace) -> None:
     free = [option_name(name) for name in args.free.split(",") if name.strip()]
     result = fit_profile(data, options, free, bin_width=args.bin_width, flow=args.flow)
     report = result.to_json()
+    report["flow"] = args.flow
     report["profile"] = str(args.profile)
     report["bin_width"] = args.bin_width
     summary = ", ".join(

@@ -139,17 +139,29 @@ class FitResult:
         }
 
 
-def _bounds(name: str, options: Mapping[str, Any]) -> tuple[float, float]:
-    """Bounds of a free option; volume fractions stay strictly inside the closure's domain."""
+def _bounds(
+    name: str, options: Mapping[str, Any], data_range: tuple[float, float]
+) -> tuple[float, float]:
+    """Bounds of a free option; volume fractions stay strictly inside the closure's domain,
+    and the walls outside the data (``data_range``: the smallest and largest coordinate of
+    the profile), so that no trial point leaves a data point outside the layer."""
     lo, hi = BOUNDS[name]
+    first, last = data_range
     if name.endswith("phi"):
         closure = closure_from_options(options)
         eps = 1e-6 * (closure.phi_max - closure.phi_min)
         return closure.phi_min + eps, closure.phi_max - eps
     if name == "base-at":
         return lo, float(options["gap"])
-    if name == "inner-radius" and "outer-radius" in options:
-        return lo, float(options["outer-radius"]) * (1 - 1e-9)
+    if name == "gap":
+        return max(lo, last), hi
+    if name == "inner-radius":
+        top = first
+        if "outer-radius" in options:
+            top = min(top, float(options["outer-radius"]) * (1 - 1e-9))
+        return lo, top
+    if name == "outer-radius":
+        return max(lo, last, float(options.get("inner-radius", 0.0)) * (1 + 1e-9)), hi
     if name == "mid-velocity":
         return 0.0, 1.0  # the family coordinate t
     return lo, hi
@@ -212,6 +224,16 @@ def fit_profile(
             )
     options = dict(options)
     gravity = bool(options.get("gravity", False))
+    if (
+        flow == "annular-shear"
+        and "outer-slip" in free
+        and "mid-velocity" not in free
+        and "mid-velocity" not in options
+    ):
+        raise ParameterError(
+            "--free outer-slip: the default member (all the shear at the inner wall) has "
+            "s(R_o) = 0, so the outer slip has no effect; give or free --mid-velocity"
+        )
     if "mid-velocity" in free and gravity:
         raise ParameterError("--free mid-velocity applies only without gravity")
     coordinate = spec.coordinate
@@ -263,7 +285,9 @@ def fit_profile(
         else:
             raise ParameterError(f"--free {name}: give a starting value with --{name}")
     base = {k: v for k, v in options.items() if k != "mid-velocity" or not fitted_family}
-    bounds = np.array([_bounds(n, {**base, **dict(zip(free, start, strict=True))}) for n in free])
+    data_range = (float(y.min()), float(y.max()))
+    trial = {**base, **dict(zip(free, start, strict=True))}
+    bounds = np.array([_bounds(n, trial, data_range) for n in free])
     for name, value, (lo, hi) in zip(free, start, bounds, strict=True):
         if not lo <= value <= hi:
             raise ParameterError(f"--{name} (start of the fit) must be in [{lo:g}, {hi:g}]")
@@ -382,7 +406,8 @@ def _covariance(J: Array, free: Sequence[str]) -> Array:
     """``(J^T J)^-1``, or a clear error naming what the data cannot constrain."""
     norms = np.linalg.norm(J, axis=0)
     for name, norm in zip(free, norms, strict=True):
-        if not norm > 0:
+        # Roundoff-level columns (a parameter with no effect) count as zero.
+        if not norm > 1e-8 * norms.max():
             raise ParameterError(
                 f"the data cannot constrain {name}: the residuals do not depend on it"
             )

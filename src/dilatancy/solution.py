@@ -59,7 +59,7 @@ UNITS = {
     "p_c": "rho_p g d_p",
     "shear_rate": "u_w / d_p",
     "sigma_yx_over_mu": "rho_p g d_p",
-    "sigma_rtheta_over_mu": "stress unit of the closure",
+    "sigma_rtheta_over_mu": "rho_p g d_p",
 }
 
 DESCRIPTIONS = {
@@ -111,7 +111,9 @@ class VelocityMember:
     def _angular(self) -> FieldSolution:
         """``s / r`` as an interpolant, whose running integral gives ``u/r``."""
         g = self.shape.grid
-        return FieldSolution(g, self.shape.w / g.y)
+        values = self.shape.w / g.y
+        values.setflags(write=False)
+        return FieldSolution(g, values)
 
     def velocity(self, x: ArrayLike) -> Array:
         """``u/u_w`` at ``x``."""
@@ -325,6 +327,11 @@ class ShearSolution:
         }
         ds = xr.Dataset(data, coords={name: (name, x, {"units": "d_p", "long_name": text[name]})})
         ds.attrs.update(self.case.inputs())
+        if ds.attrs.get("mid_velocity") is None and self.mid_velocity_range is not None:
+            # The default member (annular shear: all the shear at the inner wall): record
+            # the mid-gap velocity it has.
+            mid = np.array([self.case.mid_point])
+            ds.attrs["mid_velocity"] = float(self.velocity(mid)[0])
         ds.attrs["model"] = self.MODEL
         if self.mid_velocity_range is not None:
             ds.attrs["mid_velocity_min"], ds.attrs["mid_velocity_max"] = self.mid_velocity_range

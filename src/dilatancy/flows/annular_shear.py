@@ -176,6 +176,21 @@ class AnnularShear(FlowCase):
         """Where ``mid_velocity`` is measured: ``(R_i + R_o)/2``."""
         return 0.5 * (self.inner_radius + self.outer_radius)
 
+    def replace(self, **changes: object) -> AnnularShear:
+        """A copy with some parameters changed (validated again).  An outer value that
+        equals the inner one (its default) follows a change of the inner one: ``slip``
+        carries ``outer_slip`` along, ``wall_phi`` carries ``outer_phi``."""
+        followers = {"slip": "outer_slip", "wall_phi": "outer_phi"}
+        changes = dict(changes)
+        for inner, outer in followers.items():
+            if (
+                inner in changes
+                and outer not in changes
+                and getattr(self, outer) == getattr(self, inner)
+            ):
+                changes[outer] = None
+        return super().replace(**changes)
+
     def inputs(self) -> dict[str, object]:
         """Every input as plain values (closure parameters flattened), for metadata."""
         out: dict[str, object] = {"flow": "annular-shear"}

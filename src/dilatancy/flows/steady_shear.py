@@ -158,11 +158,6 @@ def volume_fraction_problem(flow: ShearFlow) -> Problem:
     )
 
 
-#: ``dR/dc`` of a problem without constants (read only).
-_NO_CONSTANTS = np.zeros((4097, 0))
-_NO_CONSTANTS.setflags(write=False)
-
-
 def shear_rate_problem(flow: ShearFlow, coefficient: Field) -> Problem:
     """Stage 3: the linear problem ``lap_s = lambda(x) s`` for a shear-rate shape.
 
@@ -182,7 +177,7 @@ def shear_rate_problem(flow: ShearFlow, coefficient: Field) -> Problem:
         }
         partials["s", "s", 0] = partials.get(("s", "s", 0), 0.0) - lam
         R = geometry.shear_laplacian(x, v, "s") - lam * v("s")
-        return {"s": R}, partials, {"s": _NO_CONSTANTS[: x.size]}
+        return {"s": R}, partials, {"s": np.zeros((x.size, 0))}
 
     conditions = (
         Condition(((1.0, EndValue("s", "a")),), 1.0),
@@ -280,9 +275,10 @@ def solve_volume_fraction(
             failure = exc
             if ds < 1e-3:
                 break
+    last = str(failure).rsplit(" (residual", 1)[0]
     raise ConvergenceError(
         f"volume-fraction problem did not converge (continuation stalled at {s:.3f} of the "
-        f"way to the wall values)",
+        f"way to the wall values; last: {last})",
         failure.residual,
     )
 

@@ -14,6 +14,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
+from types import MappingProxyType
 from typing import NamedTuple
 
 import numpy as np
@@ -468,6 +469,13 @@ def _tails(disc: _Discretisation, Z: Array) -> Array:
     return _tail(disc.grid, stacked).reshape(F, -1).max(axis=0)
 
 
+def _frozen(values: Array) -> Array:
+    """A read-only copy: solutions are immutable."""
+    out = np.array(values)
+    out.setflags(write=False)
+    return out
+
+
 def _solution(
     disc: _Discretisation,
     z: Array,
@@ -480,8 +488,8 @@ def _solution(
     return CollocationSolution(
         disc.problem,
         disc.grid,
-        {name: v.copy() for name, v in values.items()},
-        disc.constants_of(z).copy(),
+        MappingProxyType({name: _frozen(v) for name, v in values.items()}),
+        _frozen(disc.constants_of(z)),
         residual,
         iterations,
         tail,
@@ -615,16 +623,7 @@ def solve_linear(
         if worst_tail <= TAIL_SAFETY * tol:
             history = (*history, (g.size, 1, worst_tail))
             return [
-                CollocationSolution(
-                    problem,
-                    g,
-                    disc.split(x[:, j].copy()),
-                    disc.constants_of(x[:, j]).copy(),
-                    float(residuals[j]),
-                    1,
-                    float(tails[j]),
-                    history,
-                )
+                _solution(disc, x[:, j], float(residuals[j]), 1, float(tails[j]), history[:-1])
                 for j in range(x.shape[1])
             ]
         worst = _solution(disc, x[:, int(np.argmax(tails))], float(residuals.max()), 1, worst_tail)
