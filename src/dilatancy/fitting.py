@@ -406,8 +406,7 @@ def _covariance(J: Array, free: Sequence[str]) -> Array:
     """``(J^T J)^-1``, or a clear error naming what the data cannot constrain."""
     norms = np.linalg.norm(J, axis=0)
     for name, norm in zip(free, norms, strict=True):
-        # Roundoff-level columns (a parameter with no effect) count as zero.
-        if not norm > 1e-8 * norms.max():
+        if not norm > 0:
             raise ParameterError(
                 f"the data cannot constrain {name}: the residuals do not depend on it"
             )
