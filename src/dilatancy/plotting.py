@@ -81,7 +81,8 @@ def plot_profiles(
         ax_phi.invert_yaxis()
     ax_phi.set_title("(a)", loc="left")
     ax_u.set_title("(b)", loc="left")
-    ax_u.legend(fontsize="small", loc="lower right")
+    # Out of the curves' way: u falls from the moving wall, at the top (y) or bottom (r).
+    ax_u.legend(fontsize="small", loc="lower right" if coordinate == "y" else "upper right")
     for ax in (ax_phi, ax_u):
         ax.grid(alpha=0.3)
     fig.suptitle(title)
