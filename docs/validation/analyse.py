@@ -97,8 +97,36 @@ def _fit(data, options, free, label, fitted=None):
     }, fit.solution
 
 
+def _pooled(summary: dict[str, Any]) -> dict[str, Any]:
+    """A run's summary, or for seeds combined by ``dem collect`` the per-run values averaged
+    (gap, wall stresses, mean phi, local I), steady only if every run was, the strain
+    averaged summed."""
+    if "per_run" not in summary:
+        return summary
+    runs = summary["per_run"]
+
+    def mean(key: str, inner: str | None = None) -> float:
+        values = [r[key][inner] if inner else r[key] for r in runs]
+        return float(sum(values) / len(values))
+
+    walls = {
+        wall: {k: mean(wall, k) for k in runs[0][wall] if isinstance(runs[0][wall][k], float)}
+        for wall in ("top_wall", "bottom_wall")
+    }
+    return {
+        **summary,
+        **walls,
+        "gap": mean("gap"),
+        "mean_phi_measured": mean("mean_phi_measured"),
+        "inertia_number_local_median": mean("inertia_number_local_median"),
+        "inertia_number_local_max": max(r["inertia_number_local_max"] for r in runs),
+        "steady": all(r["steady"] for r in runs),
+        "strain_averaged": float(summary["strain_averaged_total"]),
+    }
+
+
 def analyse_run(run: Path, calibration: Path, data_dir: Path) -> dict[str, Any]:
-    summary = json.loads((run / "summary.json").read_text())
+    summary = _pooled(json.loads((run / "summary.json").read_text()))
     inputs = summary["inputs"]
     out = data_dir / run.name
     if out.resolve() != run.resolve():
