@@ -469,13 +469,6 @@ def _tails(disc: _Discretisation, Z: Array) -> Array:
     return _tail(disc.grid, stacked).reshape(F, -1).max(axis=0)
 
 
-def _frozen(values: Array) -> Array:
-    """A read-only copy: solutions are immutable."""
-    out = np.array(values)
-    out.setflags(write=False)
-    return out
-
-
 def _solution(
     disc: _Discretisation,
     z: Array,
@@ -484,12 +477,14 @@ def _solution(
     tail: float,
     history: tuple[tuple[int, int, float], ...] = (),
 ) -> CollocationSolution:
-    values = disc.split(z)
+    # Solutions are immutable: a read-only copy of the unknowns, and views of it.
+    z = np.array(z)
+    z.setflags(write=False)
     return CollocationSolution(
         disc.problem,
         disc.grid,
-        MappingProxyType({name: _frozen(v) for name, v in values.items()}),
-        _frozen(disc.constants_of(z)),
+        MappingProxyType(disc.split(z)),
+        disc.constants_of(z),
         residual,
         iterations,
         tail,
