@@ -1,6 +1,8 @@
-"""The constitutive model, usable without any solver: closures, local and non-local stress."""
+"""The constitutive model, usable without any solver: the Dsouza-Nott rheology (each of
+(2.9a-c) once, pointwise), closures, the local model and the tensor non-local stress."""
 
 from dilatancy.rheology.closures import CriticalStateClosure, NottJackson1992, PowerLawClosure
+from dilatancy.rheology.dsouza_nott import DsouzaNott
 from dilatancy.rheology.local import (
     flow_rule,
     shear_rate_of,
@@ -13,6 +15,7 @@ from dilatancy.rheology.nonlocal_stress import NonlocalStress, bulk_plastic_modu
 
 __all__ = [
     "CriticalStateClosure",
+    "DsouzaNott",
     "NonlocalStress",
     "NottJackson1992",
     "PowerLawClosure",
