@@ -1,5 +1,6 @@
 """The layers import one way: the rheology and the solvers know nothing of the flows, the
 solvers nothing of the model, and the independent references nothing of the solvers."""
+
 import ast
 from pathlib import Path
 
