@@ -41,8 +41,10 @@ class DegenerateProblemError(ParameterError):
 
 
 class ConvergenceError(DilatancyError, RuntimeError):
-    """A solver that did not converge; ``residual`` is its last residual norm."""
+    """A solver that did not converge; ``residual`` is its last residual norm, ``reason``
+    the message without it."""
 
     def __init__(self, message: str, residual: float) -> None:
         super().__init__(f"{message} (residual {residual:.3e})")
+        self.reason = message  # the message without its residual
         self.residual = residual

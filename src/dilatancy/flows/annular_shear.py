@@ -33,22 +33,16 @@ from numpy.typing import NDArray
 from dilatancy.errors import ParameterError
 from dilatancy.flows.base import UNIFORM_PRESSURE, FlowCase, rheology_of
 from dilatancy.flows.geometry import CYLINDRICAL
-from dilatancy.flows.steady_shear import volume_fraction_problem
 from dilatancy.rheology.closures import CriticalStateClosure
 from dilatancy.rheology.dsouza_nott import DsouzaNott
 from dilatancy.solvers.collocation import CollocationSolution, FieldSolution
-from dilatancy.solvers.problem import Condition, EndValue, Integral, LocalValues, Problem
+from dilatancy.solvers.problem import Condition, EndValue, Integral, LocalValues
 from dilatancy.validation import finite, length
 
 __all__ = ["AnnularShear"]
 
 Array = NDArray[np.float64]
 Field = Callable[[Array], Array]
-
-
-def _radius(r: Array) -> Array:
-    """The weight ``r`` of the area mean."""
-    return r
 
 
 @dataclass(frozen=True, init=False)
@@ -212,7 +206,7 @@ class AnnularShear(FlowCase):
         return (
             Condition(((1.0, EndValue("phi", "a")),), self.wall_phi),
             Condition(((1.0, EndValue("phi", "b")),), self.outer_phi),
-            Condition(((1.0 / area, Integral("phi", _radius)),), self.mean_phi),
+            Condition(((1.0 / area, Integral("phi", self.geometry.mean_weight)),), self.mean_phi),
         )
 
     def critical_pressure(
@@ -225,12 +219,6 @@ class AnnularShear(FlowCase):
         """``p_c(r) = P``."""
         P = float(constants[0])
         return lambda r: np.full(np.shape(r), P)
-
-    def volume_fraction_problem(self) -> Problem:
-        """The volume-fraction problem of this case (stage 1 of the solve)."""
-        if self.constant_phi:
-            raise ParameterError("constant_phi has no volume-fraction problem")
-        return volume_fraction_problem(self)
 
     def volume_fraction_guess(self) -> tuple[Callable[[Array], Array], Array]:
         """Wall layers relaxing over ``0.4 ell`` to a plateau that makes the area mean

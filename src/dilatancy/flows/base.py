@@ -7,10 +7,12 @@ from typing import Any
 
 import numpy as np
 
-from dilatancy.errors import InadmissibleError
+from dilatancy.errors import InadmissibleError, ParameterError
+from dilatancy.flows.steady_shear import volume_fraction_problem
 from dilatancy.rheology.closures import CriticalStateClosure
 from dilatancy.rheology.dsouza_nott import DsouzaNott
 from dilatancy.solvers.collocation import CollocationSolution
+from dilatancy.solvers.problem import Problem
 
 __all__ = ["UNIFORM_PRESSURE", "FlowCase", "rheology_of"]
 
@@ -55,6 +57,12 @@ class FlowCase:
         current = {f.name: getattr(self, f.name) for f in fields(self)}  # type: ignore[arg-type]
         current.update(changes)
         return type(self)(**current)
+
+    def volume_fraction_problem(self) -> Problem:
+        """The volume-fraction problem of this case (stage 1 of the solve)."""
+        if self.constant_phi:
+            raise ParameterError("constant_phi has no volume-fraction problem")
+        return volume_fraction_problem(self)
 
     def volume_fraction_inputs(self) -> str:
         """The inputs that decide whether (2.9b) has a solution, for error messages."""

@@ -43,11 +43,10 @@ from numpy.typing import NDArray
 from dilatancy.errors import DegenerateProblemError, ParameterError
 from dilatancy.flows.base import UNIFORM_PRESSURE, FlowCase, rheology_of
 from dilatancy.flows.geometry import PLANAR
-from dilatancy.flows.steady_shear import volume_fraction_problem
 from dilatancy.rheology.closures import CriticalStateClosure
 from dilatancy.rheology.dsouza_nott import DsouzaNott
 from dilatancy.solvers.collocation import CollocationSolution, FieldSolution
-from dilatancy.solvers.problem import Condition, EndValue, Integral, LocalValues, Problem
+from dilatancy.solvers.problem import Condition, EndValue, Integral, LocalValues
 from dilatancy.validation import finite, length
 
 __all__ = ["PlaneShear"]
@@ -290,12 +289,6 @@ class PlaneShear(FlowCase):
             return lambda y: N + phi.running_integral(y)
         P = float(constants[0])
         return lambda y: np.full(np.shape(y), P)
-
-    def volume_fraction_problem(self) -> Problem:
-        """The volume-fraction problem of this case (stage 1 of the solve)."""
-        if self.constant_phi:
-            raise ParameterError("constant_phi has no volume-fraction problem")
-        return volume_fraction_problem(self)
 
     def volume_fraction_guess(self) -> tuple[Callable[[Array], Array], Array]:
         """A starting profile ``phi(y)`` and constants for :meth:`volume_fraction_problem`.

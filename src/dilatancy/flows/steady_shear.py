@@ -92,7 +92,7 @@ class ShearFlow(Protocol):
         ...
 
     def check_volume_fraction_solution(self, solution: CollocationSolution) -> None:
-        """Raise :class:`~dilatancy.errors.ParameterError` if the solved volume fraction
+        """Raise :class:`~dilatancy.errors.InadmissibleError` if the solved volume fraction
         does not satisfy what the balances need (e.g. ``P > 0``)."""
         ...
 
@@ -275,10 +275,9 @@ def solve_volume_fraction(
             failure = exc
             if ds < 1e-3:
                 break
-    last = str(failure).rsplit(" (residual", 1)[0]
     raise ConvergenceError(
         f"volume-fraction problem did not converge (continuation stalled at {s:.3f} of the "
-        f"way to the wall values; last: {last})",
+        f"way to the wall values; last: {failure.reason})",
         failure.residual,
     )
 
@@ -313,7 +312,7 @@ def solve_stages(
             vf = solve_volume_fraction(flow, PHI_TOLERANCE_FACTOR * tol, warm_start)
         except ConvergenceError as exc:
             raise ConvergenceError(
-                f"{str(exc).rsplit(' (residual', 1)[0]}: no volume-fraction profile found "
+                f"{exc.reason}: no volume-fraction profile found "
                 f"for {flow.volume_fraction_inputs()}",
                 exc.residual,
             ) from None
