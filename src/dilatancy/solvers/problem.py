@@ -52,7 +52,6 @@ Quantity = tuple[str, Order]
 #: coefficient that is the same at every point (only a shorthand: nothing is cached).
 Partials = Mapping[tuple[str, str, Order], Array | float]
 
-ORDERS: tuple[Order, ...] = (0, 1, 2, "integral")
 
 
 class LocalValues:
