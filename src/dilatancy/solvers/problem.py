@@ -49,9 +49,9 @@ Order = int | Literal["integral"]
 Quantity = tuple[str, Order]
 #: Partial derivatives of the equations: ``{(equation field, field, order): coefficient}``,
 #: each coefficient an array of shape (m,) over the collocation points, or a float for a
-#: coefficient that is the same at every point (only a shorthand: nothing is cached).
+#: coefficient that is the same at every point (a shorthand; the engine keeps an operator
+#: block while its float coefficients repeat, compared by value).
 Partials = Mapping[tuple[str, str, Order], Array | float]
-
 
 
 class LocalValues:
