@@ -34,6 +34,8 @@ from dilatancy.options import (
 )
 from dilatancy.rheology.closures import NottJackson1992
 from dilatancy.solution import PROFILE_FORMATS
+from dilatancy.start_up_options import REQUIRED as START_UP_REQUIRED
+from dilatancy.start_up_options import START_UP_OPTIONS
 
 __all__ = ["build_parser", "main"]
 
@@ -234,6 +236,22 @@ def build_parser() -> argparse.ArgumentParser:
             help=f"profile file: .csv (columns {spec.coordinate},u,phi,...) or .nc (NetCDF), "
             "any case (required)",
         )
+
+    su = sub.add_parser(
+        "start-up", help="unsteady plane shear from rest: dilation and relaxation to steady"
+    )
+    _add_options(su, START_UP_OPTIONS, required=START_UP_REQUIRED)
+    su.add_argument(
+        "--case", type=Path, metavar="FILE.toml", help="read options from TOML (keys as options)"
+    )
+    su.add_argument(
+        "--output",
+        type=Path,
+        required=True,
+        metavar="FILE.nc",
+        help="NetCDF with dimensions t (strain) and y (required)",
+    )
+    su.add_argument("--figure", type=Path, metavar="FILE.png", help="also draw the profiles")
 
     sw = sub.add_parser("sweep", help="a flow over a grid of parameters, summarised")
     _add_flow_option(sw)
@@ -488,6 +506,74 @@ def _steady_flow(args: argparse.Namespace) -> None:
     solution = solve_model(options, args.command)
     path = solution.write(args.output, points=points, format=form)
     print(f"wrote {path}")
+
+
+def _start_up(args: argparse.Namespace) -> None:
+    from dilatancy.flows.start_up import solve_start_up
+    from dilatancy.start_up_options import read_start_up_case, start_up_from_options
+
+    options = read_start_up_case(args.case) if args.case else {}
+    for name in START_UP_OPTIONS:
+        value = getattr(args, field_name(name), None)
+        if value is not None:
+            options[name] = value
+    outputs = options.pop("outputs", 40)
+    points = _check_points(options.pop("points", 201))
+    check_output_file(args.output, {".nc": "netcdf"})
+    if args.figure is not None:
+        check_output_file(args.figure, {".png": "png", ".pdf": "pdf", ".svg": "svg"}, "--figure")
+        _require_matplotlib("start-up --figure")
+    case = start_up_from_options(options)
+    bar = _StrainBar()
+    try:
+        solution = solve_start_up(case, outputs=outputs, points=points, progress=bar)
+    finally:
+        bar.finish()
+    print(f"wrote {solution.write(args.output)}")
+    if args.figure is not None:
+        from dilatancy.plotting import plot_start_up, save_figure
+
+        print(f"wrote {save_figure(plot_start_up(solution.dataset), args.figure)}")
+    s = solution.summary()
+    print(
+        f"strain {s['strain']:g}: gap {s['final_gap']:.6g}, normal stress "
+        f"{s['final_normal_stress']:.6g}, u(W/2) {s['final_mid_velocity']:.6f}, mean phi "
+        f"{s['final_mean_phi']:.6f}; {s['steps']:.0f} steps ({s['rejected']:.0f} rejected), "
+        f"mass drift {s['mass_drift']:.1e}"
+    )
+
+
+class _StrainBar:
+    """A one-line progress bar of the strain done, to stderr."""
+
+    def __init__(self) -> None:
+        import time
+
+        self.start = time.perf_counter()
+        self.open = False
+        self.shown = -1
+
+    def __call__(self, done: float, total: float) -> None:
+        import time
+
+        width = 30
+        filled = int(width * min(done / total, 1.0))
+        if filled == self.shown and done < total:
+            return
+        self.shown = filled
+        elapsed = time.perf_counter() - self.start
+        sys.stderr.write(
+            f"\rstart-up [{'#' * filled}{'.' * (width - filled)}] strain {done:7.3f}/{total:g}"
+            f"  {elapsed:6.1f} s"
+        )
+        sys.stderr.flush()
+        self.open = True
+
+    def finish(self) -> None:
+        if self.open:
+            sys.stderr.write("\n")
+            sys.stderr.flush()
+            self.open = False
 
 
 def _figures(args: argparse.Namespace) -> None:
@@ -785,6 +871,7 @@ COMMANDS = {
     "fit": _fit,
     "compare": _compare,
     "figures": _figures,
+    "start-up": _start_up,
 }
 
 

@@ -17,7 +17,14 @@ from dilatancy.io import atomic_write
 if TYPE_CHECKING:
     import xarray as xr
 
-__all__ = ["plot_calibration", "plot_comparison", "plot_fit", "plot_profiles", "save_figure"]
+__all__ = [
+    "plot_calibration",
+    "plot_comparison",
+    "plot_fit",
+    "plot_profiles",
+    "plot_start_up",
+    "save_figure",
+]
 
 #: Line styles per curve key, following the paper (solid model curves, red dash-dot for
 #: the variants, black dotted for the fully rough wall).
@@ -297,4 +304,36 @@ def plot_comparison(
     ax_u.legend(fontsize="x-small", loc="lower right")
     fig.suptitle(title, fontsize="medium")
     fig.subplots_adjust(left=0.09, right=0.98, bottom=0.12, top=0.9, wspace=0.08)
+    return fig
+
+
+def plot_start_up(dataset: xr.Dataset, strains: int = 6) -> Any:
+    """phi(y) and u(y) at several strains, and the gap ``W`` (stress control) or the
+    normal stress ``N`` (fixed gap) against strain, of a start-up dataset
+    (:class:`dilatancy.flows.start_up.StartUpSolution`)."""
+    import numpy as np
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(11, 3.6), layout="constrained")
+    ax_phi, ax_u, ax_w = fig.subplots(1, 3)
+    t = np.asarray(dataset.t)
+    picks = np.unique(np.round(np.linspace(0, t.size - 1, strains)).astype(int))
+    ax_w.set_xscale("log")
+    colours = [f"C{i}" for i in range(len(picks))]
+    for colour, i in zip(colours, picks, strict=True):
+        at = dataset.isel(t=int(i))
+        y = np.asarray(at.position)
+        label = f"strain {t[i]:.3g}"
+        ax_phi.plot(y, at.phi, color=colour, label=label)
+        ax_u.plot(y, at.u, color=colour, label=label)
+    ax_phi.set(xlabel=COORDINATE_LABELS["y"], ylabel=r"$\phi$")
+    ax_u.set(xlabel=COORDINATE_LABELS["y"], ylabel=r"$u/u_w$")
+    ax_u.legend(fontsize="small")
+    later = t > 0
+    if dataset.attrs.get("control") == "normal stress":
+        ax_w.plot(t[later], dataset.W[later], color="k")
+        ax_w.set(xlabel="strain", ylabel=r"gap $W/d_p$")
+    else:
+        ax_w.plot(t[later], dataset.N[later], color="k")
+        ax_w.set(xlabel="strain", ylabel=r"normal stress $N$ (unit of $\Pi$)")
     return fig

@@ -1,0 +1,131 @@
+"""Options of ``dilatancy start-up`` by their public names, and their translation to a
+:class:`~dilatancy.flows.start_up.StartUp`."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from dilatancy.errors import ParameterError
+from dilatancy.flows.start_up import DEFAULT_FRICTION, DEFAULT_YIELD_EXPONENT, StartUp
+from dilatancy.io import read_toml
+from dilatancy.options import PLANE_SHEAR_OPTIONS, closure_from_options, field_name, option_name
+
+__all__ = ["START_UP_OPTIONS", "read_initial_profile", "start_up_from_options"]
+
+#: CLI name -> (type, help); ``str`` options are parsed here (numbers or files).
+START_UP_OPTIONS: dict[str, tuple[type, str]] = {
+    **{
+        k: PLANE_SHEAR_OPTIONS[k]
+        for k in ("gap", "ell", "slip", "friction-ratio", "phi-min", "phi-max", "alpha", "closure")
+    },
+    "wall-phi": (float, "phi held at the moving wall (default: the initial phi there)"),
+    "base-phi": (float, "phi held at the stationary wall (default --wall-phi)"),
+    "initial-phi": (str, "phi at rest: a number (uniform) or FILE.csv with columns y,phi"),
+    "strain": (float, "strain to run, u_w t / W_0 (> 0)"),
+    "normal-stress": (
+        float,
+        "N on the moving wall, in the unit of Pi (> 0): the gap W(t) follows "
+        "(default: a fixed gap)",
+    ),
+    "friction": (float, f"material friction mu (> 0; default {DEFAULT_FRICTION})"),
+    "yield-exponent": (float, f"n of the yield condition (> 1; default {DEFAULT_YIELD_EXPONENT})"),
+    "inertia-number": (
+        float,
+        "I = (u_w/W_0) d_p sqrt(rho_p/p_ref), p_ref = N or Pi(mean phi) (> 0; default 1e-3)",
+    ),
+    "regularisation": (
+        float,
+        "gdot_0 over u_w/W_0 in gdot = sqrt(u_y^2 + gdot_0^2) (> 0; default 0.1)",
+    ),
+    "oscillate": (
+        str,
+        "AMPLITUDE,PERIOD: wall velocity AMPLITUDE sin(2 pi t/PERIOD), PERIOD in strain",
+    ),
+    "ramp": (float, "strain over which the wall velocity rises from 0 (> 0; default 0.01)"),
+    "initial-layer": (
+        float,
+        "d_p over which the initial phi meets the wall values (> 0; default 2)",
+    ),
+    "nodes": (int, "Chebyshev collocation points (12 to 400; default 48)"),
+    "rtol": (float, "relative tolerance of the time integration (default 1e-5)"),
+    "outputs": (int, "output strains, geometric from strain/1000 to strain (>= 2; default 40)"),
+    "points": (int, "output points across the gap (default 201)"),
+}
+REQUIRED = ("gap", "slip", "friction-ratio", "initial-phi", "strain")
+
+
+def read_initial_profile(path: Path, gap: float):
+    """``phi(y)`` from a CSV with a header row and columns ``y`` and ``phi`` covering
+    ``[0, gap]`` (linear interpolation between its rows)."""
+    try:
+        with open(path, encoding="utf-8") as fh:
+            header = [h.strip() for h in fh.readline().split(",")]
+            data = np.loadtxt(fh, delimiter=",", ndmin=2)
+    except ValueError as exc:
+        raise ParameterError(f"--initial-phi {path}: not a numeric CSV ({exc})") from None
+    if "y" not in header or "phi" not in header:
+        raise ParameterError(f"--initial-phi {path}: needs columns y and phi, has {header}")
+    y, phi = data[:, header.index("y")], data[:, header.index("phi")]
+    if y.size < 2 or np.any(np.diff(y) <= 0) or not np.all(np.isfinite(phi)):
+        raise ParameterError(f"--initial-phi {path}: y must increase and phi be finite")
+    if y[0] > 1e-9 * gap or y[-1] < gap * (1 - 1e-9):
+        raise ParameterError(
+            f"--initial-phi {path}: y covers [{y[0]:g}, {y[-1]:g}], must cover [0, {gap:g}]"
+        )
+    return lambda at: np.interp(at, y, phi)
+
+
+def read_start_up_case(path: Path) -> dict[str, Any]:
+    """The options of a start-up case file (TOML, keys as the options)."""
+    out: dict[str, Any] = {}
+    for spelled, value in read_toml(path, "--case").items():
+        key = option_name(spelled)
+        if key not in START_UP_OPTIONS:
+            raise ParameterError(f"--case: unknown option {key!r} of start-up in {path}")
+        if key in ("initial-phi", "oscillate", "closure"):
+            value = str(value)
+            if key != "oscillate" and not _is_number(value) and not Path(value).is_absolute():
+                value = str(Path(path).parent / value)
+        out[key] = value
+    return out
+
+
+def _is_number(text: str) -> bool:
+    try:
+        float(text)
+    except ValueError:
+        return False
+    return True
+
+
+def start_up_from_options(options: dict[str, Any]) -> StartUp:
+    """Build the :class:`StartUp` of CLI-named options (``outputs`` and ``points`` are
+    not part of it)."""
+    for name in REQUIRED:
+        if name not in options:
+            raise ParameterError(f"missing required option --{name}")
+    kwargs: dict[str, Any] = {}
+    closure_names = ("alpha", "phi-min", "phi-max", "closure")
+    closure_options = {k: options[k] for k in closure_names if k in options}
+    kwargs["closure"] = closure_from_options(closure_options)
+    for name, value in options.items():
+        if name in ("alpha", "phi-min", "phi-max", "closure", "outputs", "points"):
+            continue
+        if name == "initial-phi":
+            text = str(value)
+            if _is_number(text):
+                value = float(text)
+            else:
+                gap = float(options["gap"])
+                value = read_initial_profile(Path(text), gap)
+        elif name == "oscillate":
+            parts = str(value).split(",")
+            if len(parts) != 2 or not all(_is_number(p) for p in parts):
+                raise ParameterError(f"--oscillate must be AMPLITUDE,PERIOD, got {value!r}")
+            value = (float(parts[0]), float(parts[1]))
+            name = "oscillation"
+        kwargs[field_name(name)] = value
+    return StartUp(**kwargs)
