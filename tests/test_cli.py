@@ -176,7 +176,7 @@ def test_bad_gravity_input_is_one_line(tmp_path, capsys, extra, message):
         ),
         (
             ["--gap", "40", "--slip", "1", "--friction-ratio", "0.3", "--wall-phi", "0.56"],
-            "--mean-phi is required",
+            "give one of --mean-phi",
         ),
         (
             [

@@ -14,7 +14,7 @@ from dilatancy import (
     solve_plane_shear,
 )
 from dilatancy.reference.plane_bvp import solve_with_solve_bvp
-from dilatancy.rheology import nonlocal_stress
+from dilatancy.rheology import NottJackson1992, nonlocal_stress
 from dilatancy.solvers.collocation import solve, solve_at
 
 
@@ -267,9 +267,11 @@ def test_solver_resolution_limit_is_reported():
         ({"wall_phi": 0.63}, r"wall_phi must be in \(0.5, 0.63\)"),
         ({"mean_phi": 0.45}, r"mean_phi must be in"),
         ({"base_phi": 0.7, "mid_velocity": 0.5}, r"base_phi must be in"),
-        ({"mean_phi": None}, r"mean_phi is required"),
+        ({"mean_phi": None}, r"give one of mean_phi .* and normal_stress"),
         ({"wall_phi": None}, r"wall_phi is required"),
-        ({"normal_stress": 5.0}, r"normal_stress applies only with gravity"),
+        ({"normal_stress": 5.0}, r"give one of mean_phi .* and normal_stress"),
+        ({"normal_stress": -1.0, "mean_phi": None}, r"normal_stress must be > 0"),
+        ({"base_at": 5.0}, r"base_at applies only with gravity"),
     ],
 )
 def test_bad_no_gravity_input(changes, match):
@@ -465,3 +467,20 @@ def test_every_returned_solution_meets_its_conditions_over_a_parameter_grid():
         assert np.all(shear <= 1e-9 * np.max(np.abs(shear)))
     # Both branches are exercised (14 solved, 10 refused when written).
     assert outcomes["solved"] >= 10 and outcomes["refused"] >= 1, outcomes
+
+
+def test_normal_stress_condition_reproduces_the_mean_condition():
+    """Without gravity, p_c = N (3.4b) in place of the mean (3.4a): with N the P of a
+    mean-phi solution, the same phi and u to roundoff, and the mean comes back."""
+    mean = PlaneShear(gap=40, slip=1.65, friction_ratio=0.33, wall_phi=0.56, mean_phi=0.585)
+    a = solve_plane_shear(mean)
+    y = np.linspace(0, 40, 101)
+    P = float(a.fields(y)["p_c"][0])
+    b = solve_plane_shear(mean.replace(mean_phi=None, normal_stress=P))
+    assert np.max(np.abs(b.phi(y) - a.phi(y))) < 1e-10
+    assert np.max(np.abs(b.velocity(y) - a.velocity(y))) < 1e-10
+    assert abs(b.phi.integral / 40 - 0.585) < 1e-10
+    assert np.allclose(b.fields(y)["p_c"], P, rtol=1e-12)
+    # Constant phi under N: phi = Pi^-1(N).
+    c = solve_plane_shear(mean.replace(mean_phi=None, normal_stress=P, constant_phi=True))
+    assert abs(float(c.phi(y)[0]) - float(NottJackson1992().volume_fraction(P))) < 1e-12

@@ -44,7 +44,11 @@ PLANE_SHEAR_OPTIONS: dict[str, tuple[type, str]] = {
     "mean-phi": (float, "mean phi over the gap (no-gravity case)"),
     "mid-velocity": (float, "u(W/2)/u_w: the member of the no-gravity family (default 0.5)"),
     "gravity": (bool, "gravity along +y, with --normal-stress on the moving wall"),
-    "normal-stress": (float, "normal stress N on the moving wall, rho_p g d_p (> 0)"),
+    "normal-stress": (
+        float,
+        "normal stress N on the moving wall, rho_p g d_p (> 0); without gravity p_c = N "
+        "instead of --mean-phi (a stress-controlled cell)",
+    ),
     "base-at": (float, "y_b in d_p where the non-shearing base sits, in (0, W] (default W)"),
     "constant-phi": (bool, "hold phi uniform (incompressible comparison)"),
     "phi-min": (float, "phi_min of the closure (3.5) (default 0.50, inferred)"),

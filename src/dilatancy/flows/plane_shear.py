@@ -79,14 +79,17 @@ class PlaneShear(FlowCase):
     base_phi : float or None
         ``phi_1``, the volume fraction at the stationary wall (3.4d), no-gravity case.
     mean_phi : float or None
-        ``phi_bar``, the mean volume fraction (3.4a), no-gravity case (required there).
+        ``phi_bar``, the mean volume fraction (3.4a), no-gravity case: it or
+        ``normal_stress`` is required there.
     mid_velocity : float or None
         ``u(W/2)/u_w``: selects the member of the no-gravity velocity family.  Default
         0.5 (the antisymmetric member) when ``base_phi == wall_phi``; required otherwise.
     gravity : bool
         Gravity along +y, with the normal stress ``normal_stress`` on the moving wall.
     normal_stress : float or None
-        ``N`` in ``rho_p g d_p``, > 0 (gravity case, required there).
+        ``N`` in ``rho_p g d_p``, > 0: required with gravity; without gravity the other
+        volume-fraction condition of (3.4), ``p_c = N`` instead of the mean (the steady
+        state of a stress-controlled cell), in the unit of ``Pi``.
     base_at : float or None
         ``y_b`` in ``d_p``, in (0, W]: where the non-shearing base conditions (3.3),
         (3.4e) are imposed (gravity case, default ``W``); the material below is rigid.
@@ -188,12 +191,17 @@ class PlaneShear(FlowCase):
             )
 
     def _validate_no_gravity(self, closure: CriticalStateClosure) -> None:
-        for name in ("normal_stress", "base_at"):
-            if getattr(self, name) is not None:
-                raise ParameterError(f"{name} applies only with gravity")
-        if self.mean_phi is None:
-            raise ParameterError("mean_phi is required without gravity")
-        closure.check_volume_fraction(self.mean_phi, "mean_phi")
+        if self.base_at is not None:
+            raise ParameterError("base_at applies only with gravity")
+        if (self.mean_phi is None) == (self.normal_stress is None):
+            raise ParameterError(
+                "without gravity give one of mean_phi (the mean phi) and normal_stress (N on "
+                "the walls): the volume-fraction condition (3.4a) or (3.4b)"
+            )
+        if self.mean_phi is not None:
+            closure.check_volume_fraction(self.mean_phi, "mean_phi")
+        elif not self.normal_stress > 0:
+            raise ParameterError(f"normal_stress must be > 0 (N), got {self.normal_stress!r}")
         if not self.constant_phi:
             if self.wall_phi is None:
                 raise ParameterError("wall_phi is required (unless constant_phi)")
@@ -253,8 +261,9 @@ class PlaneShear(FlowCase):
     # ------------------------------------------------------------------ phi(y)
     @property
     def pressure_constants(self) -> int:
-        """The uniform ``P`` without gravity; none with (``p_c`` is hydrostatic)."""
-        return 0 if self.gravity else 1
+        """The uniform ``P`` without gravity and with the mean given; none otherwise
+        (``p_c`` is hydrostatic, or ``N``)."""
+        return 0 if self.gravity or self.normal_stress is not None else 1
 
     def volume_fraction_conditions(self) -> tuple[Condition, ...]:
         """No gravity: ``phi(0) = phi_0``, ``phi(W) = phi_1`` (3.4c,d) and the mean (3.4a).
@@ -264,11 +273,13 @@ class PlaneShear(FlowCase):
                 Condition(((1.0, EndValue("phi", "a")),), self.wall_phi),
                 Condition(((1.0, EndValue("phi", "b", 1)),), 0.0),
             )
-        return (
+        walls = (
             Condition(((1.0, EndValue("phi", "a")),), self.wall_phi),
             Condition(((1.0, EndValue("phi", "b")),), self.base_phi),
-            Condition(((1.0 / self.gap, Integral("phi")),), self.mean_phi),
         )
+        if self.normal_stress is not None:
+            return walls
+        return (*walls, Condition(((1.0 / self.gap, Integral("phi")),), self.mean_phi))
 
     def critical_pressure(
         self, x: Array, values: LocalValues, constants: Array
@@ -278,6 +289,8 @@ class PlaneShear(FlowCase):
         if self.gravity:
             p_c = self.normal_stress + values("phi", "integral")
             return p_c, {"integral": 1.0}, np.zeros((x.size, 0))
+        if self.normal_stress is not None:
+            return np.array([self.normal_stress]), {}, np.zeros((1, 0))
         # P itself (shape (1,), broadcast over the points).
         return constants[:1], {}, UNIFORM_PRESSURE
 
@@ -287,7 +300,7 @@ class PlaneShear(FlowCase):
         if self.gravity:
             N = self.normal_stress
             return lambda y: N + phi.running_integral(y)
-        P = float(constants[0])
+        P = float(constants[0]) if self.normal_stress is None else self.normal_stress
         return lambda y: np.full(np.shape(y), P)
 
     def volume_fraction_guess(self) -> tuple[Callable[[Array], Array], Array]:
@@ -308,6 +321,17 @@ class PlaneShear(FlowCase):
 
         W, phi0, phi1, mean = self.gap, self.wall_phi, self.base_phi, self.mean_phi
         d = min(0.4 * ell, W / 4)
+        if mean is None:  # p_c = N: the plateau Pi^-1(N), layers of the same shape
+            plateau = float(Pi.volume_fraction(self.normal_stress))
+            E = math.exp(-W / d)
+
+            def layer_n(distance: Array) -> Array:
+                return (np.exp(-distance / d) - E) / (1 - E)
+
+            def guess_n(y: Array) -> Array:
+                return plateau + (phi0 - plateau) * layer_n(y) + (phi1 - plateau) * layer_n(W - y)
+
+            return guess_n, np.zeros(0)
         # Boundary-layer shapes e(0) = 1, e(W) = 0 (and mirrored), so that the guess takes
         # the wall values exactly and stays between them and the plateau; m their mean.
         E = math.exp(-W / d)
@@ -335,6 +359,9 @@ class PlaneShear(FlowCase):
         ``Pi^-1(N)`` with gravity) and the requested ones."""
         if self.gravity:
             start = {"wall_phi": float(self.closure.volume_fraction(self.normal_stress))}
+        elif self.normal_stress is not None:
+            phi_n = float(self.closure.volume_fraction(self.normal_stress))
+            start = {"wall_phi": phi_n, "base_phi": phi_n}
         else:
             start = {"wall_phi": self.mean_phi, "base_phi": self.mean_phi}
         return start, {name: getattr(self, name) for name in start}
@@ -343,10 +370,12 @@ class PlaneShear(FlowCase):
         """The inputs that decide whether (2.9b) has a solution, for error messages."""
         if self.gravity:
             names = ("gap", "ell", "wall_phi", "normal_stress", "base_at")
+        elif self.normal_stress is not None:
+            names = ("gap", "ell", "wall_phi", "base_phi", "normal_stress")
         else:
             names = ("gap", "ell", "wall_phi", "base_phi", "mean_phi")
         text = ", ".join(f"{n}={getattr(self, n):g}" for n in names)
-        if not self.gravity and self.gap < self.ell:
+        if not self.gravity and self.mean_phi is not None and self.gap < self.ell:
             text += (
                 " (a gap much below ell leaves phi nearly linear between the wall values, "
                 "so a mean far from them cannot be met)"
@@ -355,15 +384,20 @@ class PlaneShear(FlowCase):
 
     def constant_phi_fields(self) -> tuple[Field, Field]:
         """``phi`` and ``p_c`` of constant-phi shear: ``phi = phi_bar`` and ``P = Pi(phi_bar)``
-        without gravity; ``phi = phi_0`` and ``p_c = N + phi_0 y`` with gravity."""
+        without gravity (or ``P = N`` and ``phi = Pi^-1(N)``); ``phi = phi_0`` and
+        ``p_c = N + phi_0 y`` with gravity."""
         if self.gravity:
             phi_c, N = self.wall_phi, self.normal_stress
 
             def p_c(y: Array) -> Array:
                 return N + phi_c * np.asarray(y, dtype=float)
         else:
-            phi_c = self.mean_phi
-            P = float(self.closure.pressure(phi_c))
+            if self.normal_stress is not None:
+                P = self.normal_stress
+                phi_c = float(self.closure.volume_fraction(P))
+            else:
+                phi_c = self.mean_phi
+                P = float(self.closure.pressure(phi_c))
 
             def p_c(y: Array) -> Array:
                 return np.full(np.shape(y), P)
