@@ -239,6 +239,22 @@ _OPTION_NAMES = (
     }
     | {name: "--" + name.replace("_", "-") for name in _dem_option_names()}
     | _model_option_names()
+    | {  # dilatancy start-up (dilatancy.start_up_options)
+        name: "--" + name.replace("_", "-")
+        for name in (
+            "initial_phi",
+            "strain",
+            "friction",
+            "yield_exponent",
+            "inertia_number",
+            "regularisation",
+            "ramp",
+            "initial_layer",
+            "nodes",
+            "rtol",
+        )
+    }
+    | {"oscillation": "--oscillate"}
 )
 # Compound names (mean_phi) are renamed anywhere; one-word names (gap) only where they
 # open the message, so that prose such as "without gravity" stays prose.

@@ -27,6 +27,7 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.linalg
 from numpy.typing import NDArray
+from threadpoolctl import threadpool_limits
 
 from dilatancy.errors import ConvergenceError
 
@@ -94,7 +95,19 @@ def _divided_differences(times: list[float], states: list[Array]) -> Array:
     return table[0]
 
 
-def integrate(
+def integrate(*args, **kwargs) -> tuple[Array, IntegrationReport]:
+    """Integrate ``M dz/dt = f(t, z)`` from ``t = 0`` to ``t_end``: see :func:`_integrate`
+    for the parameters.
+
+    Runs with one BLAS thread: the dense solves are small (n ~ 150), and OpenBLAS's
+    threads made them four times slower on two cores (measured by
+    ``benchmarks/bench_start_up.py``).
+    """
+    with threadpool_limits(limits=1, user_api="blas"):
+        return _integrate(*args, **kwargs)
+
+
+def _integrate(
     f: System,
     mass: Array,
     z0: Array,
@@ -107,6 +120,7 @@ def integrate(
     max_step: float = np.inf,
     max_steps: int = 200_000,
     newton_tolerance: float = 0.1,
+    fixed_step: float | None = None,
     check: Callable[[float, Array], None] | None = None,
     progress: Callable[[float], None] | None = None,
 ) -> tuple[Array, IntegrationReport]:
@@ -135,6 +149,9 @@ def integrate(
         Largest step allowed.
     newton_tolerance : float
         Newton stops when the weighted RMS of its correction is below this (all rows).
+    fixed_step : float, optional
+        Take steps of this size (the last one to each output time shorter) without error
+        control: for convergence studies in the step size.
     check : callable, optional
         ``check(t, z)`` on each Newton-converged step; raise :class:`StepFailure` to
         reject it.
@@ -164,7 +181,7 @@ def integrate(
     times: list[float] = [0.0]
     history: list[Array] = [z0]
     t = 0.0
-    h = min(first_step, max_step)
+    h = min(first_step, max_step) if fixed_step is None else fixed_step
     steps = rejected = iterations = jacobians = 0
     smallest, largest = np.inf, 0.0
     last_error = np.nan
@@ -176,6 +193,7 @@ def integrate(
     lu_key = (np.nan, np.nan)
     J_age = 0
     row_scale = np.ones_like(z0)
+    retried = False
 
     while next_output < output_times.size:
         if steps + rejected >= max_steps:
@@ -247,9 +265,17 @@ def integrate(
             else:
                 error = 0.0  # the first two (small) steps are taken as they come
             last_error = error
-            if error > 1.0:
+            if error > 1.0 and fixed_step is None:
                 accepted = False
 
+        if not accepted and fixed_step is not None:
+            if not retried:
+                retried = True  # once more, from a fresh Jacobian
+                continue
+            raise ConvergenceError(
+                f"Newton did not converge at t = {t_new:.6g} with the fixed step {h:.3g}",
+                last_error,
+            )
         if not accepted:
             rejected += 1
             if np.isfinite(error) and error > 1.0:
@@ -265,6 +291,7 @@ def integrate(
                 )
             continue
 
+        retried = False
         steps += 1
         J_age += 1
         if J_age >= MAX_JACOBIAN_AGE:
@@ -284,7 +311,7 @@ def integrate(
             factor = min(MAX_GROWTH, SAFETY * error ** (-1 / 3))
         else:
             factor = 2.0
-        h = min(h * factor, max_step)
+        h = min(h * factor, max_step) if fixed_step is None else fixed_step
 
     report = IntegrationReport(steps, rejected, iterations, jacobians, smallest, largest)
     return states, report

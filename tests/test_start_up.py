@@ -1,0 +1,344 @@
+"""Unsteady plane shear with dilation (dilatancy.flows.start_up): checks that can fail.
+
+Mass to roundoff, the long-time limit against the steady solver (both volume-fraction
+conditions), the homogeneous limit against the local ODE integrated independently,
+observed orders in the time step and the grid, convergence as the regularisation is
+removed, and the command line."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import xarray as xr
+from scipy.integrate import solve_ivp
+
+from dilatancy import ParameterError, PlaneShear, solve_plane_shear
+from dilatancy.cli import main
+from dilatancy.flows.start_up import (
+    StartUp,
+    _System,
+    homogeneous_dilation_rate,
+    solve_start_up,
+)
+from dilatancy.rheology import NottJackson1992
+from dilatancy.solvers.time_stepping import complex_step_jacobian, integrate
+
+FIGURE2 = dict(gap=40.0, slip=1.65, friction_ratio=0.33, initial_phi=0.585, wall_phi=0.56)
+
+
+@pytest.fixture(scope="module")
+def fixed_gap():
+    """The figure-2 walls started from rest at phi = 0.585, to 6 strain units."""
+    return solve_start_up(StartUp(**FIGURE2, strain=6.0, nodes=48), outputs=[0.5, 3.0, 6.0])
+
+
+@pytest.fixture(scope="module")
+def stress_controlled():
+    """A dense layer (0.59 in the bulk) under N = Pi(0.585): it dilates, the gap opens."""
+    N = float(NottJackson1992().pressure(0.585))
+    case = StartUp(**{**FIGURE2, "initial_phi": 0.59}, normal_stress=N, strain=6.0, nodes=48)
+    return solve_start_up(case, outputs=[0.5, 3.0, 6.0])
+
+
+def test_residual_is_analytic_so_the_complex_step_jacobian_is_exact():
+    system = _System(StartUp(**FIGURE2, strain=1.0, nodes=16, normal_stress=0.02))
+    z = system.initial_state()
+    z[system.u] = np.linspace(1, 0, system.n) ** 2  # a sheared state
+    z[system.v] = 1e-3 * np.sin(np.pi * system.xi)
+    J = complex_step_jacobian(system, 0.3, z)
+    rng = np.random.default_rng(1)
+    for _ in range(3):
+        dz = rng.standard_normal(z.size) * 1e-6 * (1 + np.abs(z))
+        central = (system(0.3, z + dz) - system(0.3, z - dz)) / 2
+        assert np.linalg.norm(central - J @ dz) < 1e-6 * np.linalg.norm(J @ dz)
+
+
+def test_mass_is_conserved_to_roundoff(fixed_gap, stress_controlled):
+    for solution in (fixed_gap, stress_controlled):
+        assert solution.summary()["mass_drift"] < 1e-10
+    # With stress control the gap changes: phi W is what is conserved, not W.
+    W = np.asarray(stress_controlled.dataset.W)
+    assert W[-1] > W[0] * 1.002
+
+
+def test_fixed_gap_ends_on_the_steady_antisymmetric_member(fixed_gap):
+    """Equal walls: the start-up ends on the steady no-gravity solution with the same mean
+    phi, and on its antisymmetric member (u(W/2) = 1/2), the regularisation's error apart."""
+    s = fixed_gap.summary()
+    last = fixed_gap.dataset.isel(t=-1)
+    y = fixed_gap.dataset.y.values
+    steady = solve_plane_shear(PlaneShear(**_steady_walls(), mean_phi=s["final_mean_phi"]))
+    assert np.max(np.abs(last.phi.values - steady.phi(y))) < 1e-6
+    assert abs(s["final_mid_velocity"] - 0.5) < 1e-4
+    # u to the regularisation's error (gdot_0 = 0.1 u_w/W: see the regularisation test).
+    assert np.max(np.abs(last.u.values - steady.velocity(y))) < 2e-3
+    # and the normal stress is the steady P.
+    assert (
+        abs(s["final_normal_stress"] - float(steady.fields(y[:1])["p_c"][0]))
+        < 1e-5 * (s["final_normal_stress"])
+    )
+
+
+def test_stress_control_ends_on_the_steady_normal_stress_solution(stress_controlled):
+    """Stress control: the steady state with p_c = N (3.4b) in place of the mean."""
+    case = stress_controlled.case
+    last = stress_controlled.dataset.isel(t=-1)
+    W = float(last.W)
+    xi = stress_controlled.dataset.y.values / case.gap
+    steady = solve_plane_shear(
+        PlaneShear(**{**_steady_walls(), "gap": W}, normal_stress=case.normal_stress)
+    )
+    assert np.max(np.abs(last.phi.values - steady.phi(xi * W))) < 1e-6
+    # the gap holds the mass: W = mass / mean(steady phi)
+    mass = float(stress_controlled.mass()[0])
+    assert abs(mass / W - steady.phi.integral / W) < 1e-8
+    assert np.max(np.abs(last.u.values - steady.with_mid_velocity(0.5).velocity(xi * W))) < 2e-3
+
+
+def _steady_walls() -> dict:
+    return dict(gap=40.0, slip=1.65, friction_ratio=0.33, wall_phi=0.56, ell=10.0)
+
+
+def test_homogeneous_shear_dilates_as_the_local_ode():
+    """A homogeneous state (uniform phi, linear u, v linear in y with the local dilation
+    rate): the solver's interior equations hold with sigma_yy = -N, and its mass rows give
+    d phi/dt = -phi (1 - N/Pi)/(mu_b + 4 mu/3) gdot, integrated here by scipy from the
+    independent formula and compared with the solver's rows along the ODE's path."""
+    closure = NottJackson1992()
+    N = float(closure.pressure(0.585))
+    W0, phi0 = 40.0, 0.59
+    case = StartUp(
+        gap=W0,
+        slip=0.0,
+        friction_ratio=1.0,
+        initial_phi=phi0,
+        normal_stress=N,
+        strain=1.0,
+        nodes=20,
+        regularisation=1e-12,
+    )
+    system = _System(case)
+    mu, n = case.friction, case.yield_exponent
+
+    def rows(phi: float) -> tuple[float, np.ndarray]:
+        W = W0 * phi0 / phi  # mass
+        rate = float(homogeneous_dilation_rate(phi, N, closure, mu, n))  # d phi / d gamma
+        dilation = -rate / phi / W  # v_y = gdot (v_y/gdot), gdot = u_w/W
+        y = W * system.xi
+        z = np.zeros(system.size)
+        z[system.u] = 1 - y / W
+        z[system.psi] = W * phi
+        z[system.v] = dilation * y
+        z[system.iW], z[system.iq] = W, dilation * W
+        f = system(0.0, z)
+        fields = system.fields(0.0, z)
+        interior = slice(2, -2)
+        # d sigma_yy/dxi = 0 to the roundoff of the third-derivative matrix (~1e-8 N).
+        assert np.max(np.abs(f[system.v][interior])) < 1e-7 * N
+        assert np.allclose(fields["normal_stress"], -N, rtol=1e-9)
+        assert abs(f[system.iq]) < 1e-9 * N
+        # d psi/dt at the interior points, psi = W phi uniform: W dphi/dt + phi dW/dt.
+        dphi_dt = (f[system.psi] - phi * dilation * W) / W
+        return rate / W, dphi_dt[interior]
+
+    def ode(t, phi):
+        return [rows(phi[0])[0]]
+
+    path = solve_ivp(ode, (0, W0), [phi0], t_eval=np.linspace(0, W0, 5), rtol=1e-10)
+    for phi in path.y[0]:
+        expected, solver = rows(float(phi))
+        assert np.allclose(solver, expected, rtol=1e-10, atol=0)
+    assert path.y[0, -1] < phi0 - 2e-3  # it dilates towards Pi^-1(N)
+    assert path.y[0, -1] > 0.585
+
+
+def test_homogeneous_rate_in_terms_of_the_pressure():
+    """The two forms of the local dilatancy: (1 - N/Pi)/(mu_b + 4 mu/3) = (1 - p/Pi)/mu_b,
+    with p of (2.9c) and N = p - sigma'_yy, sigma'_yy = (4 mu/3) Pi v_y / gdot."""
+    closure = NottJackson1992()
+    phi, N, mu, n = 0.59, 0.012, 0.36, 1.1
+    Pi = float(closure.pressure(phi))
+    rate = -float(homogeneous_dilation_rate(phi, N, closure, mu, n)) / phi  # v_y / gdot
+    mu_b = (n - 1) / (n * mu)
+    p = Pi * (1 - mu_b * rate)  # (2.9c), homogeneous
+    assert abs(p - (N + 4 * mu / 3 * Pi * rate)) < 1e-14
+    assert abs(rate - (1 - p / Pi) / mu_b) < 1e-14
+
+
+def _transient_state(case: StartUp, start: np.ndarray | None = None, rtol: float = 1e-9, **options):
+    """The state after ``case.strain`` (from rest, or from ``start`` with the wall already
+    moving), integrated to a tight tolerance unless ``options`` say otherwise."""
+    system = _System(case)
+    atol = np.full(system.size, rtol)
+    z0 = system.initial_state() if start is None else start
+    states, _ = integrate(
+        system,
+        system.mass,
+        z0,
+        case.strain * case.gap,
+        rtol=rtol,
+        atol=atol,
+        first_step=1e-3,
+        output_times=np.array([case.strain * case.gap]),
+        check=system.check,
+        **options,
+    )
+    return states[0], system
+
+
+def test_second_order_in_the_time_step():
+    """Fixed steps h, h/2, h/4, h/8 through the dilation transient (started from the
+    state at strain 0.05 with the wall moving): BDF2's order 2."""
+    N = float(NottJackson1992().pressure(0.585))
+    case = StartUp(**{**FIGURE2, "initial_phi": 0.59}, normal_stress=N, strain=0.05, nodes=24)
+    start, system = _transient_state(case)
+    moving = case.replace(strain=0.2, ramp=1e-12)
+    T = moving.strain * moving.gap
+    states = [
+        _transient_state(moving, start, 1e-7, fixed_step=T / m)[0] for m in (160, 320, 640, 1280)
+    ]
+    phi = [s[system.psi] / s[system.iW] for s in states]
+    differences = [np.max(np.abs(phi[i] - phi[i + 1])) for i in range(3)]
+    orders = np.log2(np.array(differences[:-1]) / np.array(differences[1:]))
+    assert np.all(orders > 1.8), (differences, orders)
+    assert np.all(orders < 2.3), (differences, orders)
+
+
+def test_spectral_convergence_in_the_grid():
+    """The transient at strain 0.1 on 24, 32, 40 nodes against 48: each refinement by 8
+    nodes cuts the error by a growing factor (geometric convergence, faster than any
+    power of the node spacing)."""
+    N = float(NottJackson1992().pressure(0.585))
+    xi = np.linspace(0, 1, 41)
+    result = {}
+    for nodes in (24, 32, 40, 48):
+        case = StartUp(**{**FIGURE2, "initial_phi": 0.59}, normal_stress=N, strain=0.1, nodes=nodes)
+        z, system = _transient_state(case, rtol=1e-8)
+        result[nodes] = system.interpolation_matrix(xi) @ (z[system.psi] / z[system.iW])
+    errors = [np.max(np.abs(result[n] - result[48])) for n in (24, 32, 40)]
+    ratios = [errors[0] / errors[1], errors[1] / errors[2]]
+    assert ratios[0] > 4 and ratios[1] > 1.5 * ratios[0], (errors, ratios)
+    assert errors[2] < 1e-4
+
+
+def test_converges_as_the_regularisation_is_removed():
+    """Steady u of the start-up against the steady solver's antisymmetric member at
+    gdot_0 = 0.2, 0.1, 0.05 u_w/W: the error falls like gdot_0^2."""
+    errors = []
+    for reg in (0.2, 0.1, 0.05):
+        case = StartUp(**{**FIGURE2, "initial_phi": 0.56}, strain=3.0, nodes=48, regularisation=reg)
+        sol = solve_start_up(case, outputs=[3.0])
+        y = sol.dataset.y.values
+        steady = solve_plane_shear(PlaneShear(**_steady_walls(), mean_phi=0.56))
+        # The member of the same u(W/2): the regularisation also sets how fast the flow
+        # drifts to the antisymmetric one (docs/unsteady.md section 5).
+        member = steady.with_mid_velocity(float(sol.nodal.mid_velocity[-1]))
+        errors.append(np.max(np.abs(sol.dataset.u.isel(t=-1).values - member.velocity(y))))
+    orders = np.log2(np.array(errors[:-1]) / np.array(errors[1:]))
+    assert np.all(orders > 1.5), (errors, orders)
+
+
+def test_oscillatory_shear_reverses_and_keeps_mass():
+    case = StartUp(**FIGURE2, strain=2.0, nodes=24, oscillation=(1.0, 1.0))
+    sol = solve_start_up(case, outputs=np.linspace(0.05, 2.0, 40))
+    ds = sol.dataset
+    assert np.allclose(ds.wall_velocity, np.sin(2 * np.pi * ds.t))
+    u_mid = sol.nodal.mid_velocity.values
+    assert u_mid.max() > 0.05 and u_mid.min() < -0.05
+    assert sol.summary()["mass_drift"] < 1e-10
+
+
+@pytest.mark.parametrize(
+    ("changes", "match"),
+    [
+        ({"strain": 0.0}, "strain must be > 0"),
+        ({"initial_phi": 0.7}, r"initial_phi must be in \(0.5, 0.63\)"),
+        ({"wall_phi": 0.45}, r"wall_phi must be in"),
+        ({"yield_exponent": 1.0}, "yield_exponent must be > 1"),
+        ({"friction": 0.0}, "friction must be > 0"),
+        ({"normal_stress": -1.0}, "normal_stress must be > 0"),
+        ({"inertia_number": 0.0}, "inertia_number must be > 0"),
+        ({"oscillation": (1.0, 0.0)}, "oscillation must be AMPLITUDE,PERIOD"),
+        ({"nodes": 8}, r"nodes must be an integer in \[12, 400\]"),
+        ({"friction_ratio": 1.5}, r"friction_ratio must be in \(0, 1\]"),
+    ],
+)
+def test_bad_input_is_refused(changes, match):
+    with pytest.raises(ParameterError, match=match):
+        StartUp(**{**FIGURE2, "strain": 1.0, **changes})
+
+
+def test_cli_writes_netcdf_with_t_and_y(tmp_path, capsys):
+    out = tmp_path / "start.nc"
+    profile = tmp_path / "phi.csv"
+    y = np.linspace(0, 20, 11)
+    profile.write_text("y,phi\n" + "".join(f"{a},{0.58 + 0.0005 * a}\n" for a in y))
+    code = main(
+        [
+            "start-up",
+            "--gap",
+            "20",
+            "--slip",
+            "1",
+            "--friction-ratio",
+            "0.5",
+            "--initial-phi",
+            str(profile),
+            "--wall-phi",
+            "0.57",
+            "--strain",
+            "1",
+            "--nodes",
+            "20",
+            "--outputs",
+            "5",
+            "--points",
+            "21",
+            "--output",
+            str(out),
+        ]
+    )
+    assert code == 0
+    assert "mass drift" in capsys.readouterr().out
+    ds = xr.open_dataset(out)
+    assert ds.phi.dims == ("t", "y") and ds.sizes == {"t": 6, "y": 21}
+    for name in ("u", "v", "p", "p_c", "shear_rate", "W", "N", "moving_wall_slip"):
+        assert name in ds
+    assert ds.attrs["control"] == "fixed gap"
+    assert float(ds.phi.isel(t=0, y=0)) == pytest.approx(0.57)
+    ds.close()
+
+
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [
+        (["--strain", "-1"], "strain must be > 0"),
+        (["--initial-phi", "nope.csv"], "nope.csv"),
+        (["--oscillate", "1"], "--oscillate must be AMPLITUDE,PERIOD"),
+        (["--yield-exponent", "0.5"], "--yield-exponent must be > 1"),
+    ],
+)
+def test_cli_errors_are_one_line(tmp_path, capsys, args, message):
+    base = [
+        "start-up",
+        "--gap",
+        "20",
+        "--slip",
+        "1",
+        "--friction-ratio",
+        "0.5",
+        "--initial-phi",
+        "0.58",
+        "--strain",
+        "1",
+        "--output",
+        str(tmp_path / "s.nc"),
+    ]
+    for i in range(0, len(args), 2):
+        if args[i] in base:
+            base[base.index(args[i]) + 1] = args[i + 1]
+        else:
+            base += args[i : i + 2]
+    assert main(base) == 1
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and message in err and "Traceback" not in err
