@@ -28,3 +28,4 @@ clean:
 bench: $(STAMP)
 	$(BIN)/python benchmarks/bench_steady_shear.py
 	$(BIN)/python benchmarks/bench_dem.py
+	$(BIN)/python benchmarks/bench_start_up.py
