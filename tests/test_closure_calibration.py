@@ -176,3 +176,18 @@ def test_closure_file_round_trip_and_command_line(tmp_path, capsys):
     )
     assert (tmp_path / "c.csv").read_bytes() == via_file.read_bytes()
     assert not (tmp_path / "x.csv").exists()
+
+
+@pytest.mark.parametrize(
+    "closure",
+    [NottJackson1992(), PowerLawClosure(alpha=191.2, phi_c=0.5893, beta=0.852, phi_max=0.7405)],
+)
+def test_closures_pass_complex_values_for_the_complex_step(closure):
+    """The solvers differentiate residuals by the complex step: Pi(phi + i h) must carry
+    Pi'(phi) h in its imaginary part (a closure that casts to float silently breaks every
+    Jacobian built on it)."""
+    phi = np.array([0.595, 0.61, 0.62])
+    h = 1e-30
+    Pi, dPi, d2Pi = closure.pressure_and_derivatives(phi + 1j * h)
+    assert np.allclose(Pi.imag / h, closure.pressure_derivative(phi), rtol=1e-12)
+    assert np.allclose(dPi.imag / h, closure.pressure_second_derivative(phi), rtol=1e-12)

@@ -296,8 +296,9 @@ class PowerLawClosure:
     def pressure_and_derivatives(
         self, phi: ArrayLike
     ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
-        """``(Pi, Pi', Pi'')``, each shaped as ``phi``."""
-        a = np.asarray(phi, dtype=float) - self.phi_c
+        """``(Pi, Pi', Pi'')``, each shaped as ``phi``; complex ``phi`` pass (the
+        complex-step derivative)."""
+        a = _real_or_complex(phi) - self.phi_c
         with np.errstate(invalid="ignore"):  # NaN below phi_c: Newton's method rejects it
             P0 = self.alpha * a**self.beta
         P1 = self.beta * P0 / a
