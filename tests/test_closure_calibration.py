@@ -188,6 +188,6 @@ def test_closures_pass_complex_values_for_the_complex_step(closure):
     Jacobian built on it)."""
     phi = np.array([0.595, 0.61, 0.62])
     h = 1e-30
-    Pi, dPi, d2Pi = closure.pressure_and_derivatives(phi + 1j * h)
+    Pi, dPi, _ = closure.pressure_and_derivatives(phi + 1j * h)
     assert np.allclose(Pi.imag / h, closure.pressure_derivative(phi), rtol=1e-12)
     assert np.allclose(dPi.imag / h, closure.pressure_second_derivative(phi), rtol=1e-12)
