@@ -268,6 +268,10 @@ def test_bad_input_is_refused(changes, match):
         StartUp(**{**FIGURE2, "strain": 1.0, **changes})
 
 
+#: The command and the walls of the command-line tests.
+CLI_WALLS = ("start-up", "--gap", "20", "--slip", "1", "--friction-ratio", "0.5")
+
+
 def test_cli_writes_netcdf_with_t_and_y(tmp_path, capsys):
     out = tmp_path / "start.nc"
     profile = tmp_path / "phi.csv"
@@ -275,13 +279,7 @@ def test_cli_writes_netcdf_with_t_and_y(tmp_path, capsys):
     profile.write_text("y,phi\n" + "".join(f"{a},{0.58 + 0.0005 * a}\n" for a in y))
     code = main(
         [
-            "start-up",
-            "--gap",
-            "20",
-            "--slip",
-            "1",
-            "--friction-ratio",
-            "0.5",
+            *CLI_WALLS,
             "--initial-phi",
             str(profile),
             "--wall-phi",
@@ -320,13 +318,7 @@ def test_cli_writes_netcdf_with_t_and_y(tmp_path, capsys):
 )
 def test_cli_errors_are_one_line(tmp_path, capsys, args, message):
     base = [
-        "start-up",
-        "--gap",
-        "20",
-        "--slip",
-        "1",
-        "--friction-ratio",
-        "0.5",
+        *CLI_WALLS,
         "--initial-phi",
         "0.58",
         "--strain",
