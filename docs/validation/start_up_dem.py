@@ -13,7 +13,10 @@ The model starts from the DEM's first sample (its gap and mean phi), with the cl
 project calibrated (docs/data/calibration/closure.toml), ``N = 1``, the DEM's ``I``, the
 calibrated ``mu_s``, ``ell = 10``, and each yield exponent ``n``; ``DATA/model_gap.csv``
 holds the model's gap at the DEM's strains for each ``n``, the markdown table on standard
-output the rms difference.
+output the rms difference.  With ``--run`` also ``DATA/transient.csv``: the DEM's phi and
+u profiles averaged over one strain unit around strains 1, 5 and 24.5 (the samples of the
+transient, binned as ``dem collect`` bins them) and the model's (the first ``n``) at the
+same strains and heights.
 """
 
 from __future__ import annotations
@@ -25,10 +28,13 @@ from pathlib import Path
 import numpy as np
 
 from dilatancy.closure_file import read_closure_file
+from dilatancy.dem.collect import load_config, read_samples
 from dilatancy.errors import ConvergenceError
 from dilatancy.flows.start_up import StartUp, solve_start_up
 
 CLOSURE = Path("docs/data/calibration/closure.toml")
+#: Windows (strain) over which the DEM's transient profiles are averaged.
+WINDOWS = ((0.5, 1.5), (4.5, 5.5), (24.0, 25.0))
 #: Calibrated quasi-static friction of the DEM spheres (docs/validation.md).
 MU_S = 0.361
 #: phi held at the walls: the DEM's outer bins at the end of the run are 0.633 (the plug at
@@ -51,6 +57,33 @@ def read_dem_gap(run: Path) -> tuple[np.ndarray, np.ndarray]:
             rows[int(values[0])] = float(values[7]) - wall
     steps = np.array(sorted(rows))
     return steps / steps_per_strain, np.array([rows[s] for s in steps])
+
+
+def write_transient(run: Path, path: Path, case: StartUp) -> None:
+    """DEM profiles over :data:`WINDOWS` and the model's at the windows' mean strains."""
+    samples = read_samples(run, load_config(run))
+    centres = 0.5 * (samples.edges[1:] + samples.edges[:-1])
+    picks = [(samples.strain >= a) & (samples.strain <= b) for a, b in WINDOWS]
+    means = [float(samples.strain[pick].mean()) for pick in picks]
+    start = float(samples.strain[0])
+    model = solve_start_up(case, outputs=[m - start for m in means]).dataset
+    rows = []
+    for k, pick in enumerate(picks):
+        at = model.isel(t=k + 1)
+        phi, u = samples.phi[pick].mean(axis=0), samples.u[pick].mean(axis=0)
+        model_phi = np.interp(centres, at.position, at.phi)
+        model_u = np.interp(centres, at.position, at.u)
+        rows += [
+            (means[k], *values) for values in zip(centres, phi, u, model_phi, model_u, strict=True)
+        ]
+    np.savetxt(
+        path,
+        np.array(rows),
+        delimiter=",",
+        fmt="%.6f",
+        comments="",
+        header="strain,y,dem_phi,dem_u,model_phi,model_u",
+    )
 
 
 def main() -> None:
@@ -78,6 +111,7 @@ def main() -> None:
     phi0 = inputs["mean_phi"] * inputs["gap"] / W0  # the packing's mean at the first sample
     closure = read_closure_file(CLOSURE)
     columns, names = [strain, gap], ["strain", "dem_gap"]
+    cases: list[StartUp] = []
     print("| n | model gap at strain 1 | at 5 | at 25 | rms vs DEM (d_p) |")
     print("|---|---|---|---|---|")
     for n in (float(x) for x in args.exponents.split(",")):
@@ -96,6 +130,7 @@ def main() -> None:
             strain=float(strain[-1] - strain[0]),
             closure=closure,
         )
+        cases.append(case)
         try:
             solution = solve_start_up(case, outputs=strain[1:] - strain[0])
         except ConvergenceError as exc:
@@ -107,6 +142,8 @@ def main() -> None:
         print(f"| {n:g} | {at[0]:.3f} | {at[1]:.3f} | {at[2]:.3f} | {rms:.3f} |")
         columns.append(model)
         names.append(f"model_gap_n{n:g}")
+    if args.run is not None:
+        write_transient(args.run, args.data / "transient.csv", cases[0])
     np.savetxt(
         args.data / "model_gap.csv",
         np.column_stack(columns),
