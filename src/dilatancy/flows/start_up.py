@@ -431,10 +431,16 @@ class _System:
     def check(self, t: float, z: Array) -> None:
         phi = z[self.psi] / z[self.iW]
         closure = self.case.closure
-        if not np.all((phi > closure.phi_min) & (phi < closure.phi_max)):
-            raise StepFailure("phi outside the closure's domain")
+        outside = ~((phi > closure.phi_min) & (phi < closure.phi_max))
+        if np.any(outside):
+            j = int(np.argmax(outside))
+            raise StepFailure(
+                f"phi = {phi[j]:.6g} at y = {self.xi[j] * z[self.iW]:.4g} d_p (strain "
+                f"{t / self.case.gap:.4g}) left the closure's domain ({closure.phi_min:g}, "
+                f"{closure.phi_max:g})"
+            )
         if not z[self.iW] > 0:
-            raise StepFailure("gap closed")
+            raise StepFailure(f"the gap closed (strain {t / self.case.gap:.4g})")
 
 
 @dataclass(frozen=True)

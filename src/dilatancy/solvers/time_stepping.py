@@ -185,6 +185,7 @@ def _integrate(
     steps = rejected = iterations = jacobians = 0
     smallest, largest = np.inf, 0.0
     last_error = np.nan
+    last_reason = "none"
     h_min = 1e-14 * t_end
     # The Jacobian is kept from step to step (refactored when h changes) and refreshed
     # when Newton slows down, fails, or after MAX_JACOBIAN_AGE steps.
@@ -240,6 +241,7 @@ def _integrate(
                 if size < newton_tolerance:
                     accepted = True
                     break
+                last_reason = "Newton did not converge"
                 if size > SLOW_NEWTON * previous:
                     # Slow or diverging: a fresh Jacobian at the current iterate.
                     J = None
@@ -250,8 +252,10 @@ def _integrate(
                 previous = size
             if accepted and check is not None:
                 check(t_new, z_new)
-        except (StepFailure, ValueError, FloatingPointError, np.linalg.LinAlgError):
-            accepted = False
+        except StepFailure as exc:
+            accepted, last_reason = False, str(exc)
+        except (ValueError, FloatingPointError, np.linalg.LinAlgError) as exc:
+            accepted, last_reason = False, f"linear algebra failed ({exc})"
         if not accepted:
             J = None  # the next attempt starts from a fresh Jacobian
 
@@ -266,7 +270,7 @@ def _integrate(
                 error = 0.0  # the first two (small) steps are taken as they come
             last_error = error
             if error > 1.0 and fixed_step is None:
-                accepted = False
+                accepted, last_reason = False, "local error above tolerance"
 
         if not accepted and fixed_step is not None:
             if not retried:
@@ -285,8 +289,7 @@ def _integrate(
             if h < h_min:
                 raise ConvergenceError(
                     f"time integration stalled at t = {t:.6g}: the step fell below "
-                    f"{h_min:.3g} (Newton does not converge or the state leaves the "
-                    "model's domain)",
+                    f"{h_min:.3g}; last rejection: {last_reason}",
                     last_error,
                 )
             continue
