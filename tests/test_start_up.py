@@ -12,7 +12,7 @@ import pytest
 import xarray as xr
 from scipy.integrate import solve_ivp
 
-from dilatancy import ParameterError, PlaneShear, solve_plane_shear
+from dilatancy import ConvergenceError, ParameterError, PlaneShear, solve_plane_shear
 from dilatancy.cli import main
 from dilatancy.flows.start_up import (
     StartUp,
@@ -334,3 +334,31 @@ def test_cli_errors_are_one_line(tmp_path, capsys, args, message):
     assert main(base) == 1
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and message in err and "Traceback" not in err
+
+
+def test_a_state_outside_the_closure_is_rejected_with_where_and_when():
+    """A step whose phi leaves (phi_min, phi_max) is refused (the integrator retries it
+    smaller); if every step size is refused the error names the last reason."""
+    from dilatancy.solvers.time_stepping import StepFailure
+
+    case = StartUp(**FIGURE2, strain=1.0, nodes=16)
+    system = _System(case)
+    z = system.initial_state()
+    z[system.psi][5] = 0.64 * case.gap
+    with pytest.raises(StepFailure, match=r"phi = 0.64 at y = .* left the closure's domain"):
+        system.check(2.0, z)
+
+    def refuse(t, z):
+        raise StepFailure("phi = 0.7 at y = 3 d_p left the closure's domain (0.5, 0.63)")
+
+    with pytest.raises(ConvergenceError, match=r"last rejection: phi = 0\.7 at y = 3"):
+        integrate(
+            refuse,
+            np.ones(2),
+            np.zeros(2),
+            1.0,
+            rtol=1e-6,
+            atol=1e-9,
+            first_step=0.1,
+            output_times=np.array([1.0]),
+        )
