@@ -362,3 +362,53 @@ def test_a_state_outside_the_closure_is_rejected_with_where_and_when():
             first_step=0.1,
             output_times=np.array([1.0]),
         )
+
+
+@pytest.mark.parametrize(("control", "nodes"), [("fixed gap", 64), ("normal stress", 48)])
+def test_x_momentum_of_the_layer_changes_by_the_net_wall_force(control, nodes):
+    """rho_p d/dt integral phi u dy = sigma_yx(W) - sigma_yx(0) (the walls' impulse): holds
+    only with the right inertia coefficient and the advective and moving-frame terms, and
+    tests the inertial transient the steady checks cannot see.  The discrete balance
+    converges with the nodes (fixed gap: 1e-2, 1e-3, 1.5e-5 at 48, 56, 64; under stress
+    control 4e-6 at 48), since the momentum rows stop two nodes from each wall."""
+    N = float(NottJackson1992().pressure(0.585)) if control == "normal stress" else None
+    case = StartUp(
+        **{**FIGURE2, "initial_phi": 0.59},
+        normal_stress=N,
+        strain=0.2,
+        nodes=nodes,
+        inertia_number=1e-2,
+        rtol=1e-7,
+    )
+    strains = np.linspace(0.02, 0.2, 181)
+    solution = solve_start_up(case, outputs=strains)
+    system = _System(case)
+    ds = solution.dataset.isel(t=slice(1, None))
+    # integral phi u dy from the output profiles (uniform in xi, W(t) dxi), Simpson's rule.
+    from scipy.integrate import simpson
+
+    xi = ds.y.values / case.gap
+    momentum = system.inertia * simpson(ds.phi.values * ds.u.values, x=xi, axis=1) * ds.W.values
+    force = ds.stationary_wall_shear_stress.values - ds.moving_wall_shear_stress.values
+    impulse = simpson(force, x=strains * case.gap)
+    assert abs(momentum[-1] - momentum[0] - impulse) < 1e-4 * abs(impulse)
+    assert abs(impulse) > 0.1 * abs(momentum[-1])  # the balance is not trivially zero
+
+
+def test_error_falls_with_the_tolerance():
+    """The adaptive integration against a tight reference: each decade of rtol buys at
+    least a factor 3 in phi and u (error control on the evolution rows works)."""
+    N = float(NottJackson1992().pressure(0.585))
+    base = StartUp(**{**FIGURE2, "initial_phi": 0.59}, normal_stress=N, strain=0.3, nodes=24)
+    runs = {
+        rtol: solve_start_up(base.replace(rtol=rtol), outputs=[0.3]).dataset.isel(t=-1)
+        for rtol in (1e-4, 1e-5, 1e-6, 1e-7)
+    }
+    errors = [
+        max(
+            float(np.abs(runs[r].phi - runs[1e-7].phi).max()),
+            float(np.abs(runs[r].u - runs[1e-7].u).max()),
+        )
+        for r in (1e-4, 1e-5, 1e-6)
+    ]
+    assert errors[0] > 3 * errors[1] > 9 * errors[2], errors

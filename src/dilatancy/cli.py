@@ -78,7 +78,9 @@ def _add_options(
                 f"--{name}", action="store_const", const=True, default=None, help=text
             )
         elif kind is str:
-            metavar = "NAME" if name == "model" else "FILE"
+            metavar = {"model": "NAME", "oscillate": "A,T", "initial-phi": "X|FILE"}.get(
+                name, "FILE"
+            )
             parser.add_argument(f"--{name}", default=None, metavar=metavar, help=text)
         elif values_as_text:
             parser.add_argument(

@@ -14,7 +14,7 @@ with the stress (2.9a-c) of :mod:`dilatancy.rheology.dsouza_nott` evaluated on
 ``gdot = (u_y^2 + gdot_0^2)^(1/2)`` (``gdot ~ |u_y|`` as (2.9) assumes
 ``div u / gdot << 1``; ``gdot_0`` regularises the plugs and the start from rest).
 
-Walls: slip (3.2a) and a regularised Coulomb friction ``sigma_yx = mu_w sigma_yy
+Walls: slip (3.2a) and a regularised Coulomb friction ``sigma_yx = -mu_w sigma_yy
 u_y / gdot`` (3.2b where the wall shears, no stress where it does not) at both walls for
 ``u``; impermeable walls (``v = 0`` at the moving wall, ``v = dW/dt`` at the stationary
 one) and ``phi`` held at the wall values (3.4c,d) for ``v``.  Two controls: a fixed gap
@@ -147,7 +147,7 @@ class StartUp:
     nodes : int
         Chebyshev collocation points, >= 12 (default 48).
     rtol : float
-        Relative tolerance of the time integration, in (0, 0.1) (default 1e-5).
+        Relative tolerance of the time integration, in [1e-7, 0.1) (default 1e-5).
     """
 
     gap: float
@@ -200,8 +200,11 @@ class StartUp:
         if not isinstance(self.nodes, (int, np.integer)) or not 12 <= self.nodes <= 400:
             raise ParameterError(f"nodes must be an integer in [12, 400], got {self.nodes!r}")
         rtol = finite("rtol", self.rtol)
-        if not 0 < rtol < 0.1:
-            raise ParameterError(f"rtol must be in (0, 0.1), got {self.rtol!r}")
+        if not 1e-7 <= rtol < 0.1:
+            raise ParameterError(
+                f"rtol must be in [1e-7, 0.1) (below, Newton's corrections reach the roundoff "
+                f"of the stiff residual), got {self.rtol!r}"
+            )
         set_(self, "rtol", rtol)
         if self.normal_stress is not None:
             N = finite("normal_stress", self.normal_stress)
@@ -455,7 +458,8 @@ class StartUpSolution:
         ``[0, 1]``: with stress control the point ``y`` sits at ``y W(t)/W_0``, see the
         variable ``position``).  Fields ``u``, ``v``, ``phi``, ``p``, ``p_c``,
         ``shear_rate``, ``dilation_rate``, ``shear_stress``, ``normal_stress`` on
-        ``(t, y)``; ``W``, ``N`` (``-sigma_yy`` at the moving wall), wall shear stresses
+        ``(t, y)`` (``v`` and the stresses NaN at ``t = 0``: the state at rest is not yet
+        in balance); ``W``, ``N`` (``-sigma_yy`` at the moving wall), wall shear stresses
         and slip velocities on ``t``; the inputs and the integration report in attributes.
     report : IntegrationReport
     """
@@ -607,6 +611,13 @@ def _solution(
         "normal_stress": "stress unit of Pi",
     }
     W = F["W"]
+    # At t = 0 only the state at rest (u, phi, W) is meaningful: its algebraic fields (v
+    # and the stresses) are not in balance until the first step enforces the algebraic
+    # rows, so they are NaN in the output.
+    algebraic = ("v", "p", "dilation_rate", "shear_stress", "normal_stress")
+    for name in algebraic:
+        F[name] = np.array(F[name], dtype=float)
+        F[name][0] = np.nan
     data = {name: (("t", "y"), F[name] @ P.T, {"units": units[name]}) for name in names}
     data["position"] = (("t", "y"), W[:, None] * xi[None, :], {"units": "d_p"})
     data["W"] = ("t", W, {"units": "d_p", "long_name": "gap"})

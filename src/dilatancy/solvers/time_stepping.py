@@ -40,7 +40,8 @@ System = Callable[[float, NDArray], NDArray]
 COMPLEX_STEP = 1e-30
 NEWTON_ITERATIONS = 8
 SAFETY = 0.9
-MAX_GROWTH = 4.0
+#: Largest step ratio: variable-step BDF2 is zero-stable for ratios below 1 + sqrt(2).
+MAX_GROWTH = 2.0
 MIN_SHRINK = 0.2
 #: Newton contraction above which the Jacobian is refreshed.
 SLOW_NEWTON = 0.3
@@ -203,7 +204,9 @@ def _integrate(
                 last_error,
             )
         target = output_times[next_output]
-        hit = t + h >= target * (1 - 1e-12)
+        # Hit the output time exactly, stretching the step by up to 10 % rather than
+        # leaving a sliver step after it.
+        hit = t + 1.1 * h >= target * (1 - 1e-12)
         if hit:
             h = target - t
         t_new = t + h
