@@ -412,3 +412,43 @@ def test_error_falls_with_the_tolerance():
         for r in (1e-4, 1e-5, 1e-6)
     ]
     assert errors[0] > 3 * errors[1] > 9 * errors[2], errors
+
+
+def test_gravity_start_up_ends_on_figure_3():
+    """Figure 3 (W = 23, N = 23, gravity): started at rest in the hydrostatic critical state
+    (the only start the model allows under this load, docs/unsteady.md), the wall set
+    moving; the flow ends on the steady figure-3 solution (phi to 1e-6, u to the
+    regularisation's error), with the mass and the gap kept."""
+    from dilatancy.start_up_options import start_up_from_options
+
+    options = {
+        "gap": 23.0,
+        "slip": 1.65,
+        "friction-ratio": 0.33,
+        "wall-phi": 0.59,
+        "gravity": True,
+        "normal-stress": 23.0,
+        "initial-phi": "hydrostatic",
+        "strain": 3.0,
+    }
+    case = start_up_from_options(options)
+    solution = solve_start_up(case, outputs=[0.5, 3.0])
+    last = solution.dataset.isel(t=-1)
+    steady = solve_plane_shear(
+        PlaneShear(
+            gap=23.0,
+            slip=1.65,
+            friction_ratio=0.33,
+            wall_phi=0.59,
+            gravity=True,
+            normal_stress=23.0,
+        )
+    )
+    y = last.y.values  # xi W_0: the gap stays 23 to 1e-6
+    assert solution.summary()["mass_drift"] < 1e-10
+    assert abs(float(last.W) - 23.0) < 1e-5
+    assert np.max(np.abs(last.phi.values - steady.phi(y))) < 1e-6
+    assert np.max(np.abs(last.u.values - steady.velocity(y))) < 5e-3
+    assert abs(float(last.N) - 23.0) < 1e-9
+    with pytest.raises(ParameterError, match="gravity needs normal_stress"):
+        StartUp(**{**FIGURE2, "strain": 1.0}, gravity=True, base_phi=None)

@@ -23,12 +23,21 @@ START_UP_OPTIONS: dict[str, tuple[type, str]] = {
     },
     "wall-phi": (float, "phi held at the moving wall (default: the initial phi there)"),
     "base-phi": (float, "phi held at the stationary wall (default --wall-phi)"),
-    "initial-phi": (str, "phi at rest: a number (uniform) or FILE.csv with columns y,phi"),
+    "initial-phi": (
+        str,
+        "phi at rest: a number (uniform), FILE.csv with columns y,phi, or 'hydrostatic' "
+        "(with --gravity: the critical state under the packing's weight)",
+    ),
     "strain": (float, "strain to run, u_w t / W_0 (> 0)"),
     "normal-stress": (
         float,
         "N on the moving wall, in the unit of Pi (> 0): the gap W(t) follows "
         "(default: a fixed gap)",
+    ),
+    "gravity": (
+        bool,
+        "gravity along +y (stresses in rho_p g d_p), the stationary wall the non-shearing "
+        "base; needs --normal-stress",
     ),
     "friction": (float, f"material friction mu (> 0; default {DEFAULT_FRICTION})"),
     "yield-exponent": (float, f"n of the yield condition (> 1; default {DEFAULT_YIELD_EXPONENT})"),
@@ -101,6 +110,30 @@ def _is_number(text: str) -> bool:
     return True
 
 
+def hydrostatic_profile(options: dict[str, Any], closure):
+    """``phi(y)`` of the packing at rest in its critical state under gravity: the steady
+    figure-3 volume-fraction profile (``p_c = N + integral phi``, (2.9b), ``phi(0) =
+    --wall-phi``, ``phi_y = 0`` at the base) of the same gap, ``N``, ``ell`` and closure."""
+    from dilatancy.flows.plane_shear import PlaneShear
+    from dilatancy.simulation import solve_plane_shear
+
+    if not options.get("gravity") or "normal-stress" not in options:
+        raise ParameterError("--initial-phi hydrostatic needs --gravity and --normal-stress")
+    if "wall-phi" not in options:
+        raise ParameterError("--initial-phi hydrostatic needs --wall-phi")
+    flow = PlaneShear(
+        gap=float(options["gap"]),
+        slip=float(options["slip"]),
+        friction_ratio=float(options["friction-ratio"]),
+        wall_phi=float(options["wall-phi"]),
+        gravity=True,
+        normal_stress=float(options["normal-stress"]),
+        ell=float(options.get("ell", 10.0)),
+        closure=closure,
+    )
+    return solve_plane_shear(flow).phi
+
+
 def start_up_from_options(options: dict[str, Any]) -> StartUp:
     """Build the :class:`StartUp` of CLI-named options (``outputs`` and ``points`` are
     not part of it)."""
@@ -116,7 +149,9 @@ def start_up_from_options(options: dict[str, Any]) -> StartUp:
             continue
         if name == "initial-phi":
             text = str(value)
-            if _is_number(text):
+            if text == "hydrostatic":
+                value = hydrostatic_profile(options, kwargs["closure"])
+            elif _is_number(text):
                 value = float(text)
             else:
                 gap = float(options["gap"])

@@ -115,6 +115,11 @@ class StartUp:
     normal_stress : float or None
         ``N`` on the moving wall, > 0, in the unit of ``Pi``: the gap then follows
         (stress control).  None: fixed gap.
+    gravity : bool
+        Gravity along +y (stresses in ``rho_p g d_p``): ``d sigma_yy/dy = -phi``
+        (compression negative: ``p_c`` grows with depth as in (3.1b)), and the
+        stationary wall is the non-shearing base (3.3), (3.4e): ``u = u_y = 0`` and
+        ``phi_y = 0`` there (``base_phi`` does not apply).
     ell : float
         Non-local length in ``d_p``, > 0 (default 10).
     friction : float
@@ -158,6 +163,7 @@ class StartUp:
     wall_phi: float | None = None
     base_phi: float | None = None
     normal_stress: float | None = None
+    gravity: bool = False
     ell: float = 10.0
     friction: float = DEFAULT_FRICTION
     yield_exponent: float = DEFAULT_YIELD_EXPONENT
@@ -230,10 +236,22 @@ class StartUp:
         if self.wall_phi is None:
             set_(self, "wall_phi", float(phi0[0]))
         set_(self, "wall_phi", finite("wall_phi", self.wall_phi))
+        self.closure.check_volume_fraction(self.wall_phi, "wall_phi")
+        set_(self, "gravity", bool(self.gravity))
+        if self.gravity:
+            if self.normal_stress is None:
+                raise ParameterError(
+                    "gravity needs normal_stress (N on the moving wall, rho_p g d_p); a fixed "
+                    "gap under gravity is not offered"
+                )
+            if self.base_phi is not None:
+                raise ParameterError(
+                    "base_phi applies only without gravity (the base has phi_y = 0)"
+                )
+            return
         if self.base_phi is None:
             set_(self, "base_phi", self.wall_phi)
         set_(self, "base_phi", finite("base_phi", self.base_phi))
-        self.closure.check_volume_fraction(self.wall_phi, "wall_phi")
         self.closure.check_volume_fraction(self.base_phi, "base_phi")
 
     def replace(self, **changes: object) -> StartUp:
@@ -302,12 +320,18 @@ class _System:
         self.D, self.D2 = g.D, g.D2
         self.D3 = g.D @ g.D2
         self.quadrature = g.quadrature
+        self.cumulative = g.cumulative
         self.interpolation_matrix = g.interpolation_matrix
         self.u = slice(0, n)
         self.psi = slice(n, 2 * n)
         self.v = slice(2 * n, 3 * n)
         self.iW, self.iq = 3 * n, 3 * n + 1
         self.size = 3 * n + 2
+        if case.gravity:
+            # p_c carried as a field: (2.9b) at the interior points, the y-balance at the
+            # walls, so phi_yy is never needed at a wall.
+            self.pc = slice(3 * n + 2, 4 * n + 2)
+            self.size = 4 * n + 2
         mass = np.zeros(self.size)
         mass[self.u][2:-2] = 1.0
         mass[self.psi] = 1.0
@@ -336,6 +360,9 @@ class _System:
             z[self.iq] = 0.0
         else:
             z[self.iq] = float(case.closure.pressure(self.initial_mean()))
+        if case.gravity:  # hydrostatic: p_c = N + integral_0^y phi
+            top = case.normal_stress if case.stress_controlled else z[self.iq]
+            z[self.pc] = top + case.gap * (self.cumulative @ phi)
         del n
         return z
 
@@ -343,12 +370,16 @@ class _System:
         case = self.case
         y, W, delta = case.gap * self.xi, case.gap, case.initial_layer
         phi = case.initial_profile(y)
-        phi = (
-            phi
-            + (case.wall_phi - phi[0]) * np.exp(-y / delta)
-            + (case.base_phi - phi[-1]) * np.exp(-(W - y) / delta)
-        )
-        phi[0], phi[-1] = case.wall_phi, case.base_phi
+        if case.gravity:
+            phi = phi + (case.wall_phi - phi[0]) * np.exp(-y / delta)
+            phi[0] = case.wall_phi
+        else:
+            phi = (
+                phi
+                + (case.wall_phi - phi[0]) * np.exp(-y / delta)
+                + (case.base_phi - phi[-1]) * np.exp(-(W - y) / delta)
+            )
+            phi[0], phi[-1] = case.wall_phi, case.base_phi
         case.closure.check_volume_fraction(phi, "initial_phi (with the wall layers)")
         return phi
 
@@ -367,7 +398,10 @@ class _System:
             return (values @ matrix.T) / W**order
 
         Pi, dPi, _ = case.closure.pressure_and_derivatives(phi)
-        p_c = critical_state_pressure(Pi, dPi, dy(phi, self.D2, 2), case.ell)
+        if case.gravity:
+            p_c = z[..., self.pc]
+        else:
+            p_c = critical_state_pressure(Pi, dPi, dy(phi, self.D2, 2), case.ell)
         u_y, u_yyy = dy(u, self.D, 1), dy(u, self.D3, 3)
         v_y, v_yyy = dy(v, self.D, 1), dy(v, self.D3, 3)
         gdot = np.sqrt(u_y**2 + self.gdot_0**2)
@@ -405,10 +439,14 @@ class _System:
         # u: slip (3.2a), friction (3.2b, regularised), momentum with particle inertia.
         fu = out[..., self.u]
         fu[..., 0] = u[..., 0] - case.wall_velocity(t) - case.slip * u_y[..., 0]
-        fu[..., -1] = u[..., -1] + case.slip * u_y[..., -1]
         friction = sigma_yx + self.mu_w * sigma_yy * u_y / gdot
         fu[..., 1] = friction[..., 0]
-        fu[..., -2] = friction[..., -1]
+        if case.gravity:  # the non-shearing base (3.3)
+            fu[..., -1] = u[..., -1]
+            fu[..., -2] = u_y[..., -1]
+        else:
+            fu[..., -1] = u[..., -1] + case.slip * u_y[..., -1]
+            fu[..., -2] = friction[..., -1]
         force = (sigma_yx @ self.D.T) / W
         fu[..., 2:-2] = ((xi * W_t - v) * u_y + force / (self.inertia * phi))[..., 2:-2]
 
@@ -420,8 +458,21 @@ class _System:
         fv[..., 0] = v[..., 0]
         fv[..., -1] = v[..., -1] - W_t[..., 0]
         fv[..., 1] = phi[..., 0] - case.wall_phi
-        fv[..., -2] = phi[..., -1] - case.base_phi
-        fv[..., 2:-2] = (sigma_yy @ self.D.T)[..., 2:-2]
+        if case.gravity:  # phi_y = 0 at the base (3.4e); d sigma_yy/dy = -rho_p g phi
+            fv[..., -2] = (phi @ self.D.T)[..., -1]
+            balance = (sigma_yy @ self.D.T) / W + phi
+            fv[..., 2:-2] = balance[..., 2:-2]
+            Pi, dPi, _ = case.closure.pressure_and_derivatives(phi)
+            phi_yy = (phi @ self.D2.T) / W**2
+            fp = out[..., self.pc]
+            fp[..., 1:-1] = (F["p_c"] - critical_state_pressure(Pi, dPi, phi_yy, case.ell))[
+                ..., 1:-1
+            ]
+            fp[..., 0] = balance[..., 0]
+            fp[..., -1] = balance[..., -1]
+        else:
+            fv[..., -2] = phi[..., -1] - case.base_phi
+            fv[..., 2:-2] = (sigma_yy @ self.D.T)[..., 2:-2]
 
         if case.stress_controlled:
             out[..., self.iW] = q
@@ -564,7 +615,7 @@ def solve_start_up(
             strains[-1] * T,
             rtol=case.rtol,
             atol=atol,
-            first_step=1e-9 * T,
+            first_step=(1e-6 if case.gravity else 1e-9) * T,
             output_times=strains * T,
             max_step=0.25 * T,
             check=system.check,
