@@ -452,3 +452,14 @@ def test_gravity_start_up_ends_on_figure_3():
     assert abs(float(last.N) - 23.0) < 1e-9
     with pytest.raises(ParameterError, match="gravity needs normal_stress"):
         StartUp(**{**FIGURE2, "strain": 1.0}, gravity=True, base_phi=None)
+
+
+def test_case_file_reads_the_hydrostatic_start_and_profile_paths(tmp_path):
+    from dilatancy.start_up_options import read_start_up_case
+
+    case = tmp_path / "case.toml"
+    case.write_text('gravity = true\ninitial-phi = "hydrostatic"\nclosure = "c.toml"\n')
+    options = read_start_up_case(case)
+    assert options["initial-phi"] == "hydrostatic"  # a keyword, not a path
+    assert options["closure"] == str(tmp_path / "c.toml")  # relative to the case file
+    assert options["gravity"] is True

@@ -96,7 +96,8 @@ def read_start_up_case(path: Path) -> dict[str, Any]:
             raise ParameterError(f"--case: unknown option {key!r} of start-up in {path}")
         if key in ("initial-phi", "oscillate", "closure"):
             value = str(value)
-            if key != "oscillate" and not _is_number(value) and not Path(value).is_absolute():
+            relative_path = not (_is_number(value) or value == "hydrostatic")
+            if key != "oscillate" and relative_path and not Path(value).is_absolute():
                 value = str(Path(path).parent / value)
         out[key] = value
     return out
