@@ -463,3 +463,27 @@ def test_case_file_reads_the_hydrostatic_start_and_profile_paths(tmp_path):
     assert options["initial-phi"] == "hydrostatic"  # a keyword, not a path
     assert options["closure"] == str(tmp_path / "c.toml")  # relative to the case file
     assert options["gravity"] is True
+
+
+@pytest.mark.parametrize(
+    ("csv", "message"),
+    [
+        ("y,phi\n", "needs a header row and at least two rows"),
+        ("y,phi\n0,0.58\n10.3,0.9\n20,0.58\n", "the phi column of --initial-phi"),
+    ],
+)
+def test_a_bad_initial_profile_file_is_one_line(tmp_path, capsys, csv, message):
+    profile = tmp_path / "phi.csv"
+    profile.write_text(csv)
+    args = [*CLI_WALLS, "--initial-phi", str(profile), "--strain", "1"]
+    assert main([*args, "--output", str(tmp_path / "s.nc")]) == 1
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and message in err and "Traceback" not in err
+
+
+def test_a_case_file_flag_must_be_a_boolean(tmp_path, capsys):
+    case = tmp_path / "case.toml"
+    case.write_text('gravity = "false"\n')
+    args = [*CLI_WALLS, "--case", str(case), "--initial-phi", "0.58", "--strain", "1"]
+    assert main([*args, "--output", str(tmp_path / "s.nc")]) == 1
+    assert "gravity must be true or false" in capsys.readouterr().err

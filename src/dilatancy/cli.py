@@ -531,6 +531,8 @@ def _start_up(args: argparse.Namespace) -> None:
         solution = solve_start_up(case, outputs=outputs, points=points, progress=bar)
     finally:
         bar.finish()
+    # The initial profile as given (a number, a file, or "hydrostatic"), not "profile".
+    solution.dataset.attrs["initial_phi"] = str(options["initial-phi"])
     print(f"wrote {solution.write(args.output)}")
     if args.figure is not None:
         from dilatancy.plotting import plot_start_up, save_figure

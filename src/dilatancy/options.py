@@ -252,6 +252,7 @@ _OPTION_NAMES = (
             "initial_layer",
             "nodes",
             "rtol",
+            "outputs",
         )
     }
     | {"oscillation": "--oscillate"}

@@ -318,7 +318,8 @@ def plot_start_up(dataset: xr.Dataset, strains: int = 6) -> Any:
     ax_phi, ax_u, ax_w = fig.subplots(1, 3)
     t = np.asarray(dataset.t)
     picks = np.unique(np.round(np.linspace(0, t.size - 1, strains)).astype(int))
-    ax_w.set_xscale("log")
+    if dataset.attrs.get("oscillation", "none") == "none":
+        ax_w.set_xscale("log")  # a start-up: the transient is short
     colours = [f"C{i}" for i in range(len(picks))]
     for colour, i in zip(colours, picks, strict=True):
         at = dataset.isel(t=int(i))

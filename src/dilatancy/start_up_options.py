@@ -59,22 +59,36 @@ START_UP_OPTIONS: dict[str, tuple[type, str]] = {
         "d_p over which the initial phi meets the wall values (> 0; default 2)",
     ),
     "nodes": (int, "Chebyshev collocation points (12 to 400; default 48)"),
-    "rtol": (float, "relative tolerance of the time integration (default 1e-5)"),
-    "outputs": (int, "output strains, geometric from strain/1000 to strain (>= 2; default 40)"),
+    "rtol": (float, "relative tolerance of the time integration, in [1e-7, 0.1) (default 1e-5)"),
+    "outputs": (
+        int,
+        "output strains, geometric from strain/1000 to strain (with --oscillate: equally "
+        "spaced) (>= 2; default 40)",
+    ),
     "points": (int, "output points across the gap (default 201)"),
 }
 REQUIRED = ("gap", "slip", "friction-ratio", "initial-phi", "strain")
 
 
-def read_initial_profile(path: Path, gap: float):
+def read_initial_profile(path: Path, gap: float, closure=None):
     """``phi(y)`` from a CSV with a header row and columns ``y`` and ``phi`` covering
-    ``[0, gap]`` (linear interpolation between its rows)."""
+    ``[0, gap]`` (linear interpolation between its rows); every phi of the file must lie in
+    the closure's domain."""
+    import warnings
+
     try:
         with open(path, encoding="utf-8") as fh:
             header = [h.strip() for h in fh.readline().split(",")]
-            data = np.loadtxt(fh, delimiter=",", ndmin=2)
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore")  # an empty file: refused below
+                data = np.loadtxt(fh, delimiter=",", ndmin=2)
     except ValueError as exc:
         raise ParameterError(f"--initial-phi {path}: not a numeric CSV ({exc})") from None
+    if data.shape[0] < 2 or data.shape[1] != len(header):
+        raise ParameterError(
+            f"--initial-phi {path}: needs a header row and at least two rows of "
+            f"{len(header)} numbers"
+        )
     if "y" not in header or "phi" not in header:
         raise ParameterError(f"--initial-phi {path}: needs columns y and phi, has {header}")
     y, phi = data[:, header.index("y")], data[:, header.index("phi")]
@@ -84,6 +98,8 @@ def read_initial_profile(path: Path, gap: float):
         raise ParameterError(
             f"--initial-phi {path}: y covers [{y[0]:g}, {y[-1]:g}], must cover [0, {gap:g}]"
         )
+    if closure is not None:
+        closure.check_volume_fraction(phi, f"the phi column of --initial-phi {path}")
     return lambda at: np.interp(at, y, phi)
 
 
@@ -94,6 +110,8 @@ def read_start_up_case(path: Path) -> dict[str, Any]:
         key = option_name(spelled)
         if key not in START_UP_OPTIONS:
             raise ParameterError(f"--case: unknown option {key!r} of start-up in {path}")
+        if START_UP_OPTIONS[key][0] is bool and not isinstance(value, bool):
+            raise ParameterError(f"--case: {key} must be true or false in {path}")
         if key in ("initial-phi", "oscillate", "closure"):
             value = str(value)
             relative_path = not (_is_number(value) or value == "hydrostatic")
@@ -156,7 +174,7 @@ def start_up_from_options(options: dict[str, Any]) -> StartUp:
                 value = float(text)
             else:
                 gap = float(options["gap"])
-                value = read_initial_profile(Path(text), gap)
+                value = read_initial_profile(Path(text), gap, kwargs["closure"])
         elif name == "oscillate":
             parts = str(value).split(",")
             if len(parts) != 2 or not all(_is_number(p) for p in parts):

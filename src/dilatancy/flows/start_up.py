@@ -555,8 +555,10 @@ def _output_strains(case: StartUp, outputs: int | ArrayLike) -> Array:
         count = int(outputs)  # type: ignore[arg-type]
         if count < 2:
             raise ParameterError(f"outputs must be >= 2, got {outputs!r}")
-        # Geometric from a thousandth of the strain: the transient is short.
-        strains = case.strain * np.geomspace(1e-3, 1.0, count)
+        if case.oscillation is not None:  # equally spaced, to follow the periods
+            strains = case.strain * np.arange(1, count + 1) / count
+        else:  # geometric from a thousandth of the strain: the transient is short
+            strains = case.strain * np.geomspace(1e-3, 1.0, count)
     else:
         strains = np.asarray(outputs, dtype=float)
         if strains.ndim != 1 or strains.size == 0 or np.any(np.diff(strains) <= 0):
@@ -622,7 +624,15 @@ def solve_start_up(
             progress=None if progress is None else (lambda t: progress(t / T, strains[-1])),
         )
     except ConvergenceError as exc:
-        raise ConvergenceError(f"start-up did not complete: {exc.reason}", exc.residual) from None
+        hint = ""
+        if case.gravity:
+            hint = (
+                " (under gravity only a start in hydrostatic balance can be integrated: "
+                "--initial-phi hydrostatic, docs/unsteady.md section 8)"
+            )
+        raise ConvergenceError(
+            f"start-up did not complete: {exc.reason}{hint}", exc.residual
+        ) from None
     all_states = np.vstack([z0, states])
     all_strains = np.concatenate([[0.0], strains])
     return _solution(case, system, all_strains, all_states, report, points)
@@ -650,16 +660,17 @@ def _solution(
         "shear_stress",
         "normal_stress",
     )
+    stress_unit = "rho_p g d_p" if case.gravity else "stress unit of Pi"
     units = {
         "u": "u_w",
         "v": "u_w (relative to the moving wall, +y into the medium)",
         "phi": "1",
-        "p": "stress unit of Pi",
-        "p_c": "stress unit of Pi",
+        "p": stress_unit,
+        "p_c": stress_unit,
         "shear_rate": "u_w/d_p",
         "dilation_rate": "u_w/d_p",
-        "shear_stress": "stress unit of Pi",
-        "normal_stress": "stress unit of Pi",
+        "shear_stress": stress_unit,
+        "normal_stress": stress_unit,
     }
     W = F["W"]
     # At t = 0 only the state at rest (u, phi, W) is meaningful: its algebraic fields (v
@@ -672,9 +683,17 @@ def _solution(
     data = {name: (("t", "y"), F[name] @ P.T, {"units": units[name]}) for name in names}
     data["position"] = (("t", "y"), W[:, None] * xi[None, :], {"units": "d_p"})
     data["W"] = ("t", W, {"units": "d_p", "long_name": "gap"})
-    data["N"] = ("t", -F["normal_stress"][:, 0], {"long_name": "normal stress on the walls"})
-    data["moving_wall_shear_stress"] = ("t", F["shear_stress"][:, 0])
-    data["stationary_wall_shear_stress"] = ("t", F["shear_stress"][:, -1])
+    N = -F["normal_stress"][:, 0]
+    if case.stress_controlled:
+        N[0] = case.normal_stress  # imposed, also at rest
+    data["N"] = ("t", N, {"long_name": "normal stress on the moving wall", "units": stress_unit})
+    data["moving_wall_shear_stress"] = ("t", F["shear_stress"][:, 0], {"units": stress_unit})
+    base = F["shear_stress"][:, -1]
+    if case.gravity:
+        # At the rigid base u_y = 0, so the stress law's value there (gdot = gdot_0) is not
+        # resolved; the shear stress of the layer is that of the moving wall.
+        base = np.full_like(base, np.nan)
+    data["stationary_wall_shear_stress"] = ("t", base, {"units": stress_unit})
     wall_u = np.array([case.wall_velocity(s * case.gap) for s in strains])
     data["wall_velocity"] = ("t", wall_u, {"units": "u_w"})
     data["moving_wall_slip"] = ("t", F["u"][:, 0] - wall_u, {"units": "u_w"})
@@ -689,7 +708,7 @@ def _solution(
     ds = xr.Dataset(
         data,
         coords={
-            "t": ("t", strains, {"long_name": "strain u_w t / W_0"}),
+            "t": ("t", strains, {"long_name": "strain u_w t / W_0", "units": "1"}),
             "y": ("y", case.gap * xi, {"units": "d_p", "long_name": "xi W_0"}),
         },
         attrs=attrs,
