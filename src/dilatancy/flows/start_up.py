@@ -275,7 +275,7 @@ class StartUp:
         value = finite("initial_phi", self.initial_phi)
         return np.full(np.shape(y), value)
 
-    def wall_velocity(self, t: float | complex) -> float:
+    def wall_velocity(self, t: float) -> float:
         """Velocity of the moving wall over ``u_w`` at time ``t`` (in ``d_p/u_w``)."""
         strain = t / self.gap
         if self.oscillation is not None:
@@ -309,7 +309,9 @@ class _System:
     normal stress ``N(t)`` on the walls (fixed gap).  Rows: ``u`` slip (nodes 0, n-1),
     friction (1, n-2), momentum (2..n-3); ``psi`` mass everywhere; ``v`` impermeability
     (0, n-1), wall ``phi`` (1, n-2), the y-balance ``d sigma_yy/dxi = 0`` (2..n-3); ``W``
-    and ``q`` as above.
+    and ``q`` as above.  With gravity the base rows are ``u = u_y = 0`` and ``phi_y = 0``,
+    the balance is ``d sigma_yy/dy = -phi``, and ``p_c`` is a further block of ``n``
+    algebraic unknowns: (2.9b) at the interior points, the balance at the two ends.
     """
 
     def __init__(self, case: StartUp) -> None:
@@ -351,7 +353,7 @@ class _System:
         self.gdot_0 = case.regularisation / case.gap
 
     def initial_state(self) -> Array:
-        case, n = self.case, self.n
+        case = self.case
         z = np.zeros(self.size)
         phi = self.initial_phi_nodes()
         z[self.psi] = case.gap * phi
@@ -360,26 +362,19 @@ class _System:
             z[self.iq] = 0.0
         else:
             z[self.iq] = float(case.closure.pressure(self.initial_mean()))
-        if case.gravity:  # hydrostatic: p_c = N + integral_0^y phi
-            top = case.normal_stress if case.stress_controlled else z[self.iq]
-            z[self.pc] = top + case.gap * (self.cumulative @ phi)
-        del n
+        if case.gravity:  # hydrostatic: p_c = N + integral_0^y phi (stress control only)
+            z[self.pc] = case.normal_stress + case.gap * (self.cumulative @ phi)
         return z
 
     def initial_phi_nodes(self) -> Array:
         case = self.case
         y, W, delta = case.gap * self.xi, case.gap, case.initial_layer
-        phi = case.initial_profile(y)
-        if case.gravity:
-            phi = phi + (case.wall_phi - phi[0]) * np.exp(-y / delta)
-            phi[0] = case.wall_phi
-        else:
-            phi = (
-                phi
-                + (case.wall_phi - phi[0]) * np.exp(-y / delta)
-                + (case.base_phi - phi[-1]) * np.exp(-(W - y) / delta)
-            )
-            phi[0], phi[-1] = case.wall_phi, case.base_phi
+        given = case.initial_profile(y)
+        phi = given + (case.wall_phi - given[0]) * np.exp(-y / delta)
+        if not case.gravity:  # the base keeps phi_y = 0 with gravity
+            phi += (case.base_phi - given[-1]) * np.exp(-(W - y) / delta)
+            phi[-1] = case.base_phi
+        phi[0] = case.wall_phi
         case.closure.check_volume_fraction(phi, "initial_phi (with the wall layers)")
         return phi
 
@@ -398,10 +393,8 @@ class _System:
             return (values @ matrix.T) / W**order
 
         Pi, dPi, _ = case.closure.pressure_and_derivatives(phi)
-        if case.gravity:
-            p_c = z[..., self.pc]
-        else:
-            p_c = critical_state_pressure(Pi, dPi, dy(phi, self.D2, 2), case.ell)
+        p_c_of_phi = critical_state_pressure(Pi, dPi, dy(phi, self.D2, 2), case.ell)  # (2.9b)
+        p_c = z[..., self.pc] if case.gravity else p_c_of_phi
         u_y, u_yyy = dy(u, self.D, 1), dy(u, self.D3, 3)
         v_y, v_yyy = dy(v, self.D, 1), dy(v, self.D3, 3)
         gdot = np.sqrt(u_y**2 + self.gdot_0**2)
@@ -417,6 +410,7 @@ class _System:
             "phi": phi,
             "p": p,
             "p_c": p_c,
+            "p_c_of_phi": p_c_of_phi,
             "shear_rate": u_y,
             "dilation_rate": v_y,
             "shear_stress": shear_stress,
@@ -462,12 +456,8 @@ class _System:
             fv[..., -2] = (phi @ self.D.T)[..., -1]
             balance = (sigma_yy @ self.D.T) / W + phi
             fv[..., 2:-2] = balance[..., 2:-2]
-            Pi, dPi, _ = case.closure.pressure_and_derivatives(phi)
-            phi_yy = (phi @ self.D2.T) / W**2
             fp = out[..., self.pc]
-            fp[..., 1:-1] = (F["p_c"] - critical_state_pressure(Pi, dPi, phi_yy, case.ell))[
-                ..., 1:-1
-            ]
+            fp[..., 1:-1] = (F["p_c"] - F["p_c_of_phi"])[..., 1:-1]
             fp[..., 0] = balance[..., 0]
             fp[..., -1] = balance[..., -1]
         else:
@@ -513,6 +503,9 @@ class StartUpSolution:
         in balance); ``W``, ``N`` (``-sigma_yy`` at the moving wall), wall shear stresses
         and slip velocities on ``t``; the inputs and the integration report in attributes.
     report : IntegrationReport
+    nodal : xarray.Dataset
+        On ``t``, from the collocation nodes: ``mass`` (``integral phi dy``) and
+        ``mid_velocity`` (``u(W/2)``).
     """
 
     case: StartUp

@@ -151,8 +151,8 @@ def _integrate(
     newton_tolerance : float
         Newton stops when the weighted RMS of its correction is below this (all rows).
     fixed_step : float, optional
-        Take steps of this size (the last one to each output time shorter) without error
-        control: for convergence studies in the step size.
+        Take steps of this size (the one that reaches an output time up to 10 % longer or
+        shorter) without error control: for convergence studies in the step size.
     check : callable, optional
         ``check(t, z)`` on each Newton-converged step; raise :class:`StepFailure` to
         reject it.
@@ -194,7 +194,6 @@ def _integrate(
     lu = None
     lu_key = (np.nan, np.nan)
     J_age = 0
-    row_scale = np.ones_like(z0)
     retried = False
 
     while next_output < output_times.size:
