@@ -138,3 +138,21 @@ def test_the_strain_budget_ends_after_its_last_whole_segment(tmp_path):
     assert per_segment < 1.0
     assert _finished(tmp_path, config, 10 * per_segment)
     assert not _finished(tmp_path, config, 9 * per_segment)  # no samples: not steady yet
+
+
+def test_dem_profiles_figure(tmp_path):
+    from dilatancy.plotting import plot_dem_profiles, save_figure
+
+    y = np.arange(1.0, 40.0, 2.0)
+    profile = {
+        "y": y,
+        "u": 1 - y / 40,
+        "phi": np.full(y.size, 0.6),
+        "u_err": np.full(y.size, 0.01),
+        "phi_err": np.full(y.size, 0.001),
+        "inertia_number": np.full(y.size, 2e-3),
+    }
+    fig = plot_dem_profiles({"a": profile, "b": {**profile, "u": profile["u"] ** 2}})
+    assert [ax.get_xlabel() for ax in fig.axes] == [r"$u/u_w$", r"$\phi$", "local $I$"]
+    assert len(fig.axes[0].get_legend().get_texts()) == 2
+    assert save_figure(fig, tmp_path / "p.png").stat().st_size > 0

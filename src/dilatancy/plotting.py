@@ -338,3 +338,29 @@ def plot_start_up(dataset: xr.Dataset, strains: int = 6) -> Any:
         ax_w.plot(t[later], dataset.N[later], color="k")
         ax_w.set(xlabel="strain", ylabel=r"normal stress $N$ (unit of $\Pi$)")
     return fig
+
+
+def plot_dem_profiles(profiles: Mapping[str, Any], inertia_bound: float = 1e-3) -> Any:
+    """``u(y)``, ``phi(y)`` (with their standard errors) and the local inertia number of
+    several DEM plane-shear profiles, for comparing runs (seeds, rates, roughnesses).
+
+    ``profiles`` maps a label to a structured array or mapping with the columns of a
+    run's ``profile.csv`` (``y``, ``u``, ``phi``, ``u_err``, ``phi_err``,
+    ``inertia_number``); ``inertia_bound`` is drawn on the local-I panel (the paper's
+    quasi-static bound 1e-3).
+    """
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(11, 3.8), layout="constrained")
+    ax_u, ax_phi, ax_i = fig.subplots(1, 3, sharey=True)
+    for label, p in profiles.items():
+        ax_u.errorbar(p["u"], p["y"], xerr=p["u_err"], marker="o", ms=3, label=label)
+        ax_phi.errorbar(p["phi"], p["y"], xerr=p["phi_err"], marker="o", ms=3, label=label)
+        ax_i.semilogx(p["inertia_number"], p["y"], marker="o", ms=3, label=label)
+    ax_i.axvline(inertia_bound, color="0.5", ls="--", lw=0.8)
+    ax_u.invert_yaxis()
+    ax_u.set(xlabel=r"$u/u_w$", ylabel=r"$y$ ($d_p$, from the moving wall)")
+    ax_phi.set(xlabel=r"$\phi$")
+    ax_i.set(xlabel="local $I$")
+    ax_u.legend(fontsize=8)
+    return fig
