@@ -32,6 +32,7 @@ from dilatancy.options import (
     option_name,
     read_case_file,
 )
+from dilatancy.progress import ProgressBar
 from dilatancy.rheology.closures import NottJackson1992
 from dilatancy.solution import PROFILE_FORMATS
 from dilatancy.start_up_options import REQUIRED as START_UP_REQUIRED
@@ -547,37 +548,20 @@ def _start_up(args: argparse.Namespace) -> None:
     )
 
 
-class _StrainBar:
-    """A one-line progress bar of the strain done, to stderr."""
+class _StrainBar(ProgressBar):
+    """The start-up's progress: strain done and the time taken."""
 
     def __init__(self) -> None:
         import time
 
+        super().__init__("start-up")
         self.start = time.perf_counter()
-        self.open = False
-        self.shown = -1
 
     def __call__(self, done: float, total: float) -> None:
         import time
 
-        width = 30
-        filled = int(width * min(done / total, 1.0))
-        if filled == self.shown and done < total:
-            return
-        self.shown = filled
         elapsed = time.perf_counter() - self.start
-        sys.stderr.write(
-            f"\rstart-up [{'#' * filled}{'.' * (width - filled)}] strain {done:7.3f}/{total:g}"
-            f"  {elapsed:6.1f} s"
-        )
-        sys.stderr.flush()
-        self.open = True
-
-    def finish(self) -> None:
-        if self.open:
-            sys.stderr.write("\n")
-            sys.stderr.flush()
-            self.open = False
+        self.update(done / total, f"strain {done:7.3f}/{total:g}  {elapsed:6.1f} s")
 
 
 def _figures(args: argparse.Namespace) -> None:
@@ -600,7 +584,7 @@ def _figures(args: argparse.Namespace) -> None:
 
 def _sweep(args: argparse.Namespace) -> None:
     from dilatancy.models import model_spec, solve_rate_model
-    from dilatancy.sweep import SWEEP_FORMATS, ProgressBar, parse_values, run_sweep, write_sweep
+    from dilatancy.sweep import SWEEP_FORMATS, SweepProgress, parse_values, run_sweep, write_sweep
 
     fixed = read_case_file(args.case, args.flow) if args.case else {}
     axes = {}
@@ -633,7 +617,7 @@ def _sweep(args: argparse.Namespace) -> None:
         case_from_options(
             {**first, **({"constant-phi": True} if spec.name == "constant-phi" else {})}, args.flow
         )
-    bar = ProgressBar()
+    bar = SweepProgress()
     try:
         ds = run_sweep(fixed, axes, workers=args.workers, progress=bar, flow=args.flow)
     finally:
@@ -726,7 +710,7 @@ def _dem(args: argparse.Namespace) -> None:
     from dilatancy.dem import preset
     from dilatancy.dem.collect import collect, combine
     from dilatancy.dem.config import OPTION_HELP, DemPlaneShear
-    from dilatancy.dem.pipeline import export_run, progress_bar, run_shear
+    from dilatancy.dem.pipeline import DemProgress, export_run, run_shear
 
     if args.dem_command == "calibrate":
         _dem_calibrate(args)
@@ -778,9 +762,11 @@ def _dem(args: argparse.Namespace) -> None:
     if args.output is None:
         raise ParameterError(f"dem {args.dem_command} needs --output DIR (or --export DIR)")
     check_output_directory(args.output)
-    summary = run_shear(
-        config, args.output, ranks=args.np, resume=args.resume, progress=progress_bar()
-    )
+    bar = DemProgress()
+    try:
+        summary = run_shear(config, args.output, ranks=args.np, resume=args.resume, progress=bar)
+    finally:  # the progress line ends, also when a run fails or is interrupted
+        bar.finish()
     state = "steady" if summary["steady"] else "NOT steady (averaged the last part)"
     print(
         f"wrote {args.output / 'profile.csv'}: {state}, "
@@ -797,16 +783,20 @@ def _dem_calibrate(args: argparse.Namespace) -> None:
         run_calibration,
         write_calibration,
     )
-    from dilatancy.dem.pipeline import progress_bar
+    from dilatancy.dem.pipeline import DemProgress
 
     overrides = _input_overrides(args, DemCalibration, CALIBRATION_HELP)
     config = calibration_preset(args.preset, **overrides)
     if args.np < 1:
         raise ParameterError(f"--np must be >= 1, got {args.np}")
     check_output_directory(args.output)
-    results = run_calibration(
-        config, args.output, ranks=args.np, resume=args.resume, progress=progress_bar()
-    )
+    bar = DemProgress()
+    try:
+        results = run_calibration(
+            config, args.output, ranks=args.np, resume=args.resume, progress=bar
+        )
+    finally:
+        bar.finish()
     _report_closure(write_calibration(results, config, args.output), args.output)
 
 

@@ -18,7 +18,7 @@ import sys
 import time
 from collections.abc import Callable, Mapping, Sequence
 from concurrent.futures import ProcessPoolExecutor, as_completed
-from typing import Any
+from typing import Any, TextIO
 
 import numpy as np
 import xarray as xr
@@ -28,10 +28,11 @@ from dilatancy.flows.rate_dependent import RateDependentSolution
 from dilatancy.io import check_output_file, write_csv, write_netcdf
 from dilatancy.models import RATE_MODEL_OPTIONS, model_spec, solve_rate_model
 from dilatancy.options import case_from_options, field_name, flow_options
+from dilatancy.progress import ProgressBar
 from dilatancy.simulation import solve_steady
 from dilatancy.solution import AnnularShearSolution, PlaneShearSolution, ShearSolution
 
-__all__ = ["SUMMARY", "ProgressBar", "parse_values", "run_sweep", "summary_names", "write_sweep"]
+__all__ = ["SUMMARY", "SweepProgress", "parse_values", "run_sweep", "summary_names", "write_sweep"]
 
 #: Summary quantities of plane shear, in output order (see PlaneShearSolution.summary).
 SUMMARY = PlaneShearSolution.SUMMARY
@@ -116,33 +117,16 @@ def _solve_row(
     return out
 
 
-class ProgressBar:
-    """A one-line progress bar ``progress(done, total, elapsed)``; :meth:`finish` ends the
-    line if it is still open (after an interruption or a failure)."""
+class SweepProgress(ProgressBar):
+    """The sweep's progress, ``progress(done, total, elapsed)``: cases done and the ETA."""
 
-    def __init__(self, stream=sys.stderr) -> None:
-        self.stream = stream
-        self.open = False
+    def __init__(self, stream: TextIO | None = None) -> None:
+        super().__init__("sweep", stream)
 
     def __call__(self, done: int, total: int, elapsed: float) -> None:
         rate = done / elapsed if elapsed > 0 else 0.0
         eta = (total - done) / rate if rate > 0 else float("nan")
-        width = 30
-        filled = int(width * done / total)
-        self.stream.write(
-            f"\rsweep [{'#' * filled}{'.' * (width - filled)}] {done}/{total} cases, "
-            f"ETA {eta:5.1f} s"
-        )
-        self.open = True
-        if done == total:
-            self.finish()
-        self.stream.flush()
-
-    def finish(self) -> None:
-        if self.open:
-            self.stream.write("\n")
-            self.stream.flush()
-            self.open = False
+        self.update(done / total, f"{done}/{total} cases, ETA {eta:5.1f} s")
 
 
 def run_sweep(

@@ -27,7 +27,6 @@ from __future__ import annotations
 import json
 import math
 import re
-import sys
 from collections.abc import Callable
 from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
@@ -66,7 +65,8 @@ __all__ = [
 ]
 
 Array = NDArray[np.float64]
-#: ``progress(done, total, started_at)`` in strain units (as ``pipeline.progress_bar``).
+#: ``progress(done, total, started_at)`` in strain units (as
+#: :class:`dilatancy.dem.pipeline.DemProgress`).
 Progress = Callable[[float, float, float], None]
 
 LOOSE_SPACING = 1.2  # lattice spacing of the initial gas, > the largest diameter
@@ -711,57 +711,49 @@ def run_calibration(
     started_at = done_total
     results = []
     previous: dict[float, Path] = {}
-    try:
-        for p, i in cases:
-            name = case_name(p, i)
-            directory = out / "cases" / name
-            directory.mkdir(parents=True, exist_ok=True)
-            state = manifest["cases"].setdefault(name, {"prepared": False, "segments": []})
-            _discard_unfinished(directory, len(state["segments"]))
-            if not state["prepared"]:
-                if p in previous:  # start from the last state of the faster case
-                    state["start"] = f"{previous[p].parent.name}/{previous[p].name}"
-                    (directory / "start.restart").write_bytes(previous[p].read_bytes())
-                else:
-                    seed = config.seed + 7919 * config.pressures.index(p)
-                    _write_text(directory / "data.initial", initial_configuration(config, seed))
-                    _write_text(
-                        directory / "prepare.in", preparation_deck(config, p, "start.restart")
-                    )
-                    run_lammps(directory / "prepare.in", directory, ranks, log="log.prepare")
-                state["prepared"] = True
-                write_json(manifest, manifest_path)
-            steps = config.segment_steps(p, i)
-            while not _case_finished(directory, config, p, i, len(state["segments"])):
-                k = len(state["segments"]) + 1
-                restart_in = "start.restart" if k == 1 else f"segment.{k - 1}.restart"
-                deck = f"segment.{k}.in"
-                _write_text(
-                    directory / deck,
-                    segment_deck(config, p, i, restart_in, f"segment.{k}.restart", k),
-                )
-                base = done_total
+    for p, i in cases:
+        name = case_name(p, i)
+        directory = out / "cases" / name
+        directory.mkdir(parents=True, exist_ok=True)
+        state = manifest["cases"].setdefault(name, {"prepared": False, "segments": []})
+        _discard_unfinished(directory, len(state["segments"]))
+        if not state["prepared"]:
+            if p in previous:  # start from the last state of the faster case
+                state["start"] = f"{previous[p].parent.name}/{previous[p].name}"
+                (directory / "start.restart").write_bytes(previous[p].read_bytes())
+            else:
+                seed = config.seed + 7919 * config.pressures.index(p)
+                _write_text(directory / "data.initial", initial_configuration(config, seed))
+                _write_text(directory / "prepare.in", preparation_deck(config, p, "start.restart"))
+                run_lammps(directory / "prepare.in", directory, ranks, log="log.prepare")
+            state["prepared"] = True
+            write_json(manifest, manifest_path)
+        steps = config.segment_steps(p, i)
+        while not _case_finished(directory, config, p, i, len(state["segments"])):
+            k = len(state["segments"]) + 1
+            restart_in = "start.restart" if k == 1 else f"segment.{k - 1}.restart"
+            deck = f"segment.{k}.in"
+            _write_text(
+                directory / deck,
+                segment_deck(config, p, i, restart_in, f"segment.{k}.restart", k),
+            )
+            base = done_total
 
-                def on_line(line: str, base: float = base, steps: int = steps) -> None:
-                    match = THERMO_LINE.match(line)
-                    if match and progress is not None:
-                        done = base + int(match.group(1)) / steps * config.strain_segment
-                        progress(done, total, started_at)
+            def on_line(line: str, base: float = base, steps: int = steps) -> None:
+                match = THERMO_LINE.match(line)
+                if match and progress is not None:
+                    done = base + int(match.group(1)) / steps * config.strain_segment
+                    progress(done, total, started_at)
 
-                run_lammps(
-                    directory / deck, directory, ranks, log=f"log.segment.{k}", on_line=on_line
-                )
-                state["segments"].append(k)
-                write_json(manifest, manifest_path)
-                done_total += config.strain_segment
-            segments = len(state["segments"])
-            result = collect_case(directory, config, p, i, segments)
-            write_json(result.as_dict(), directory / "result.json")
-            results.append(result)
-            previous[p] = directory / f"segment.{segments}.restart"
-    finally:  # the progress line ends, also when a run fails or is interrupted
-        if progress is not None:
-            sys.stderr.write("\n")
+            run_lammps(directory / deck, directory, ranks, log=f"log.segment.{k}", on_line=on_line)
+            state["segments"].append(k)
+            write_json(manifest, manifest_path)
+            done_total += config.strain_segment
+        segments = len(state["segments"])
+        result = collect_case(directory, config, p, i, segments)
+        write_json(result.as_dict(), directory / "result.json")
+        results.append(result)
+        previous[p] = directory / f"segment.{segments}.restart"
     return results
 
 

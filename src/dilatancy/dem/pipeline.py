@@ -16,11 +16,10 @@ from __future__ import annotations
 import json
 import math
 import re
-import sys
 import time
 from collections.abc import Callable
 from pathlib import Path
-from typing import Any, NamedTuple
+from typing import Any, NamedTuple, TextIO
 
 from dilatancy.dem import annular, deck
 from dilatancy.dem.annular import DemAnnularShear
@@ -33,8 +32,9 @@ from dilatancy.dem.collect import collect, load_config, read_samples, steady_sam
 from dilatancy.dem.config import DemPlaneShear
 from dilatancy.dem.lammps import DemError, check_resumable, lammps_version, run_lammps
 from dilatancy.io import atomic_write, write_json
+from dilatancy.progress import ProgressBar
 
-__all__ = ["export_run", "progress_bar", "run_annular_shear", "run_plane_shear", "run_shear"]
+__all__ = ["DemProgress", "export_run", "run_annular_shear", "run_plane_shear", "run_shear"]
 
 Progress = Callable[[float, float, float], None]
 DemShear = DemPlaneShear | DemAnnularShear
@@ -87,23 +87,21 @@ def _flow(config: DemShear) -> _Flow:
     return ANNULAR if isinstance(config, DemAnnularShear) else PLANE
 
 
-def progress_bar(stream=sys.stderr) -> Progress:
-    """A one-line progress bar: strain done of the planned total, and the ETA."""
-    start = time.perf_counter()
+class DemProgress(ProgressBar):
+    """A DEM run's progress, ``progress(done, total, started_at)`` in strain units: the
+    strain done of the planned total, and the ETA from the rate since ``started_at``
+    (where a resumed run started)."""
 
-    def show(done: float, total: float, started_at: float) -> None:
-        elapsed = time.perf_counter() - start
+    def __init__(self, stream: TextIO | None = None) -> None:
+        super().__init__("DEM", stream)
+        self.start = time.perf_counter()
+
+    def __call__(self, done: float, total: float, started_at: float) -> None:
+        elapsed = time.perf_counter() - self.start
         rate = (done - started_at) / elapsed if elapsed > 0 else 0.0
         eta = (total - done) / rate if rate > 0 else float("nan")
-        width = 30
-        filled = int(width * min(done / total, 1.0)) if total > 0 else width
-        stream.write(
-            f"\rDEM [{'#' * filled}{'.' * (width - filled)}] strain {done:6.2f}/{total:.2f}"
-            f"  ETA {eta / 60:6.1f} min"
-        )
-        stream.flush()
-
-    return show
+        fraction = done / total if total > 0 else 1.0
+        self.update(fraction, f"strain {done:6.2f}/{total:.2f}  ETA {eta / 60:6.1f} min")
 
 
 def _write_text(path: Path, text: str) -> None:
@@ -210,43 +208,37 @@ def run_shear(
         if progress is not None:
             progress(min(step / config.steps_per_strain, planned), planned, started_at)
 
-    try:
-        if not manifest["prepared"]:
-            _write_text(
-                out / "setup.in",
-                flow.setup_deck(config, "data.initial", "restart/prepared.restart"),
-            )
-            run_lammps(out / "setup.in", out, ranks, log="log.setup")
-            manifest["prepared"] = True
-            write_json(manifest, manifest_path)
-        report(int(done_strain * config.steps_per_strain))
-        thermo = re.compile(r"^\s*(\d+)\s+[-0-9.eE+]+")
-        while not _finished(out, config, done_strain):
-            k = len(manifest["segments"]) + 1
-            restart_in = (
-                "restart/prepared.restart" if k == 1 else f"restart/segment.{k - 1}.restart"
-            )
-            name = f"segment.{k}.in"
-            _write_text(
-                out / name,
-                flow.segment_deck(
-                    config, restart_in, f"restart/segment.{k}.restart", f"walls.{k}.txt", "raw"
-                ),
-            )
+    if not manifest["prepared"]:
+        _write_text(
+            out / "setup.in",
+            flow.setup_deck(config, "data.initial", "restart/prepared.restart"),
+        )
+        run_lammps(out / "setup.in", out, ranks, log="log.setup")
+        manifest["prepared"] = True
+        write_json(manifest, manifest_path)
+    report(int(done_strain * config.steps_per_strain))
+    thermo = re.compile(r"^\s*(\d+)\s+[-0-9.eE+]+")
+    while not _finished(out, config, done_strain):
+        k = len(manifest["segments"]) + 1
+        restart_in = "restart/prepared.restart" if k == 1 else f"restart/segment.{k - 1}.restart"
+        name = f"segment.{k}.in"
+        _write_text(
+            out / name,
+            flow.segment_deck(
+                config, restart_in, f"restart/segment.{k}.restart", f"walls.{k}.txt", "raw"
+            ),
+        )
 
-            def on_line(line: str) -> None:
-                match = thermo.match(line)
-                if match:
-                    report(int(match.group(1)))
+        def on_line(line: str) -> None:
+            match = thermo.match(line)
+            if match:
+                report(int(match.group(1)))
 
-            run_lammps(out / name, out, ranks, log=f"log.segment.{k}", on_line=on_line)
-            manifest["segments"].append({"segment": k, "last_step": k * config.segment_steps})
-            write_json(manifest, manifest_path)
-            done_strain = k * per_segment
-            report(k * config.segment_steps)
-    finally:  # the progress line ends, also when a run fails or is interrupted
-        if progress is not None:
-            sys.stderr.write("\n")
+        run_lammps(out / name, out, ranks, log=f"log.segment.{k}", on_line=on_line)
+        manifest["segments"].append({"segment": k, "last_step": k * config.segment_steps})
+        write_json(manifest, manifest_path)
+        done_strain = k * per_segment
+        report(k * config.segment_steps)
     return collect(out)
 
 

@@ -1,0 +1,76 @@
+"""Progress lines of long commands (sweeps, start-up, DEM runs and calibrations)."""
+
+from __future__ import annotations
+
+import sys
+from typing import TextIO
+
+__all__ = ["ProgressBar"]
+
+
+class ProgressBar:
+    """A progress bar on a text stream (standard error by default).
+
+    On a terminal the bar is one line rewritten in place; written to a file or a pipe (the
+    log of a background run) it is one complete line each time another tenth of the work
+    is done, and at the end, so that logs stay readable.
+
+    Parameters
+    ----------
+    label : str
+        What runs (``"sweep"``, ``"DEM"``), the first word of the line.
+    stream : text stream, optional
+        Where the bar goes (default ``sys.stderr``, looked up at each call).
+    interactive : bool, optional
+        Rewrite in place; default: whether ``stream`` is a terminal.
+    """
+
+    WIDTH = 30
+
+    def __init__(
+        self, label: str, stream: TextIO | None = None, interactive: bool | None = None
+    ) -> None:
+        self.label = label
+        self._stream = stream
+        self.interactive = interactive
+        self.open = False  # a rewritten line not yet ended
+        self.shown: tuple[int, str] | None = None
+        self.logged_tenth = -1
+
+    @property
+    def stream(self) -> TextIO:
+        return self._stream if self._stream is not None else sys.stderr
+
+    def _is_interactive(self) -> bool:
+        if self.interactive is not None:
+            return self.interactive
+        isatty = getattr(self.stream, "isatty", None)
+        return bool(isatty and isatty())
+
+    def update(self, fraction: float, detail: str) -> None:
+        """Show ``fraction`` (0 to 1) of the work done, followed by ``detail``."""
+        fraction = min(max(fraction, 0.0), 1.0)
+        filled = int(self.WIDTH * fraction)
+        line = f"{self.label} [{'#' * filled}{'.' * (self.WIDTH - filled)}] {detail}"
+        if self._is_interactive():
+            if self.shown == (filled, detail):
+                return
+            self.shown = (filled, detail)
+            self.stream.write("\r" + line)
+            self.open = True
+            if fraction >= 1.0:
+                self.finish()
+        else:
+            tenth = int(10 * fraction)
+            if tenth == self.logged_tenth:
+                return
+            self.logged_tenth = tenth
+            self.stream.write(line + "\n")
+        self.stream.flush()
+
+    def finish(self) -> None:
+        """End a rewritten line (after the work, an interruption or a failure)."""
+        if self.open:
+            self.stream.write("\n")
+            self.stream.flush()
+            self.open = False
