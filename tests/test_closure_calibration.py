@@ -11,9 +11,10 @@ from dilatancy import NottJackson1992, ParameterError, PlaneShear, solve_plane_s
 from dilatancy.cli import main
 from dilatancy.closure_file import read_closure_file, write_closure_file
 from dilatancy.closure_fit import fit_closure, fit_friction_law, quasi_static_limit
-from dilatancy.rheology.closures import CriticalStateClosure, PowerLawClosure
+from dilatancy.rheology.closures import CriticalStateClosure, PowerLawClosure, ThresholdClosure
 
 SOFT = PowerLawClosure(alpha=1200.0, phi_c=0.587, beta=1.4)
+KNEE = ThresholdClosure(phi_c=0.5903, p_knee=1.8, slope=0.0177, k=3.0)
 
 
 def test_power_law_derivatives_inverse_and_domain():
@@ -41,6 +42,32 @@ def test_power_law_derivatives_inverse_and_domain():
         PowerLawClosure(1.0, 0.58, 0.0)
 
 
+def test_threshold_closure_derivatives_inverse_and_domain():
+    """Pi and its derivatives against finite differences across the knee, the inverse
+    round trip, the flat part below the knee and the slope above it."""
+    assert isinstance(KNEE, CriticalStateClosure)
+    phi = KNEE.volume_fraction(np.geomspace(0.2, 50.0, 40))
+    h = 1e-4 * (phi - KNEE.phi_c)
+    for derivative, function in (
+        (KNEE.pressure_derivative, KNEE.pressure),
+        (KNEE.pressure_second_derivative, KNEE.pressure_derivative),
+    ):
+        fd = (function(phi + h) - function(phi - h)) / (2 * h)
+        np.testing.assert_allclose(derivative(phi), fd, rtol=1e-6)
+    np.testing.assert_allclose(KNEE.pressure(phi), np.geomspace(0.2, 50.0, 40), rtol=1e-12)
+    # Well below the knee phi stays at phi_c (within (p/p_knee)^k slope/k); well above it
+    # rises by slope per e-fold of pressure.
+    assert KNEE.volume_fraction(0.1) - KNEE.phi_c < 1e-5
+    rise = KNEE.volume_fraction(np.e * 200.0) - KNEE.volume_fraction(200.0)
+    assert rise == pytest.approx(KNEE.slope, rel=1e-6)
+    with pytest.raises(ParameterError, match="threshold closure"):
+        KNEE.check_volume_fraction(0.59)
+    with pytest.raises(ParameterError, match="outside"):
+        KNEE.volume_fraction(1e9)
+    with pytest.raises(ParameterError, match="k must be > 0"):
+        ThresholdClosure(0.59, 1.0, 0.02, 0.0)
+
+
 def _points(closure, pressures, err, seed=3):
     rng = np.random.default_rng(seed)
     phi = closure.volume_fraction(pressures) + rng.normal(0.0, err, pressures.size)
@@ -66,6 +93,31 @@ def test_closure_fit_recovers_known_parameters_within_errors():
     for name in ("alpha", "phi_c", "beta"):
         assert abs(soft.values[name] - getattr(SOFT, name)) < 4 * soft.stderr[name]
     assert not fit_closure(points, "nott-jackson-1992").acceptable
+
+
+def test_threshold_fit_recovers_its_knee_and_the_others_fail():
+    """Synthetic phi(p) from a threshold closure: its fit recovers the parameters within 4
+    standard errors; (3.5) and the power law fail the chi-square test on the same points.
+    A knee sharper than the pressures resolve leaves ``k`` undetermined: its error is
+    infinite, not zero."""
+    pressures = np.geomspace(0.1, 10.0, 9)
+    points = _points(KNEE, pressures, 3e-4)
+    fit = fit_closure(points, "threshold")
+    assert fit.acceptable and fit.dof == 5
+    for name in ("phi_c", "p_knee", "slope", "k"):
+        assert abs(fit.values[name] - getattr(KNEE, name)) < 4 * fit.stderr[name]
+    assert not fit_closure(points, "power-law").acceptable
+    assert not fit_closure(points, "nott-jackson-1992").acceptable
+
+    sharp = dataclasses.replace(KNEE, k=60.0)
+    exact = [
+        {"pressure": p, "phi": float(sharp.volume_fraction(p)), "phi_err": 3e-4}
+        for p in (0.1, 0.3, 1.0, 3.0, 10.0)
+    ]
+    fit = fit_closure(exact, "threshold")
+    assert fit.chi2 < 1e-6 and fit.values["k"] > 20
+    assert fit.stderr["k"] == math.inf
+    assert all(math.isfinite(fit.stderr[n]) for n in ("phi_c", "p_knee", "slope"))
 
 
 def test_closure_fit_without_noise_is_exact():
@@ -180,7 +232,11 @@ def test_closure_file_round_trip_and_command_line(tmp_path, capsys):
 
 @pytest.mark.parametrize(
     "closure",
-    [NottJackson1992(), PowerLawClosure(alpha=191.2, phi_c=0.5893, beta=0.852, phi_max=0.7405)],
+    [
+        NottJackson1992(),
+        PowerLawClosure(alpha=191.2, phi_c=0.5893, beta=0.852, phi_max=0.7405),
+        KNEE,
+    ],
 )
 def test_closures_pass_complex_values_for_the_complex_step(closure):
     """The solvers differentiate residuals by the complex step: Pi(phi + i h) must carry
@@ -191,3 +247,29 @@ def test_closures_pass_complex_values_for_the_complex_step(closure):
     Pi, dPi, _ = closure.pressure_and_derivatives(phi + 1j * h)
     assert np.allclose(Pi.imag / h, closure.pressure_derivative(phi), rtol=1e-12)
     assert np.allclose(dPi.imag / h, closure.pressure_second_derivative(phi), rtol=1e-12)
+
+
+def test_threshold_closure_file_solves_plane_shear(tmp_path):
+    """A threshold closure.toml reads back equal and drives the solver: (2.9b), evaluated
+    on the solved phi with the closure itself, gives the uniform P, and the command line
+    writes the same profile as the API."""
+    path = _write(tmp_path / "knee.toml", KNEE, "threshold")
+    assert read_closure_file(path) == KNEE
+    out = tmp_path / "knee.csv"
+    args = ["--gap", "40", "--slip", "1.65", "--friction-ratio", "0.33", "--wall-phi", "0.595"]
+    command = ["plane-shear", *args, "--mean-phi", "0.60", "--closure", str(path)]
+    assert main([*command, "--output", str(out)]) == 0
+    case = PlaneShear(
+        gap=40, slip=1.65, friction_ratio=0.33, wall_phi=0.595, mean_phi=0.60, closure=KNEE
+    )
+    solution = solve_plane_shear(case)
+    y = np.linspace(0, 40, 201)
+    phi = solution.phi(y)
+    Pi, dPi, _ = KNEE.pressure_and_derivatives(phi)
+    p_c = Pi - 10.0**2 * dPi * solution.phi_second_derivative(y)
+    P = solution.fields(y)["p_c"]
+    # To the roundoff of a spectral second derivative (~N^4 eps) times ell^2 Pi'.
+    np.testing.assert_allclose(p_c, P, rtol=3e-8)
+    assert np.ptp(P) == 0 and P[0] > KNEE.p_knee  # the core above the knee
+    data = np.loadtxt(out, delimiter=",", skiprows=1)
+    np.testing.assert_allclose(data[:, 2], solution.phi(data[:, 0]), atol=1e-12)

@@ -49,7 +49,7 @@ def test_smoke_calibration_outputs(smoke):
     assert np.all((data["coordination"] > 2) & (data["coordination"] < 8))
     assert np.all(data["phi_err"] > 0)
     report = tomllib.loads((smoke / "closure.toml").read_text())
-    assert set(report["fits"]) == {"nott-jackson-1992", "power-law"}
+    assert set(report["fits"]) == {"nott-jackson-1992", "power-law", "threshold"}
     assert report["calibration"]["lammps_version"].startswith("LAMMPS")
     assert len(report["data"]) == data.size and len(report["quasi_static"]) == 4
     closure = read_closure_file(smoke / "closure.toml")

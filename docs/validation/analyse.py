@@ -58,6 +58,7 @@ from dilatancy.errors import DilatancyError
 from dilatancy.fitting import bin_average_points, fit_profile, read_profile
 from dilatancy.io import write_json
 from dilatancy.plotting import plot_comparison, save_figure
+from dilatancy.rheology.closures import CLOSURE_FORMS
 
 BIN_WIDTH = 2.0
 
@@ -67,7 +68,8 @@ def _scaled_closure(calibration: Path, factor: float, out: Path) -> Path:
     working pressure is ``factor`` times the calibration's, at the same overlap)."""
     data = tomllib.loads((calibration / "closure.toml").read_text())
     table = dict(data["closure"])
-    table["alpha"] = table["alpha"] * factor
+    stress = CLOSURE_FORMS[table["form"]].STRESS
+    table[stress] = table[stress] * factor
     table.pop("stderr", None)
     return write_closure_file(
         {"closure": table, "scaled_by": factor},

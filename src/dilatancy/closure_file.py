@@ -32,7 +32,7 @@ from typing import Any
 
 from dilatancy.errors import ParameterError
 from dilatancy.io import atomic_write, read_toml
-from dilatancy.rheology.closures import CLOSURE_FORMS, NottJackson1992, PowerLawClosure
+from dilatancy.rheology.closures import CLOSURE_FORMS, CriticalStateClosure
 
 __all__ = ["closure_from_table", "read_closure_file", "toml_text", "write_closure_file"]
 
@@ -94,7 +94,7 @@ def write_closure_file(data: Mapping[str, Any], path: str | os.PathLike[str], co
     return atomic_write(path, lambda tmp: tmp.write_text(text, encoding="utf-8"))
 
 
-def closure_from_table(data: Mapping[str, Any], source: str) -> NottJackson1992 | PowerLawClosure:
+def closure_from_table(data: Mapping[str, Any], source: str) -> CriticalStateClosure:
     """The closure of a parsed ``closure.toml``."""
     table = data.get("closure")
     if not isinstance(table, Mapping):
@@ -126,7 +126,7 @@ def closure_from_table(data: Mapping[str, Any], source: str) -> NottJackson1992 
     return kind(**values)
 
 
-def read_closure_file(path: str | os.PathLike[str]) -> NottJackson1992 | PowerLawClosure:
+def read_closure_file(path: str | os.PathLike[str]) -> CriticalStateClosure:
     """The closure of a ``closure.toml`` (``[closure]`` table).
 
     Raises

@@ -29,7 +29,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from dilatancy.errors import ParameterError
-from dilatancy.rheology.closures import CLOSURE_FORMS, NottJackson1992, PowerLawClosure
+from dilatancy.rheology.closures import CLOSURE_FORMS, CriticalStateClosure
 
 __all__ = [
     "ACCEPTABLE_PROBABILITY",
@@ -145,7 +145,7 @@ class ClosureFit:
         bound (a form pushed to the edge of its domain does not describe the data)."""
         return self.dof > 0 and self.probability > ACCEPTABLE_PROBABILITY and not self.at_bound
 
-    def closure(self) -> NottJackson1992 | PowerLawClosure:
+    def closure(self) -> CriticalStateClosure:
         return CLOSURE_FORMS[self.form](**self.values)
 
 
@@ -153,6 +153,23 @@ class ClosureFit:
 #: and discs (hexagonal, pi/sqrt(12) = 0.90690).  (3.5)'s ``phi_max`` is fitted below it;
 #: the power law's domain ends there (its default ``phi_max`` for spheres).
 CLOSE_PACKING = {3: 0.7405, 2: 0.9069}
+
+
+def _covariance(J: Array) -> Array:
+    """``(J^T J)^-1`` of a least-squares fit from the SVD of its Jacobian ``J`` (shape
+    (points, parameters)); a parameter the data do not determine (a direction with a
+    vanishing singular value, such as the sharpness of a knee sharper than the points can
+    resolve) gets an infinite variance, not the zero a pseudo-inverse would give it."""
+    _, sv, Vt = np.linalg.svd(J, full_matrices=False)
+    resolved = sv > 1e-8 * sv[0] if sv.size and sv[0] > 0 else np.zeros(sv.shape, bool)
+    V = Vt[resolved].T
+    cov = (V / sv[resolved] ** 2) @ V.T
+    for direction in Vt[~resolved]:
+        undetermined = np.abs(direction) > 1e-3
+        cov[undetermined, :] = np.nan
+        cov[:, undetermined] = np.nan
+        cov[undetermined, undetermined] = np.inf
+    return cov
 
 
 def fit_closure(
@@ -167,7 +184,9 @@ def fit_closure(
     ``phi_min`` and ``phi_max`` (``phi_min`` below every ``phi``, ``phi_max`` above, up to
     the close packing of :data:`CLOSE_PACKING` for ``dimension``: 3 spheres, 2 discs
     with ``phi`` the area fraction); the power law in ``ln alpha``, ``phi_c`` (below every
-    ``phi``) and ``beta``, its domain ending at that close packing.
+    ``phi``) and ``beta``, its domain ending at that close packing; the threshold form in
+    ``phi_c`` (below the largest ``phi``: ``phi_qs -> phi_c`` as ``p -> 0``, so noise may
+    put a point of the flat part below it), ``ln p_knee``, ``slope`` and ``k``.
     ``fixed`` holds parameters not fitted (e.g. ``{"phi_min": 0.5}``).  Standard errors
     from the data errors, not rescaled by the reduced chi-square.
 
@@ -206,20 +225,34 @@ def fit_closure(
             "phi_min": (0.2, lo_phi - 1e-4),
             "phi_max": (hi_phi + 1e-5, densest),
         }
-    else:
+    elif form == "power-law":
         start = {"phi_c": lo_phi - 0.01, "beta": 1.5}
         bounds = {"alpha": (-20.0, 60.0), "phi_c": (0.3, lo_phi - 1e-5), "beta": (0.05, 20.0)}
         fixed.setdefault("phi_max", densest)  # the end of its domain, not fitted
-    start.update({k: v for k, v in fixed.items() if k != "alpha"})
-    # alpha from the point of middle pressure (log scale), the other parameters as started.
+    else:  # threshold: phi_qs = phi_c exactly as p -> 0, so phi_c may lie above noisy points
+        start = {"phi_c": lo_phi - 1e-4, "slope": 0.02, "k": 2.0}
+        bounds = {
+            "phi_c": (0.3, hi_phi - 1e-5),
+            "p_knee": (-20.0, 20.0),
+            "slope": (1e-5, 1.0),
+            "k": (0.1, 50.0),
+        }
+        fixed.setdefault("phi_max", densest)
+    # The pressure scale (fitted in its logarithm) from the point of middle pressure, the
+    # other parameters as started.
+    scale = CLOSURE_FORMS[form].STRESS
+    start.update({k: v for k, v in fixed.items() if k != scale})
     mid = int(np.argmin(np.abs(np.log(p) - np.log(p).mean())))
-    shape = CLOSURE_FORMS[form](alpha=1.0, **start).pressure(phi[mid])
-    start["alpha"] = float(fixed.get("alpha", p[mid] / shape))
+    if form == "threshold":
+        start[scale] = float(fixed.get(scale, p[mid]))
+    else:
+        shape = CLOSURE_FORMS[form](alpha=1.0, **start).pressure(phi[mid])
+        start[scale] = float(fixed.get(scale, p[mid] / shape))
 
     def unpack(x: Array) -> dict[str, float]:
         values = dict(fixed)
         for n, v in zip(names, x, strict=True):
-            values[n] = float(math.exp(v)) if n == "alpha" else float(v)
+            values[n] = float(math.exp(v)) if n == scale else float(v)
         return values
 
     def residual(x: Array) -> Array:
@@ -229,18 +262,28 @@ def fit_closure(
             return np.full(p.size, 1e6)
         return (model - phi) / err
 
-    x0 = np.array([math.log(start[n]) if n == "alpha" else start[n] for n in names])
     lo = np.array([bounds[n][0] for n in names])
     hi = np.array([bounds[n][1] for n in names])
-    x0 = np.clip(x0, lo + 1e-9 * (hi - lo), hi - 1e-9 * (hi - lo))
-    result = least_squares(residual, x0, bounds=(lo, hi), x_scale="jac", xtol=1e-14, ftol=1e-14)
+    # The threshold form's chi-square has a local minimum for each sharpness of the knee
+    # the points allow: start from several and keep the best.
+    sharpness = (1.0, 3.0, 10.0, 30.0) if form == "threshold" and "k" in names else (None,)
+    result = None
+    for k in sharpness:
+        trial = {**start, **({"k": k} if k is not None else {})}
+        x0 = np.array([math.log(trial[n]) if n == scale else trial[n] for n in names])
+        x0 = np.clip(x0, lo + 1e-9 * (hi - lo), hi - 1e-9 * (hi - lo))
+        candidate = least_squares(
+            residual, x0, bounds=(lo, hi), x_scale="jac", xtol=1e-14, ftol=1e-14
+        )
+        if result is None or candidate.cost < result.cost:
+            result = candidate
     values = unpack(result.x)
-    J = result.jac
-    cov = np.linalg.pinv(J.T @ J)
+    cov = _covariance(result.jac)
     sd = np.sqrt(np.diag(cov))
     stderr = {}
     for n, s in zip(names, sd, strict=True):
-        stderr[n] = float(values[n] * s) if n == "alpha" else float(s)  # d alpha = alpha d ln
+        # d alpha = alpha d ln alpha
+        stderr[n] = float(values[n] * s) if n == scale else float(s)
     with np.errstate(invalid="ignore", divide="ignore"):
         correlation = cov / np.outer(sd, sd)
     chi2 = float(np.sum(result.fun**2))

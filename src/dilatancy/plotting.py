@@ -195,7 +195,7 @@ def plot_calibration(
     )
     pressures = np.array([q["pressure"] for q in quasi_static])
     grid = np.geomspace(pressures.min() / 1.5, pressures.max() * 1.5, 200)
-    styles = {"nott-jackson-1992": "-", "power-law": "--"}
+    styles = {"nott-jackson-1992": "-", "power-law": "--", "threshold": "-."}
     for form, fit in fits.items():
         try:
             phi = fit.closure().volume_fraction(grid)

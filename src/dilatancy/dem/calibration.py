@@ -65,6 +65,9 @@ __all__ = [
 ]
 
 Array = NDArray[np.float64]
+#: Closure forms a calibration fits, in the order of preference: the paper's (3.5), then the
+#: power law with one parameter more freedom in its shape, then the threshold form.
+CLOSURE_PREFERENCE = ("nott-jackson-1992", "power-law", "threshold")
 #: ``progress(done, total, started_at)`` in strain units (as
 #: :class:`dilatancy.dem.pipeline.DemProgress`).
 Progress = Callable[[float, float, float], None]
@@ -903,9 +906,10 @@ def fit_and_write_closure(
 
     The errors of ``phi`` and ``mu`` are pooled over the cases of each pressure
     (:func:`pooled_errors`).  Drifting cases are left out, and so is a pressure left with
-    fewer than two inertia numbers.  The closure written is (3.5) when its fit is acceptable (see
-    :mod:`dilatancy.closure_fit`), else the power law if that is, else the better of the
-    two by chi-square per degree of freedom, marked ``acceptable = false``.
+    fewer than two inertia numbers.  The closure written is the first acceptable fit (see
+    :mod:`dilatancy.closure_fit`) of :data:`CLOSURE_PREFERENCE` ((3.5), the power law, the
+    threshold form), else the best by chi-square per degree of freedom among the fits with
+    degrees of freedom left, marked ``acceptable = false``.
     """
     from dilatancy.closure_file import toml_text, write_closure_file
     from dilatancy.closure_fit import fit_closure, fit_friction_law, quasi_static_limit
@@ -936,7 +940,7 @@ def fit_and_write_closure(
         )
     points = quasi_static_limit(usable_cases)
     fits = {}
-    for form in ("nott-jackson-1992", "power-law"):
+    for form in CLOSURE_PREFERENCE:
         try:
             fits[form] = fit_closure(points, form, dimension=int(calibration.get("dimension", 3)))
         except ParameterError as exc:
@@ -948,11 +952,12 @@ def fit_and_write_closure(
             f"{out / 'calibration.csv'} (pool them with another run: dem fit-closure)"
         )
     chosen = next(
-        (k for k in ("nott-jackson-1992", "power-law") if k in usable and usable[k].acceptable),
+        (k for k in CLOSURE_PREFERENCE if k in usable and usable[k].acceptable),
         None,
     )
-    if chosen is None:
-        chosen = min(usable, key=lambda k: usable[k].chi2 / max(usable[k].dof, 1))
+    if chosen is None:  # the best test passed by a fit with something left to test
+        tested = {k: f for k, f in usable.items() if f.dof > 0} or usable
+        chosen = min(tested, key=lambda k: tested[k].chi2 / max(tested[k].dof, 1))
     fit = usable[chosen]
     friction = fit_friction_law(usable_cases)
     report: dict[str, Any] = {

@@ -16,7 +16,13 @@ from numpy.typing import ArrayLike, NDArray
 
 from dilatancy.errors import ParameterError
 
-__all__ = ["CLOSURE_FORMS", "CriticalStateClosure", "NottJackson1992", "PowerLawClosure"]
+__all__ = [
+    "CLOSURE_FORMS",
+    "CriticalStateClosure",
+    "NottJackson1992",
+    "PowerLawClosure",
+    "ThresholdClosure",
+]
 
 
 def _real_or_complex(phi: ArrayLike) -> NDArray[np.float64]:
@@ -95,6 +101,8 @@ class NottJackson1992:
     phi_max: float = 0.63
     #: The parameters a calibration fits (and a closure file must give).
     FITTED: ClassVar[tuple[str, ...]] = ("alpha", "phi_min", "phi_max")
+    #: The parameter in the stress unit (a change of stress unit multiplies it).
+    STRESS: ClassVar[str] = "alpha"
 
     def __post_init__(self) -> None:
         for name in ("alpha", "phi_min", "phi_max"):
@@ -218,47 +226,25 @@ class NottJackson1992:
         return phi
 
 
-@dataclass(frozen=True)
-class PowerLawClosure:
-    """A critical-state line of soft (finite-stiffness) frictional spheres.
+class _AboveCriticalState:
+    """What the closures of stiff grains share: the domain ``(phi_c, phi_max)``, above the
+    rigid grains' critical volume fraction ``phi_c`` (where ``Pi`` vanishes), up to a
+    geometric bound ``phi_max``; ``Pi`` and its derivatives from
+    ``pressure_and_derivatives``; the inverse checked against the domain."""
 
-    ``Pi(phi) = alpha (phi - phi_c)^beta`` for ``phi > phi_c``: the pressure vanishes at the
-    critical volume fraction of rigid grains, ``phi_c``, and grows as a power of the
-    compaction beyond it that elastic contacts allow (Hertz contacts, overlap
-    ``delta ~ p^(2/3)``, suggest ``beta ~ 3/2``).  Unlike (3.5) it has no divergence: the
-    DEM packings it describes may exceed the ``phi_max`` of (3.5).  It is the alternative
-    ``dilatancy dem calibrate`` offers when (3.5) does not fit the measured
-    ``phi(p, I -> 0)``.
-
-    Parameters
-    ----------
-    alpha : float
-        Pressure scale, in the stress unit, > 0.
-    phi_c : float
-        Critical volume fraction of rigid grains (``Pi`` vanishes there), in (0, 1).
-    beta : float
-        Exponent, > 0.
-    phi_max : float
-        Upper end of the domain (a geometric bound, not a fit parameter): ``Pi`` is used
-        only below it.  Default 0.7405, the close packing of equal spheres.
-    """
-
-    alpha: float
+    FORM: ClassVar[str]  # the name in messages and closure files
+    FITTED: ClassVar[tuple[str, ...]]
     phi_c: float
-    beta: float
-    phi_max: float = 0.7405
-    #: The parameters a calibration fits (``phi_max`` is a bound, not fitted).
-    FITTED: ClassVar[tuple[str, ...]] = ("alpha", "phi_c", "beta")
+    phi_max: float
 
-    def __post_init__(self) -> None:
-        for name in ("alpha", "phi_c", "beta", "phi_max"):
+    def _check_parameters(self, positive: tuple[str, ...]) -> None:
+        for name in (*self.FITTED, "phi_max"):
             value = getattr(self, name)
             if not np.isfinite(value):
                 raise ParameterError(f"{name} must be a finite number, got {value!r}")
-        if self.alpha <= 0:
-            raise ParameterError(f"alpha must be > 0, got {self.alpha!r}")
-        if self.beta <= 0:
-            raise ParameterError(f"beta must be > 0, got {self.beta!r}")
+        for name in positive:
+            if getattr(self, name) <= 0:
+                raise ParameterError(f"{name} must be > 0, got {getattr(self, name)!r}")
         if not 0 < self.phi_c < self.phi_max < 1:
             raise ParameterError(
                 "phi_c and phi_max must satisfy 0 < phi_c < phi_max < 1, "
@@ -278,20 +264,93 @@ class PowerLawClosure:
             bad = float(values[~inside].ravel()[0])
             raise ParameterError(
                 f"{name} must be in ({self.phi_c:g}, {self.phi_max:g}) "
-                f"(phi_c, phi_max of the power-law closure), got {bad!r}"
+                f"(phi_c, phi_max of the {self.FORM} closure), got {bad!r}"
             )
 
+    def pressure_and_derivatives(
+        self, phi: ArrayLike
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+        raise NotImplementedError
+
     def pressure(self, phi: ArrayLike) -> NDArray[np.float64]:
-        """``Pi(phi) = alpha (phi - phi_c)^beta``, same shape as ``phi``."""
+        """``Pi(phi)``, same shape as ``phi``."""
         return self.pressure_and_derivatives(phi)[0]
 
     def pressure_derivative(self, phi: ArrayLike) -> NDArray[np.float64]:
-        """``Pi' = beta Pi / (phi - phi_c)``."""
+        """``Pi'(phi)``, same shape as ``phi``."""
         return self.pressure_and_derivatives(phi)[1]
 
     def pressure_second_derivative(self, phi: ArrayLike) -> NDArray[np.float64]:
-        """``Pi'' = beta (beta - 1) Pi / (phi - phi_c)^2``."""
+        """``Pi''(phi)``, same shape as ``phi``."""
         return self.pressure_and_derivatives(phi)[2]
+
+    def _inverse(self, p_c: NDArray[np.float64]) -> NDArray[np.float64]:
+        raise NotImplementedError
+
+    def volume_fraction(self, p_c: ArrayLike) -> NDArray[np.float64]:
+        """Inverse ``Pi^-1(p_c)`` for ``p_c > 0``, same shape as ``p_c``.
+
+        ``phi > phi_c`` for every ``p_c > 0``, though where ``Pi`` is steep the excess can
+        be below the rounding of ``phi_c`` (``phi`` is then ``phi_c`` to double precision).
+
+        Raises
+        ------
+        ParameterError
+            If a ``p_c`` is not finite and positive, or its ``phi`` is not below
+            ``phi_max``.
+        """
+        p_c = np.asarray(p_c, dtype=float)
+        if np.any(~np.isfinite(p_c)) or np.any(p_c <= 0):
+            raise ParameterError("p_c must be finite and > 0 to invert Pi(phi)")
+        phi = self._inverse(p_c)
+        inside = phi < self.phi_max
+        if not np.all(inside):
+            bad = float(p_c[~inside].ravel()[0]) if p_c.ndim else float(p_c)
+            raise ParameterError(
+                f"p_c = {bad:g} gives phi outside ({self.phi_c:g}, {self.phi_max:g}) "
+                f"(the domain of the {self.FORM} closure)"
+            )
+        return phi
+
+
+@dataclass(frozen=True)
+class PowerLawClosure(_AboveCriticalState):
+    """A critical-state line of soft (finite-stiffness) frictional spheres.
+
+    ``Pi(phi) = alpha (phi - phi_c)^beta`` for ``phi > phi_c``: the pressure vanishes at the
+    critical volume fraction of rigid grains, ``phi_c``, and grows as a power of the
+    compaction beyond it that elastic contacts allow (Hertz contacts, overlap
+    ``delta ~ p^(2/3)``, suggest ``beta ~ 3/2``).  Unlike (3.5) it has no divergence: the
+    DEM packings it describes may exceed the ``phi_max`` of (3.5).  It is an alternative
+    ``dilatancy dem calibrate`` offers when (3.5) does not fit the measured
+    ``phi(p, I -> 0)``.  ``Pi' = beta Pi / (phi - phi_c)``, ``Pi'' = (beta - 1) Pi' /
+    (phi - phi_c)``, ``Pi^-1(p) = phi_c + (p / alpha)^(1/beta)``.
+
+    Parameters
+    ----------
+    alpha : float
+        Pressure scale, in the stress unit, > 0.
+    phi_c : float
+        Critical volume fraction of rigid grains (``Pi`` vanishes there), in (0, 1).
+    beta : float
+        Exponent, > 0.
+    phi_max : float
+        Upper end of the domain (a geometric bound, not a fit parameter): ``Pi`` is used
+        only below it.  Default 0.7405, the close packing of equal spheres.
+    """
+
+    alpha: float
+    phi_c: float
+    beta: float
+    phi_max: float = 0.7405
+    FORM: ClassVar[str] = "power-law"
+    #: The parameters a calibration fits (``phi_max`` is a bound, not fitted).
+    FITTED: ClassVar[tuple[str, ...]] = ("alpha", "phi_c", "beta")
+    #: The parameter in the stress unit (a change of stress unit multiplies it).
+    STRESS: ClassVar[str] = "alpha"
+
+    def __post_init__(self) -> None:
+        self._check_parameters(positive=("alpha", "beta"))
 
     def pressure_and_derivatives(
         self, phi: ArrayLike
@@ -304,31 +363,76 @@ class PowerLawClosure:
         P1 = self.beta * P0 / a
         return P0, P1, (self.beta - 1.0) * P1 / a
 
-    def volume_fraction(self, p_c: ArrayLike) -> NDArray[np.float64]:
-        """Inverse ``phi = phi_c + (p_c / alpha)^(1/beta)`` for ``p_c > 0``.
+    def _inverse(self, p_c: NDArray[np.float64]) -> NDArray[np.float64]:
+        return self.phi_c + (p_c / self.alpha) ** (1.0 / self.beta)
 
-        Raises
-        ------
-        ParameterError
-            If a ``p_c`` is not finite and positive, or its ``phi`` is not below
-            ``phi_max``.
-        """
-        p_c = np.asarray(p_c, dtype=float)
-        if np.any(~np.isfinite(p_c)) or np.any(p_c <= 0):
-            raise ParameterError("p_c must be finite and > 0 to invert Pi(phi)")
-        phi = self.phi_c + (p_c / self.alpha) ** (1.0 / self.beta)
-        inside = (phi > self.phi_c) & (phi < self.phi_max)
-        if not np.all(inside):
-            bad = float(p_c[~inside].ravel()[0]) if p_c.ndim else float(p_c)
-            raise ParameterError(
-                f"p_c = {bad:g} gives phi outside ({self.phi_c:g}, {self.phi_max:g}) "
-                "(the domain of the power-law closure)"
-            )
-        return phi
+
+@dataclass(frozen=True)
+class ThresholdClosure(_AboveCriticalState):
+    """A rigid-grain critical state below a threshold pressure, logarithmic compression above.
+
+    ``phi_qs(p) = phi_c + (slope / k) ln(1 + (p / p_knee)^k)``, so that
+
+    ``Pi(phi) = p_knee (exp(k (phi - phi_c) / slope) - 1)^(1/k)`` for ``phi > phi_c``.
+
+    Below ``p_knee`` the critical-state volume fraction stays at the rigid grains' ``phi_c``
+    (it rises as ``(p/p_knee)^k``: flat for a sharp knee, ``k >> 1``); above it, it grows by
+    ``slope`` per e-fold of pressure, the critical-state line ``v = Gamma - lambda ln p`` of
+    soil mechanics written for ``phi``.  This is the shape the homogeneous-shear calibration
+    of stiff frictional spheres measures (``docs/validation.md``), which neither (3.5) nor
+    the power law can take.  With ``E = exp(k (phi - phi_c)/slope)``:
+    ``Pi' = Pi E / (slope (E - 1))`` and ``Pi'' = Pi E (E - k) / (slope (E - 1))^2``; ``Pi'``
+    is large just above ``phi_c``, so curvature of ``phi`` there costs a large pressure in
+    (2.9b).
+
+    Parameters
+    ----------
+    phi_c : float
+        Critical volume fraction of the rigid grains (``Pi -> 0`` there), in (0, 1).
+    p_knee : float
+        Pressure of the knee, in the stress unit, > 0.
+    slope : float
+        ``d phi / d ln p`` well above the knee, > 0.
+    k : float
+        Sharpness of the knee, > 0.
+    phi_max : float
+        Upper end of the domain (a geometric bound, not a fit parameter).  Default 0.7405,
+        the close packing of equal spheres.
+    """
+
+    phi_c: float
+    p_knee: float
+    slope: float
+    k: float
+    phi_max: float = 0.7405
+    FORM: ClassVar[str] = "threshold"
+    #: The parameters a calibration fits (``phi_max`` is a bound, not fitted).
+    FITTED: ClassVar[tuple[str, ...]] = ("phi_c", "p_knee", "slope", "k")
+    #: The parameter in the stress unit (a change of stress unit multiplies it).
+    STRESS: ClassVar[str] = "p_knee"
+
+    def __post_init__(self) -> None:
+        self._check_parameters(positive=("p_knee", "slope", "k"))
+
+    def pressure_and_derivatives(
+        self, phi: ArrayLike
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+        """``(Pi, Pi', Pi'')``, each shaped as ``phi``; complex ``phi`` pass (the
+        complex-step derivative)."""
+        g = np.expm1(self.k * (_real_or_complex(phi) - self.phi_c) / self.slope)  # E - 1
+        with np.errstate(invalid="ignore"):  # NaN below phi_c: Newton's method rejects it
+            P0 = self.p_knee * g ** (1.0 / self.k)
+        ratio = (g + 1.0) / (self.slope * g)  # Pi'/Pi
+        P1 = P0 * ratio
+        return P0, P1, P1 * (ratio - self.k / (self.slope * g))
+
+    def _inverse(self, p_c: NDArray[np.float64]) -> NDArray[np.float64]:
+        return self.phi_c + self.slope / self.k * np.log1p((p_c / self.p_knee) ** self.k)
 
 
 #: Closures by the name closure files and fits give their form.
-CLOSURE_FORMS: dict[str, type[NottJackson1992] | type[PowerLawClosure]] = {
+CLOSURE_FORMS: dict[str, type[CriticalStateClosure]] = {
     "nott-jackson-1992": NottJackson1992,
     "power-law": PowerLawClosure,
+    "threshold": ThresholdClosure,
 }
