@@ -261,6 +261,7 @@ def test_oscillatory_shear_reverses_and_keeps_mass():
         ({"oscillation": (1.0, 0.0)}, "oscillation must be AMPLITUDE,PERIOD"),
         ({"nodes": 8}, r"nodes must be an integer in \[12, 400\]"),
         ({"friction_ratio": 1.5}, r"friction_ratio must be in \(0, 1\]"),
+        ({"ramp": 1.0}, r"ramp must be below strain \(1.0\)"),
     ],
 )
 def test_bad_input_is_refused(changes, match):

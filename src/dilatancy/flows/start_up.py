@@ -203,6 +203,11 @@ class StartUp:
             if not value > 0:
                 raise ParameterError(f"{name} must be > 0, got {getattr(self, name)!r}")
             set_(self, name, value)
+        if self.oscillation is None and not self.ramp < self.strain:
+            raise ParameterError(
+                f"ramp must be below strain ({self.strain!r}): the wall would never reach "
+                f"its full velocity, got {self.ramp!r}"
+            )
         if not isinstance(self.nodes, (int, np.integer)) or not 12 <= self.nodes <= 400:
             raise ParameterError(f"nodes must be an integer in [12, 400], got {self.nodes!r}")
         rtol = finite("rtol", self.rtol)
