@@ -66,6 +66,20 @@ def test_threshold_closure_derivatives_inverse_and_domain():
         KNEE.volume_fraction(1e9)
     with pytest.raises(ParameterError, match="k must be > 0"):
         ThresholdClosure(0.59, 1.0, 0.02, 0.0)
+    # Far below a sharp knee phi is phi_c to double precision: refused, not returned.
+    sharp = ThresholdClosure(0.5903, 1.8, 0.0177, 60.0)
+    assert sharp.unchecked_volume_fraction(0.1) == sharp.phi_c
+    with pytest.raises(ParameterError, match="phi_c excluded"):
+        sharp.volume_fraction(0.1)
+    with pytest.raises(ParameterError, match="phi_c excluded"):
+        SOFT.volume_fraction(1e-30)
+    # Nothing overflows for a sharp knee far above it: k ln(p/p_knee) = 800 here.
+    steep = ThresholdClosure(0.59, p_knee=0.01, slope=0.005, k=50.0)
+    phi = steep.volume_fraction(1e5)
+    assert phi == pytest.approx(0.59 + 0.005 * math.log(1e7), rel=1e-12)
+    Pi, dPi, d2Pi = steep.pressure_and_derivatives(phi)
+    assert Pi == pytest.approx(1e5, rel=1e-10)
+    assert dPi == pytest.approx(Pi / 0.005, rel=1e-10) and d2Pi == pytest.approx(dPi / 0.005)
 
 
 def _points(closure, pressures, err, seed=3):
@@ -111,13 +125,25 @@ def test_threshold_fit_recovers_its_knee_and_the_others_fail():
 
     sharp = dataclasses.replace(KNEE, k=60.0)
     exact = [
-        {"pressure": p, "phi": float(sharp.volume_fraction(p)), "phi_err": 3e-4}
+        {"pressure": p, "phi": float(sharp.unchecked_volume_fraction(p)), "phi_err": 3e-4}
         for p in (0.1, 0.3, 1.0, 3.0, 10.0)
     ]
     fit = fit_closure(exact, "threshold")
     assert fit.chi2 < 1e-6 and fit.values["k"] > 20
     assert fit.stderr["k"] == math.inf
     assert all(math.isfinite(fit.stderr[n]) for n in ("phi_c", "p_knee", "slope"))
+
+
+def test_covariance_is_the_inverse_normal_matrix_and_flags_what_is_undetermined():
+    from dilatancy.closure_fit import _covariance
+
+    J = np.random.default_rng(1).normal(size=(7, 3)) * np.array([1.0, 0.1, 10.0])
+    np.testing.assert_allclose(_covariance(J), np.linalg.inv(J.T @ J), rtol=1e-10)
+    # Two columns proportional in mixed units (phi_c against ln p_knee on a pure
+    # logarithmic line): neither parameter is determined, whatever their units.
+    c = np.linspace(1.0, 2.0, 6)
+    cov = _covariance(np.column_stack([c, -5e-4 * c, np.cos(c)]))
+    assert cov[0, 0] == math.inf and cov[1, 1] == math.inf and math.isfinite(cov[2, 2])
 
 
 def test_closure_fit_without_noise_is_exact():

@@ -25,12 +25,28 @@ def test_a_log_gets_one_whole_line_per_tenth():
     assert lines[-2] == f"job [{'#' * 30}] 100/100"
 
 
+def test_a_log_gets_the_last_state_of_a_run_that_ends_early():
+    log = io.StringIO()
+    bar = ProgressBar("job", log)
+    for k in range(56):
+        bar.update(k / 100, f"{k}/100")
+    bar.finish()
+    bar.finish()
+    lines = log.getvalue().splitlines()
+    assert [line.split("] ")[1] for line in lines] == [
+        *(f"{k}/100" for k in range(0, 51, 10)),
+        "55/100",
+    ]
+
+
 def test_a_terminal_line_is_rewritten_and_ended_once():
     screen = Terminal()
     bar = ProgressBar("job", screen)
     bar.update(0.5, "half")
     bar.update(0.5, "half")  # nothing new: nothing written
+    bar.update(0.51, "just over half")  # the same bar within REFRESH: not rewritten
     bar.update(1.0, "done")  # the end closes the line
+    bar.update(1.0, "done")
     bar.finish()  # already closed
     assert screen.getvalue() == (f"\rjob [{'#' * 15}{'.' * 15}] half\rjob [{'#' * 30}] done\n")
 

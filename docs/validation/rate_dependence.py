@@ -6,15 +6,17 @@ Usage (from the repository root, after ``make test`` or ``make demo`` made .venv
     .venv/bin/python docs/validation/rate_dependence.py RUN_DIR [RUN_DIR ...] \
         --figure docs/data/rate_dependence.png
 
-Each run directory holds a finished ``dilatancy dem plane-shear`` run (``profile.csv``,
-``summary.json``; the committed copies under ``docs/data/`` will do).  The model is
+Each run directory holds a finished single ``dilatancy dem plane-shear`` run
+(``profile.csv``, ``summary.json``; the committed copies under ``docs/data/`` will do, not
+the pooled ones of ``dem collect``), all with the same bin width.  The model is
 rate-independent, so where the DEM is in its quasi-static regime its profiles must not
 change with the inertia number: the script prints, per run, the nominal and measured local
 I, the flowing band (bins whose shear rate exceeds a tenth of the largest, with their width
 and mean phi), the dense rest's phi, the slip at each wall and the walls' friction, and
 the largest difference in ``u`` and ``phi`` between each run and the first, in units of
-their combined standard errors.  With ``--figure`` it draws ``u(y)``, ``phi(y)`` and the
-local ``I(y)`` of every run.
+their combined standard errors (bins matched by their distance from the moving wall; under
+stress control the gaps differ by a fraction of a bin).  With ``--figure`` it draws
+``u(y)``, ``phi(y)`` and the local ``I(y)`` of every run.
 """
 
 from __future__ import annotations
@@ -34,13 +36,16 @@ def load(run: Path) -> dict:
     """The profile (columns of ``profile.csv``) and the summary of a DEM run."""
     data = np.genfromtxt(run / "profile.csv", delimiter=",", names=True)
     summary = json.loads((run / "summary.json").read_text())
+    if "top_wall" not in summary:
+        raise SystemExit(f"{run}: not a single run (a pooled one?); give the runs themselves")
     return {"name": run.name, "profile": data, "summary": summary}
 
 
-def band(profile: np.ndarray, gap: float) -> dict[str, float]:
-    """The flowing band: bins where ``|du/dy|`` (centred differences, with the walls'
-    velocities 1 and 0 at ``y = 0`` and ``y = gap`` left out) exceeds
-    :data:`BAND_FRACTION` of its largest value."""
+def band(profile: np.ndarray) -> dict[str, float]:
+    """The flowing band: bins where ``|du/dy|`` (``numpy.gradient`` over the bin centres:
+    centred inside, one-sided in the end bins) exceeds :data:`BAND_FRACTION` of its
+    largest value; its width is the number of such bins times the bin width, and
+    ``band_from``, ``band_to`` the span they cover (one band in the runs here)."""
     y, u, phi = profile["y"], profile["u"], profile["phi"]
     rate = np.abs(np.gradient(u, y))
     flowing = rate > BAND_FRACTION * rate.max()
@@ -71,15 +76,17 @@ def row(run: dict) -> dict[str, float]:
         "tau/N moving wall": top["friction_ratio"],
         "tau/N fixed wall": bottom["friction_ratio"],
     }
-    out.update(band(p, s["gap"]))
+    out.update(band(p))
     return out
 
 
 def difference(a: dict, b: dict, field: str) -> float:
-    """Largest ``|a - b|`` of ``field`` over the bins both profiles share, over the
-    combined standard error."""
+    """Largest ``|a - b|`` of ``field`` over the bins both profiles have (the same centres
+    ``y``), over the combined standard error."""
     pa, pb = a["profile"], b["profile"]
     n = min(pa.size, pb.size)
+    if not np.allclose(pa["y"][:n], pb["y"][:n]):
+        raise SystemExit(f"{a['name']} and {b['name']} have different bins")
     err = np.hypot(pa[f"{field}_err"][:n], pb[f"{field}_err"][:n])
     return float(np.max(np.abs(pa[field][:n] - pb[field][:n]) / err))
 

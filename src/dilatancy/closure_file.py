@@ -4,7 +4,7 @@ Written by ``dilatancy dem calibrate``; read by every solver command through
 ``--closure closure.toml`` and by :func:`read_closure_file`.  Layout::
 
     [closure]              # the closure the solvers use
-    form = "nott-jackson-1992"   # or "power-law"
+    form = "nott-jackson-1992"   # or "power-law", "threshold"
     alpha = 4e-07
     phi_min = 0.5
     phi_max = 0.63
@@ -12,6 +12,7 @@ Written by ``dilatancy dem calibrate``; read by every solver command through
     ...
     [fits.nott-jackson-1992]   # every form tried: values, stderr, chi2, dof, probability
     [fits.power-law]
+    [fits.threshold]
     [friction]             # mu = mu_s + b_mu I
     [calibration]          # contact law, stiffness, cell, LAMMPS version
     [[quasi_static]]       # phi(p, I -> 0) per pressure

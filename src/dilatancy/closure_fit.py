@@ -10,10 +10,13 @@ steps:
    law, valid for ``I << 0.1``) fitted by weighted least squares over the measured ``I``
    gives ``phi_qs(p)`` with its standard error (from the data errors).
 2. **Closure.**  ``phi_qs(p) = Pi^-1(p)`` fitted for (3.5) (``alpha``, ``phi_min``,
-   ``phi_max``) and for the power law ``Pi = alpha (phi - phi_c)^beta``
-   (:class:`~dilatancy.rheology.closures.PowerLawClosure`), each by weighted least squares
+   ``phi_max``), for the power law ``Pi = alpha (phi - phi_c)^beta``
+   (:class:`~dilatancy.rheology.closures.PowerLawClosure`) and for the threshold form
+   ``phi_qs = phi_c + (slope/k) ln(1 + (p/p_knee)^k)``
+   (:class:`~dilatancy.rheology.closures.ThresholdClosure`), each by weighted least squares
    in ``phi`` (the pressure is imposed, so its error is small).  A fit is *acceptable* when
-   the probability of a chi-square at least as large is above 1 %.
+   the probability of a chi-square at least as large is above 1 % and no parameter ended on
+   a bound.
 3. **Friction.**  ``mu = mu_s + b_mu I`` over all cases (the linear part of mu(I), which is
    all that ``I <= 1e-2`` resolves).
 """
@@ -149,23 +152,33 @@ class ClosureFit:
         return CLOSURE_FORMS[self.form](**self.values)
 
 
+#: The sharpest knee a threshold fit tries: far beyond what pressures a factor 2 apart resolve.
+SHARPEST_KNEE = 1e4
 #: The densest packing of equal particles, rounded up: spheres (fcc, pi/sqrt(18) = 0.74048)
 #: and discs (hexagonal, pi/sqrt(12) = 0.90690).  (3.5)'s ``phi_max`` is fitted below it;
-#: the power law's domain ends there (its default ``phi_max`` for spheres).
+#: the power law's and the threshold form's domains end there (their default ``phi_max``
+#: for spheres).
 CLOSE_PACKING = {3: 0.7405, 2: 0.9069}
 
 
 def _covariance(J: Array) -> Array:
     """``(J^T J)^-1`` of a least-squares fit from the SVD of its Jacobian ``J`` (shape
-    (points, parameters)); a parameter the data do not determine (a direction with a
-    vanishing singular value, such as the sharpness of a knee sharper than the points can
-    resolve) gets an infinite variance, not the zero a pseudo-inverse would give it."""
+    (points, parameters)); a parameter the data do not determine gets an infinite variance,
+    not the zero a pseudo-inverse would give it.
+
+    A direction counts as undetermined when its singular value is below 1e-8 of the largest
+    (the fits' parameters are scaled alike, within a few decades: logarithms of the
+    pressure scales, volume fractions, exponents); every parameter with a component above
+    1e-6 in such a direction (more than the roundoff of the singular vectors) is
+    undetermined, whatever its units (a shift of ``phi_c`` by ``slope`` times one of
+    ``ln p_knee`` on a logarithmic line is, for example).
+    """
     _, sv, Vt = np.linalg.svd(J, full_matrices=False)
     resolved = sv > 1e-8 * sv[0] if sv.size and sv[0] > 0 else np.zeros(sv.shape, bool)
     V = Vt[resolved].T
     cov = (V / sv[resolved] ** 2) @ V.T
     for direction in Vt[~resolved]:
-        undetermined = np.abs(direction) > 1e-3
+        undetermined = np.abs(direction) > 1e-6
         cov[undetermined, :] = np.nan
         cov[:, undetermined] = np.nan
         cov[undetermined, undetermined] = np.inf
@@ -235,12 +248,13 @@ def fit_closure(
             "phi_c": (0.3, hi_phi - 1e-5),
             "p_knee": (-20.0, 20.0),
             "slope": (1e-5, 1.0),
-            "k": (0.1, 50.0),
+            "k": (math.log(0.1), math.log(SHARPEST_KNEE)),
         }
         fixed.setdefault("phi_max", densest)
-    # The pressure scale (fitted in its logarithm) from the point of middle pressure, the
-    # other parameters as started.
+    # The pressure scale (and the knee's sharpness) are fitted in their logarithms; the
+    # scale starts from the point of middle pressure, the other parameters as started.
     scale = CLOSURE_FORMS[form].STRESS
+    logarithmic = {scale, "k"} if form == "threshold" else {scale}
     start.update({k: v for k, v in fixed.items() if k != scale})
     mid = int(np.argmin(np.abs(np.log(p) - np.log(p).mean())))
     if form == "threshold":
@@ -252,12 +266,16 @@ def fit_closure(
     def unpack(x: Array) -> dict[str, float]:
         values = dict(fixed)
         for n, v in zip(names, x, strict=True):
-            values[n] = float(math.exp(v)) if n == scale else float(v)
+            values[n] = float(math.exp(v)) if n in logarithmic else float(v)
         return values
 
     def residual(x: Array) -> Array:
         try:
-            model = CLOSURE_FORMS[form](**unpack(x)).volume_fraction(p)
+            closure = CLOSURE_FORMS[form](**unpack(x))
+            # The formula itself where the closure has one without its domain checks: a
+            # sharp knee rounds phi to phi_c below it, which is the model's value.
+            inverse = getattr(closure, "unchecked_volume_fraction", closure.volume_fraction)
+            model = inverse(p)
         except ParameterError:
             return np.full(p.size, 1e6)
         return (model - phi) / err
@@ -270,7 +288,7 @@ def fit_closure(
     result = None
     for k in sharpness:
         trial = {**start, **({"k": k} if k is not None else {})}
-        x0 = np.array([math.log(trial[n]) if n == scale else trial[n] for n in names])
+        x0 = np.array([math.log(trial[n]) if n in logarithmic else trial[n] for n in names])
         x0 = np.clip(x0, lo + 1e-9 * (hi - lo), hi - 1e-9 * (hi - lo))
         candidate = least_squares(
             residual, x0, bounds=(lo, hi), x_scale="jac", xtol=1e-14, ftol=1e-14
@@ -283,7 +301,7 @@ def fit_closure(
     stderr = {}
     for n, s in zip(names, sd, strict=True):
         # d alpha = alpha d ln alpha
-        stderr[n] = float(values[n] * s) if n == scale else float(s)
+        stderr[n] = float(values[n] * s) if n in logarithmic else float(s)
     with np.errstate(invalid="ignore", divide="ignore"):
         correlation = cov / np.outer(sd, sd)
     chi2 = float(np.sum(result.fun**2))
@@ -291,10 +309,12 @@ def fit_closure(
     probability = float(chi2_distribution.sf(chi2, dof)) if dof > 0 else float("nan")
     rms = float(np.sqrt(np.mean((result.fun * err) ** 2)))
     span = hi - lo
+    # The knee's sharpness at its upper bound is a knee sharper than the pressures resolve
+    # (its error is then infinite), not a form pushed to the edge of its domain.
     at_bound = tuple(
         n
         for n, x, a, b, w in zip(names, result.x, lo, hi, span, strict=True)
-        if min(x - a, b - x) <= 1e-6 * w
+        if x - a <= 1e-6 * w or (b - x <= 1e-6 * w and not (form == "threshold" and n == "k"))
     )
     return ClosureFit(
         form, values, stderr, correlation, chi2, dof, probability, rms, dict(fixed), at_bound

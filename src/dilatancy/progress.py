@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+import math
 import sys
+import time
 from typing import TextIO
 
 __all__ = ["ProgressBar"]
@@ -11,9 +13,11 @@ __all__ = ["ProgressBar"]
 class ProgressBar:
     """A progress bar on a text stream (standard error by default).
 
-    On a terminal the bar is one line rewritten in place; written to a file or a pipe (the
-    log of a background run) it is one complete line each time another tenth of the work
-    is done, and at the end, so that logs stay readable.
+    On a terminal the bar is one line rewritten in place (when the bar grows, or at most
+    every :attr:`REFRESH` seconds for the details); written to a file or a pipe (the log of
+    a background run) it is one complete line each time another tenth of the work is done,
+    and the last state at :meth:`finish` (a run that ends early, such as a DEM run found
+    steady, stops short of the whole bar), so that logs stay readable.
 
     Parameters
     ----------
@@ -26,6 +30,8 @@ class ProgressBar:
     """
 
     WIDTH = 30
+    #: Seconds between rewrites of a terminal line whose bar has not grown.
+    REFRESH = 0.5
 
     def __init__(
         self, label: str, stream: TextIO | None = None, interactive: bool | None = None
@@ -34,8 +40,9 @@ class ProgressBar:
         self._stream = stream
         self.interactive = interactive
         self.open = False  # a rewritten line not yet ended
-        self.shown: tuple[int, str] | None = None
+        self.shown = (-1, -math.inf)  # (bar length, time) of the last terminal write
         self.logged_tenth = -1
+        self.pending: str | None = None  # the last state not yet in the log
 
     @property
     def stream(self) -> TextIO:
@@ -53,9 +60,12 @@ class ProgressBar:
         filled = int(self.WIDTH * fraction)
         line = f"{self.label} [{'#' * filled}{'.' * (self.WIDTH - filled)}] {detail}"
         if self._is_interactive():
-            if self.shown == (filled, detail):
+            now = time.monotonic()
+            if self.shown[0] == self.WIDTH and not self.open:
+                return  # the whole bar was shown and its line ended
+            if filled == self.shown[0] and now - self.shown[1] < self.REFRESH:
                 return
-            self.shown = (filled, detail)
+            self.shown = (filled, now)
             self.stream.write("\r" + line)
             self.open = True
             if fraction >= 1.0:
@@ -63,13 +73,20 @@ class ProgressBar:
         else:
             tenth = int(10 * fraction)
             if tenth == self.logged_tenth:
+                self.pending = line
                 return
             self.logged_tenth = tenth
+            self.pending = None
             self.stream.write(line + "\n")
         self.stream.flush()
 
     def finish(self) -> None:
-        """End a rewritten line (after the work, an interruption or a failure)."""
+        """End a rewritten line, or log the last state (after the work, an interruption or
+        a failure)."""
+        if self.pending is not None:
+            self.stream.write(self.pending + "\n")
+            self.stream.flush()
+            self.pending = None
         if self.open:
             self.stream.write("\n")
             self.stream.flush()

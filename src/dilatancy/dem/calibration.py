@@ -66,7 +66,7 @@ __all__ = [
 
 Array = NDArray[np.float64]
 #: Closure forms a calibration fits, in the order of preference: the paper's (3.5), then the
-#: power law with one parameter more freedom in its shape, then the threshold form.
+#: power law (three parameters each), then the threshold form (four).
 CLOSURE_PREFERENCE = ("nott-jackson-1992", "power-law", "threshold")
 #: ``progress(done, total, started_at)`` in strain units (as
 #: :class:`dilatancy.dem.pipeline.DemProgress`).

@@ -284,31 +284,32 @@ class _AboveCriticalState:
         """``Pi''(phi)``, same shape as ``phi``."""
         return self.pressure_and_derivatives(phi)[2]
 
-    def _inverse(self, p_c: NDArray[np.float64]) -> NDArray[np.float64]:
+    def unchecked_volume_fraction(self, p_c: ArrayLike) -> NDArray[np.float64]:
+        """``phi_qs(p_c)``, the formula of the inverse without the domain checks, for
+        fits to measured ``phi(p)`` (it may round to ``phi_c``, or pass ``phi_max``)."""
         raise NotImplementedError
 
     def volume_fraction(self, p_c: ArrayLike) -> NDArray[np.float64]:
         """Inverse ``Pi^-1(p_c)`` for ``p_c > 0``, same shape as ``p_c``.
 
-        ``phi > phi_c`` for every ``p_c > 0``, though where ``Pi`` is steep the excess can
-        be below the rounding of ``phi_c`` (``phi`` is then ``phi_c`` to double precision).
-
         Raises
         ------
         ParameterError
             If a ``p_c`` is not finite and positive, or its ``phi`` is not below
-            ``phi_max``.
+            ``phi_max``, or not above ``phi_c`` in double precision (where ``Pi`` is steep
+            enough that the excess over ``phi_c`` is below its rounding, as on the flat part
+            of a sharp knee: ``Pi'`` is then not finite there).
         """
         p_c = np.asarray(p_c, dtype=float)
         if np.any(~np.isfinite(p_c)) or np.any(p_c <= 0):
             raise ParameterError("p_c must be finite and > 0 to invert Pi(phi)")
-        phi = self._inverse(p_c)
-        inside = phi < self.phi_max
+        phi = self.unchecked_volume_fraction(p_c)
+        inside = (phi > self.phi_c) & (phi < self.phi_max)
         if not np.all(inside):
             bad = float(p_c[~inside].ravel()[0]) if p_c.ndim else float(p_c)
             raise ParameterError(
                 f"p_c = {bad:g} gives phi outside ({self.phi_c:g}, {self.phi_max:g}) "
-                f"(the domain of the {self.FORM} closure)"
+                f"(the domain of the {self.FORM} closure, phi_c excluded)"
             )
         return phi
 
@@ -363,8 +364,9 @@ class PowerLawClosure(_AboveCriticalState):
         P1 = self.beta * P0 / a
         return P0, P1, (self.beta - 1.0) * P1 / a
 
-    def _inverse(self, p_c: NDArray[np.float64]) -> NDArray[np.float64]:
-        return self.phi_c + (p_c / self.alpha) ** (1.0 / self.beta)
+    def unchecked_volume_fraction(self, p_c: ArrayLike) -> NDArray[np.float64]:
+        """``phi_c + (p_c / alpha)^(1/beta)`` (no domain checks)."""
+        return self.phi_c + (np.asarray(p_c, dtype=float) / self.alpha) ** (1.0 / self.beta)
 
 
 @dataclass(frozen=True)
@@ -381,9 +383,10 @@ class ThresholdClosure(_AboveCriticalState):
     soil mechanics written for ``phi``.  This is the shape the homogeneous-shear calibration
     of stiff frictional spheres measures (``docs/validation.md``), which neither (3.5) nor
     the power law can take.  With ``E = exp(k (phi - phi_c)/slope)``:
-    ``Pi' = Pi E / (slope (E - 1))`` and ``Pi'' = Pi E (E - k) / (slope (E - 1))^2``; ``Pi'``
-    is large just above ``phi_c``, so curvature of ``phi`` there costs a large pressure in
-    (2.9b).
+    ``Pi' = Pi E / (slope (E - 1))`` and ``Pi'' = Pi E (E - k) / (slope (E - 1))^2``.  For a
+    sharp knee (``k > 1``) ``Pi'`` is large just above ``phi_c`` (infinite at it), so
+    curvature of ``phi`` there costs a large pressure in (2.9b); below the knee, where
+    ``phi`` differs from ``phi_c`` by less than its rounding, the inverse is refused.
 
     Parameters
     ----------
@@ -419,15 +422,22 @@ class ThresholdClosure(_AboveCriticalState):
     ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
         """``(Pi, Pi', Pi'')``, each shaped as ``phi``; complex ``phi`` pass (the
         complex-step derivative)."""
-        g = np.expm1(self.k * (_real_or_complex(phi) - self.phi_c) / self.slope)  # E - 1
+        # With x = phi - phi_c and m = 1 - 1/E = -expm1(-k x / slope) in (0, 1), written so
+        # that nothing overflows for a sharp knee or far above it:
+        # Pi = p_knee e^(x/slope) m^(1/k), Pi'/Pi = 1/(slope m),
+        # Pi''/Pi' = (1 - k (1 - m))/(slope m).
+        x = _real_or_complex(phi) - self.phi_c
+        m = -np.expm1(-self.k * x / self.slope)
         with np.errstate(invalid="ignore"):  # NaN below phi_c: Newton's method rejects it
-            P0 = self.p_knee * g ** (1.0 / self.k)
-        ratio = (g + 1.0) / (self.slope * g)  # Pi'/Pi
-        P1 = P0 * ratio
-        return P0, P1, P1 * (ratio - self.k / (self.slope * g))
+            P0 = self.p_knee * np.exp(x / self.slope) * m ** (1.0 / self.k)
+        P1 = P0 / (self.slope * m)
+        return P0, P1, P1 * (1.0 - self.k * (1.0 - m)) / (self.slope * m)
 
-    def _inverse(self, p_c: NDArray[np.float64]) -> NDArray[np.float64]:
-        return self.phi_c + self.slope / self.k * np.log1p((p_c / self.p_knee) ** self.k)
+    def unchecked_volume_fraction(self, p_c: ArrayLike) -> NDArray[np.float64]:
+        """``phi_c + (slope/k) ln(1 + (p_c/p_knee)^k)`` (no domain checks), as
+        ``logaddexp(0, k ln(p_c/p_knee))`` so that a sharp knee does not overflow."""
+        log_ratio = np.log(np.asarray(p_c, dtype=float) / self.p_knee)
+        return self.phi_c + self.slope / self.k * np.logaddexp(0.0, self.k * log_ratio)
 
 
 #: Closures by the name closure files and fits give their form.
