@@ -520,7 +520,8 @@ def _unresolved(solution: CollocationSolution, tol: float) -> ConvergenceError:
     """The error for a solution whose coefficients did not decay to ``tol``."""
     return ConvergenceError(
         f"Chebyshev coefficients decayed only to {solution.coefficient_tail:.2e} "
-        f"(target {tol:.0e}) with {solution.points} points",
+        f"(needed {TAIL_SAFETY * tol:.0e}, a tenth of tol = {tol:.0e}) with "
+        f"{solution.points} points",
         solution.residual,
     )
 
