@@ -161,6 +161,14 @@ SHARPEST_KNEE = 1e4
 CLOSE_PACKING = {3: 0.7405, 2: 0.9069}
 
 
+def quasi_static_volume_fraction(closure: CriticalStateClosure, p: Array) -> Array:
+    """``phi_qs(p) = Pi^-1(p)`` as a fit compares it with data: the closure's formula
+    without its domain checks where it has one (below a sharp knee ``phi`` rounds to
+    ``phi_c``, which is the model's value there, though no solver can use it)."""
+    inverse = getattr(closure, "unchecked_volume_fraction", closure.volume_fraction)
+    return inverse(p)
+
+
 def _covariance(J: Array) -> Array:
     """``(J^T J)^-1`` of a least-squares fit from the SVD of its Jacobian ``J`` (shape
     (points, parameters)); a parameter the data do not determine gets an infinite variance,
@@ -231,6 +239,12 @@ def fit_closure(
     densest = CLOSE_PACKING[dimension]
     if not hi_phi < densest:
         raise ParameterError(f"phi {hi_phi:g} is above the close packing {densest:.4f}")
+    scale = CLOSURE_FORMS[form].STRESS  # the pressure scale, fitted in its logarithm
+    logarithmic = {scale}
+    mid = int(np.argmin(np.abs(np.log(p) - np.log(p).mean())))
+    scale_start = None  # from the point of middle pressure, below, unless set here
+    starts: list[dict[str, float]] = [{}]  # several starts where the chi-square has minima
+    resolution_bounded: set[str] = set()  # upper bounds that are limits of resolution
     if form == "nott-jackson-1992":
         start = {"phi_min": min(0.5, lo_phi - 0.05), "phi_max": min(hi_phi + 0.01, densest)}
         bounds = {
@@ -251,17 +265,18 @@ def fit_closure(
             "k": (math.log(0.1), math.log(SHARPEST_KNEE)),
         }
         fixed.setdefault("phi_max", densest)
-    # The pressure scale (and the knee's sharpness) are fitted in their logarithms; the
-    # scale starts from the point of middle pressure, the other parameters as started.
-    scale = CLOSURE_FORMS[form].STRESS
-    logarithmic = {scale, "k"} if form == "threshold" else {scale}
+        logarithmic.add("k")
+        scale_start = float(p[mid])  # the knee starts at the middle pressure
+        # The chi-square has a local minimum for each sharpness of the knee the points
+        # allow; a knee at the sharpest tried is sharper than the pressures resolve (its
+        # error is then infinite), not a form pushed to the edge of its domain.
+        if "k" not in fixed:
+            starts = [{"k": k} for k in (1.0, 3.0, 10.0, 30.0)]
+        resolution_bounded = {"k"}
     start.update({k: v for k, v in fixed.items() if k != scale})
-    mid = int(np.argmin(np.abs(np.log(p) - np.log(p).mean())))
-    if form == "threshold":
-        start[scale] = float(fixed.get(scale, p[mid]))
-    else:
-        shape = CLOSURE_FORMS[form](alpha=1.0, **start).pressure(phi[mid])
-        start[scale] = float(fixed.get(scale, p[mid] / shape))
+    if scale_start is None:
+        scale_start = p[mid] / CLOSURE_FORMS[form](alpha=1.0, **start).pressure(phi[mid])
+    start[scale] = float(fixed.get(scale, scale_start))
 
     def unpack(x: Array) -> dict[str, float]:
         values = dict(fixed)
@@ -271,23 +286,16 @@ def fit_closure(
 
     def residual(x: Array) -> Array:
         try:
-            closure = CLOSURE_FORMS[form](**unpack(x))
-            # The formula itself where the closure has one without its domain checks: a
-            # sharp knee rounds phi to phi_c below it, which is the model's value.
-            inverse = getattr(closure, "unchecked_volume_fraction", closure.volume_fraction)
-            model = inverse(p)
+            model = quasi_static_volume_fraction(CLOSURE_FORMS[form](**unpack(x)), p)
         except ParameterError:
             return np.full(p.size, 1e6)
         return (model - phi) / err
 
     lo = np.array([bounds[n][0] for n in names])
     hi = np.array([bounds[n][1] for n in names])
-    # The threshold form's chi-square has a local minimum for each sharpness of the knee
-    # the points allow: start from several and keep the best.
-    sharpness = (1.0, 3.0, 10.0, 30.0) if form == "threshold" and "k" in names else (None,)
     result = None
-    for k in sharpness:
-        trial = {**start, **({"k": k} if k is not None else {})}
+    for override in starts:  # keep the best
+        trial = {**start, **override}
         x0 = np.array([math.log(trial[n]) if n in logarithmic else trial[n] for n in names])
         x0 = np.clip(x0, lo + 1e-9 * (hi - lo), hi - 1e-9 * (hi - lo))
         candidate = least_squares(
@@ -309,12 +317,10 @@ def fit_closure(
     probability = float(chi2_distribution.sf(chi2, dof)) if dof > 0 else float("nan")
     rms = float(np.sqrt(np.mean((result.fun * err) ** 2)))
     span = hi - lo
-    # The knee's sharpness at its upper bound is a knee sharper than the pressures resolve
-    # (its error is then infinite), not a form pushed to the edge of its domain.
     at_bound = tuple(
         n
         for n, x, a, b, w in zip(names, result.x, lo, hi, span, strict=True)
-        if x - a <= 1e-6 * w or (b - x <= 1e-6 * w and not (form == "threshold" and n == "k"))
+        if x - a <= 1e-6 * w or (b - x <= 1e-6 * w and n not in resolution_bounded)
     )
     return ClosureFit(
         form, values, stderr, correlation, chi2, dof, probability, rms, dict(fixed), at_bound
