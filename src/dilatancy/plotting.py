@@ -196,9 +196,11 @@ def plot_calibration(
     pressures = np.array([q["pressure"] for q in quasi_static])
     grid = np.geomspace(pressures.min() / 1.5, pressures.max() * 1.5, 200)
     styles = {"nott-jackson-1992": "-", "power-law": "--", "threshold": "-."}
+    from dilatancy.closure_fit import quasi_static_volume_fraction
+
     for form, fit in fits.items():
         try:
-            phi = fit.closure().volume_fraction(grid)
+            phi = quasi_static_volume_fraction(fit.closure(), grid)
         except Exception:  # a fitted closure whose domain ends inside the plotted range
             continue
         ax_phi.plot(
