@@ -552,16 +552,10 @@ class _StrainBar(ProgressBar):
     """The start-up's progress: strain done and the time taken."""
 
     def __init__(self) -> None:
-        import time
-
         super().__init__("start-up")
-        self.start = time.perf_counter()
 
     def __call__(self, done: float, total: float) -> None:
-        import time
-
-        elapsed = time.perf_counter() - self.start
-        self.update(done / total, f"strain {done:7.3f}/{total:g}  {elapsed:6.1f} s")
+        self.update(done / total, f"strain {done:7.3f}/{total:g}  {self.elapsed():6.1f} s")
 
 
 def _figures(args: argparse.Namespace) -> None:

@@ -43,6 +43,11 @@ class ProgressBar:
         self.shown = (-1, -math.inf)  # (bar length, time) of the last terminal write
         self.logged_tenth = -1
         self.pending: str | None = None  # the last state not yet in the log
+        self.start = time.perf_counter()
+
+    def elapsed(self) -> float:
+        """Seconds since the bar was made."""
+        return time.perf_counter() - self.start
 
     @property
     def stream(self) -> TextIO:

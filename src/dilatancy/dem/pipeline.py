@@ -16,7 +16,6 @@ from __future__ import annotations
 import json
 import math
 import re
-import time
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any, NamedTuple, TextIO
@@ -94,10 +93,9 @@ class DemProgress(ProgressBar):
 
     def __init__(self, stream: TextIO | None = None) -> None:
         super().__init__("DEM", stream)
-        self.start = time.perf_counter()
 
     def __call__(self, done: float, total: float, started_at: float) -> None:
-        elapsed = time.perf_counter() - self.start
+        elapsed = self.elapsed()
         rate = (done - started_at) / elapsed if elapsed > 0 else 0.0
         eta = (total - done) / rate if rate > 0 else float("nan")
         fraction = done / total if total > 0 else 1.0
