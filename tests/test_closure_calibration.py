@@ -10,7 +10,14 @@ import pytest
 from dilatancy import NottJackson1992, ParameterError, PlaneShear, solve_plane_shear
 from dilatancy.cli import main
 from dilatancy.closure_file import read_closure_file, write_closure_file
-from dilatancy.closure_fit import fit_closure, fit_friction_law, quasi_static_limit
+from dilatancy.closure_fit import (
+    combine_packings,
+    fit_closure,
+    fit_friction_law,
+    packing_scatter,
+    quasi_static_limit,
+    quasi_static_packings,
+)
 from dilatancy.rheology.closures import CriticalStateClosure, PowerLawClosure, ThresholdClosure
 
 SOFT = PowerLawClosure(alpha=1200.0, phi_c=0.587, beta=1.4)
@@ -299,3 +306,64 @@ def test_threshold_closure_file_solves_plane_shear(tmp_path):
     assert np.ptp(P) == 0 and P[0] > KNEE.p_knee  # the core above the knee
     data = np.loadtxt(out, delimiter=",", skiprows=1)
     np.testing.assert_allclose(data[:, 2], solution.phi(data[:, 0]), atol=1e-12)
+
+
+def test_packing_scatter_of_two_equal_packings_has_its_closed_form():
+    """Two packings with the same own variance v at each pressure: their chi-square about
+    the mean is (a - b)^2 / (2 (v + tau^2)), so with one pressure tau^2 = (a - b)^2 / 2 - v;
+    no scatter when the packings agree within their errors, none without replicates."""
+    v = 5e-4**2
+    scatter = packing_scatter([([0.590, 0.594], [v, v])])
+    assert scatter.variance == pytest.approx(0.004**2 / 2 - v, rel=1e-10)
+    assert scatter.dof == 1 and scatter.chi2 == pytest.approx(0.004**2 / (2 * v), rel=1e-12)
+    assert scatter.probability < 1e-6
+    # Several pressures, a singleton among them (no information): sum of the closed forms.
+    groups = [([0.590, 0.594], [v, v]), ([0.600, 0.603], [v, v]), ([0.61], [v])]
+    scatter = packing_scatter(groups)
+    t = scatter.variance
+    assert scatter.dof == 2
+    assert 0.004**2 / (2 * (v + t)) + 0.003**2 / (2 * (v + t)) == pytest.approx(2, rel=1e-10)
+    assert packing_scatter([([0.590, 0.5903], [v, v])]).variance == 0.0
+    alone = packing_scatter([([0.590], [v]), ([0.6], [v])])
+    assert (alone.variance, alone.dof) == (0.0, 0) and math.isnan(alone.probability)
+
+
+def test_packings_combine_as_independent_samples():
+    """Seeds at one pressure are separate packings: each is extrapolated to I = 0 on its
+    own, the pressure gets their weighted mean with the between-packing variance added to
+    each, and a pressure with one packing keeps its value with that variance added to its
+    error.  Without seeds the result is that of one packing per pressure."""
+    cases = []
+    truth = {(1.0, 1): 0.590, (1.0, 2): 0.594, (3.0, 1): 0.600}
+    for (p, seed), phi_qs in truth.items():
+        for inertia in (1e-2, 3e-3):
+            cases.append(
+                {
+                    "pressure": p,
+                    "pressure_yy": p,
+                    "seed": seed,
+                    "inertia_number_measured": inertia,
+                    "phi": phi_qs - 0.3 * inertia,
+                    "phi_err": 5e-4,
+                }
+            )
+    packings = quasi_static_packings(cases)
+    assert [(q["target"], q["seed"]) for q in packings] == list(truth)
+    np.testing.assert_allclose([q["phi"] for q in packings], list(truth.values()), atol=1e-13)
+    points, scatter = combine_packings(packings)
+    own = packings[0]["phi_err"] ** 2  # the same for every packing (same I, same errors)
+    assert scatter.variance == pytest.approx(0.004**2 / 2 - own, rel=1e-9)
+    assert [q["packings"] for q in points] == [2, 1]
+    assert points[0]["phi"] == pytest.approx(0.592, abs=1e-13)
+    assert points[0]["phi_err"] == pytest.approx(math.sqrt((own + scatter.variance) / 2))
+    assert points[1]["phi"] == pytest.approx(0.600, abs=1e-13)
+    assert points[1]["phi_err"] == pytest.approx(math.sqrt(own + scatter.variance))
+    assert quasi_static_limit(cases) == points
+    # No seeds: one packing per pressure, errors untouched.
+    unseeded = [{k: v for k, v in c.items() if k != "seed"} for c in cases if c["seed"] == 1]
+    assert all(
+        q["phi_err"] == r["phi_err"]
+        for q, r in zip(quasi_static_limit(unseeded), packings[::2], strict=True)
+    )
+    with pytest.raises(ParameterError, match=r"pressure 1 \(seed 2\) has one inertia number"):
+        quasi_static_packings(cases[:3])

@@ -170,6 +170,42 @@ def test_pooling_calibrations(smoke, tmp_path, capsys):
     assert code == 1 and "another contact law" in capsys.readouterr().err
 
 
+def test_pooling_seeds_as_independent_packings(smoke, tmp_path):
+    """A run of another seed is another packing: both are kept.  Its phi shifted by
+    delta at every case, each pressure's quasi-static phi is the original plus delta / 2
+    (equal errors, equal weights), and the between-packing variance is the tau^2 at which
+    sum over pressures of delta^2 / (2 (v_p + tau^2)) equals the number of pressures."""
+    import shutil
+
+    from scipy.optimize import brentq
+
+    original = tomllib.loads((smoke / "closure.toml").read_text())
+    own = np.array([q["phi_err"] for q in original["quasi_static"]]) ** 2
+    delta = 10 * math.sqrt(own.max())  # well beyond the errors of one packing
+    other = tmp_path / "seed99"
+    shutil.copytree(smoke, other)
+    record = tomllib.loads((other / "calibration.toml").read_text())
+    record["calibration"]["seed"] = 99
+    for case in record["data"]:
+        case["phi"] += delta
+        del case["seed"]  # as a run written before the seed was kept per case
+    from dilatancy.closure_file import toml_text
+
+    (other / "calibration.toml").write_text(toml_text(record))
+    out = tmp_path / "pooled"
+    assert main(["dem", "fit-closure", str(smoke), str(other), "--output", str(out)]) == 0
+    pooled = tomllib.loads((out / "closure.toml").read_text())
+    assert len(pooled["data"]) == 2 * len(original["data"])
+    assert {c["seed"] for c in pooled["data"]} == {calibration_preset("smoke").seed, 99}
+    tau2 = brentq(lambda t: np.sum(delta**2 / (2 * (own + t))) - own.size, 0.0, delta**2)
+    assert pooled["packings"]["dof"] == own.size
+    assert pooled["packings"]["scatter"] == pytest.approx(math.sqrt(tau2), rel=1e-8)
+    for q, r in zip(pooled["quasi_static"], original["quasi_static"], strict=True):
+        assert q["packings"] == 2
+        assert q["phi"] == pytest.approx(r["phi"] + delta / 2, abs=1e-12)
+        assert q["phi_err"] == pytest.approx(math.sqrt((r["phi_err"] ** 2 + tau2) / 2))
+
+
 def test_pooled_errors_average_the_block_variance_of_a_pressure():
     """Errors 1e-3 and 3e-4 at one pressure pool to sqrt((1e-6 + 9e-8)/2); another
     pressure keeps its own; a drift is judged against the pooled error, and pooling twice

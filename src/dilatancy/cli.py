@@ -824,6 +824,13 @@ def _report_closure(report: dict[str, Any], output: Path) -> None:
         other = report["fits"][k]
         state = "acceptable" if other["acceptable"] else f"not acceptable: {_why_not(other)}"
         print(f"  also fitted {k}: chi2/dof = {other['chi2']:.3g}/{other['dof']} ({state})")
+    if "packings" in report:
+        packings = report["packings"]
+        print(
+            f"  packings (seeds) scatter by {packings['scatter']:.2g} in phi beyond their own "
+            f"errors (chi2/dof = {packings['chi2_without_scatter']:.3g}/{packings['dof']} "
+            "without it); added to every pressure's error"
+        )
     steady = report["calibration"]["steady_cases"]
     cases = report["calibration"]["cases"]
     print(

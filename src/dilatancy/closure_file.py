@@ -15,7 +15,8 @@ Written by ``dilatancy dem calibrate``; read by every solver command through
     [fits.threshold]
     [friction]             # mu = mu_s + b_mu I
     [calibration]          # contact law, stiffness, cell, LAMMPS version
-    [[quasi_static]]       # phi(p, I -> 0) per pressure
+    [[quasi_static]]       # phi(p, I -> 0) per pressure, seeds combined
+    [packings]             # with several seeds: their scatter and phi(p, I -> 0) per seed
     [[data]]               # every steady case: p, I, phi, mu, coordination, errors
 
 Only ``[closure]`` is read back; the rest documents the calibration.

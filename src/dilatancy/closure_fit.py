@@ -38,9 +38,13 @@ __all__ = [
     "ACCEPTABLE_PROBABILITY",
     "ClosureFit",
     "LinearFit",
+    "PackingScatter",
+    "combine_packings",
     "fit_closure",
     "fit_friction_law",
+    "packing_scatter",
     "quasi_static_limit",
+    "quasi_static_packings",
 ]
 
 Array = NDArray[np.float64]
@@ -83,48 +87,190 @@ def _linear_fit(x: Array, y: Array, err: Array) -> LinearFit:
     )
 
 
-def quasi_static_limit(cases: Sequence[Mapping[str, Any]]) -> list[dict[str, float]]:
-    """``phi_qs(p)``: at each pressure, ``phi`` extrapolated linearly in ``I`` to ``I = 0``.
+def _extrapolate(group: Sequence[Mapping[str, Any]], p: float, seed: Any) -> dict[str, float]:
+    """One packing's ``phi`` at one pressure extrapolated linearly in ``I`` to ``I = 0``."""
+    if len(group) < 2:
+        packing = "" if seed is None else f" (seed {seed})"
+        raise ParameterError(
+            f"pressure {p:g}{packing} has one inertia number: the quasi-static limit needs "
+            "two or more"
+        )
+    fit = _linear_fit(
+        np.array([c["inertia_number_measured"] for c in group]),
+        np.array([c["phi"] for c in group]),
+        np.array([c["phi_err"] for c in group]),
+    )
+    return {
+        "pressure": float(np.mean([c.get("pressure_yy", p) for c in group])),
+        "phi": fit.intercept,
+        "phi_err": fit.intercept_err,
+        "slope": fit.slope,
+        "slope_err": fit.slope_err,
+        "chi2": fit.chi2,
+        "dof": fit.dof,
+    }
+
+
+@dataclass(frozen=True)
+class PackingScatter:
+    """Scatter of ``phi_qs`` between packings (seeds) beyond their own errors.
+
+    ``variance`` is the between-packing variance ``tau^2`` added to every packing's own
+    variance; ``chi2`` is that of the replicates about their pressure's weighted mean with
+    ``tau = 0``, for ``dof`` degrees of freedom (packings minus pressures, over the
+    pressures measured with more than one packing), and ``probability`` its
+    ``P(chi2 >= observed)``: small when the packings differ by more than their errors.
+    """
+
+    variance: float
+    chi2: float
+    dof: int
+    probability: float
+
+    @property
+    def std(self) -> float:
+        return math.sqrt(self.variance)
+
+
+def _replicate_chi2(groups: Sequence[tuple[Array, Array]], variance: float) -> float:
+    """Sum over pressures of the weighted squared deviations of the packings from their
+    weighted mean, each packing with its own variance plus ``variance``."""
+    total = 0.0
+    for value, own in groups:
+        w = 1.0 / (own + variance)
+        mean = np.sum(w * value) / np.sum(w)
+        total += float(np.sum(w * (value - mean) ** 2))
+    return total
+
+
+def packing_scatter(groups: Sequence[tuple[Array, Array]]) -> PackingScatter:
+    """Between-packing variance of replicate measurements (the Paule-Mandel estimate).
+
+    Parameters
+    ----------
+    groups : sequence of (values, variances)
+        Per pressure, the packings' ``phi_qs``, shape (n,), and their own variances,
+        shape (n,).  Pressures with one packing carry no information and may be included.
+
+    Returns
+    -------
+    PackingScatter
+        ``variance`` is the ``tau^2 >= 0`` at which the replicates' chi-square equals its
+        degrees of freedom (0 when it is already below them with ``tau = 0``, or when no
+        pressure has two packings).  One ``tau`` for all pressures: the packings of one
+        cell size scatter alike, and two or three seeds per pressure could not measure it
+        pressure by pressure.
+    """
+    from scipy.optimize import brentq
+    from scipy.stats import chi2 as chi2_distribution
+
+    groups = [(np.asarray(v, float), np.asarray(e, float)) for v, e in groups if len(v) > 1]
+    dof = sum(v.size - 1 for v, _ in groups)
+    if dof == 0:
+        return PackingScatter(0.0, 0.0, 0, math.nan)
+    chi2 = _replicate_chi2(groups, 0.0)
+    probability = float(chi2_distribution.sf(chi2, dof))
+    if chi2 <= dof:
+        return PackingScatter(0.0, chi2, dof, probability)
+    # The chi-square falls monotonically with tau^2, and below dof once tau^2 exceeds the
+    # unweighted sum of squared deviations over dof (weights are then below 1/tau^2).
+    spread = sum(float(np.sum((v - v.mean()) ** 2)) for v, _ in groups)
+    upper = 2.0 * spread / dof
+    variance = brentq(
+        lambda t: _replicate_chi2(groups, t) - dof, 0.0, upper, xtol=1e-16, rtol=1e-12
+    )
+    return PackingScatter(float(variance), chi2, dof, probability)
+
+
+def quasi_static_packings(cases: Sequence[Mapping[str, Any]]) -> list[dict[str, Any]]:
+    """``phi_qs`` of each packing (a ``seed``) at each pressure: ``phi`` extrapolated
+    linearly in ``I`` to ``I = 0`` over the packing's cases.
 
     Parameters
     ----------
     cases : sequence of mappings
-        With keys ``pressure``, ``inertia_number_measured``, ``phi``, ``phi_err``.
+        With keys ``pressure``, ``inertia_number_measured``, ``phi``, ``phi_err``, and
+        optionally ``seed`` (cases without one are one packing per pressure).
+
+    Returns
+    -------
+    list of dict
+        Per pressure (ascending) and seed: ``pressure`` (the mean measured ``P_yy``),
+        ``seed``, ``phi``, ``phi_err``, ``slope`` (``d phi / d I``), ``slope_err``,
+        ``chi2``, ``dof``; ``target`` is the imposed pressure.
+    """
+    packings: dict[tuple[float, Any], list[Mapping[str, Any]]] = {}
+    for case in cases:
+        packings.setdefault((float(case["pressure"]), case.get("seed")), []).append(case)
+    order = sorted(packings, key=lambda k: (k[0], k[1] is not None, k[1] or 0))
+    return [dict(_extrapolate(packings[k], *k), target=k[0], seed=k[1]) for k in order]
+
+
+def combine_packings(
+    packings: Sequence[Mapping[str, Any]],
+) -> tuple[list[dict[str, float]], PackingScatter]:
+    """``phi_qs(p)`` from the packings of each pressure, as independent samples.
+
+    Each packing's variance is its own (from its block errors) plus the between-packing
+    variance of :func:`packing_scatter`; a pressure gets the weighted mean of its packings
+    and the standard error of that mean.  A pressure measured with one packing keeps its
+    value, with the between-packing variance added to its error: another packing would
+    scatter as much there too.
+
+    Returns
+    -------
+    points : list of dict
+        Per pressure (ascending): ``pressure`` (the mean of its packings' measured
+        ``P_yy``), ``phi``, ``phi_err``, ``packings`` (how many), and, for one packing,
+        its ``slope``, ``slope_err``, ``chi2``, ``dof``.
+    scatter : PackingScatter
+    """
+    by_target: dict[float, list[Mapping[str, Any]]] = {}
+    for packing in packings:
+        by_target.setdefault(float(packing["target"]), []).append(packing)
+    groups = [
+        (np.array([q["phi"] for q in g]), np.array([q["phi_err"] ** 2 for q in g]))
+        for g in by_target.values()
+    ]
+    scatter = packing_scatter(groups)
+    points = []
+    for target in sorted(by_target):
+        group = by_target[target]
+        point: dict[str, float] = {k: v for k, v in group[0].items() if k not in ("target", "seed")}
+        if len(group) == 1:
+            if scatter.variance > 0:
+                point["phi_err"] = math.sqrt(point["phi_err"] ** 2 + scatter.variance)
+        else:
+            w = np.array([1.0 / (q["phi_err"] ** 2 + scatter.variance) for q in group])
+            values = np.array([q["phi"] for q in group])
+            point = {
+                "pressure": float(np.mean([q["pressure"] for q in group])),
+                "phi": float(np.sum(w * values) / np.sum(w)),
+                "phi_err": float(1.0 / math.sqrt(np.sum(w))),
+            }
+        point["packings"] = len(group)
+        points.append(point)
+    return points, scatter
+
+
+def quasi_static_limit(cases: Sequence[Mapping[str, Any]]) -> list[dict[str, float]]:
+    """``phi_qs(p)``: at each pressure, ``phi`` extrapolated linearly in ``I`` to ``I = 0``
+    for each packing, the packings combined by :func:`combine_packings`.
+
+    Parameters
+    ----------
+    cases : sequence of mappings
+        With keys ``pressure``, ``inertia_number_measured``, ``phi``, ``phi_err``, and
+        optionally ``seed`` (the packing; cases without one are one packing per pressure).
 
     Returns
     -------
     list of dict
         Per pressure (ascending): ``pressure`` (the mean measured ``P_yy``), ``phi``,
-        ``phi_err``, ``slope`` (``d phi / d I``), ``slope_err``, ``chi2``, ``dof``.
+        ``phi_err``, ``packings``; with one packing also ``slope`` (``d phi / d I``),
+        ``slope_err``, ``chi2``, ``dof`` of its extrapolation.
     """
-    by_pressure: dict[float, list[Mapping[str, Any]]] = {}
-    for case in cases:
-        by_pressure.setdefault(float(case["pressure"]), []).append(case)
-    out = []
-    for p in sorted(by_pressure):
-        group = by_pressure[p]
-        if len(group) < 2:
-            raise ParameterError(
-                f"pressure {p:g} has one inertia number: the quasi-static limit needs two or more"
-            )
-        fit = _linear_fit(
-            np.array([c["inertia_number_measured"] for c in group]),
-            np.array([c["phi"] for c in group]),
-            np.array([c["phi_err"] for c in group]),
-        )
-        measured = float(np.mean([c.get("pressure_yy", p) for c in group]))
-        out.append(
-            {
-                "pressure": measured,
-                "phi": fit.intercept,
-                "phi_err": fit.intercept_err,
-                "slope": fit.slope,
-                "slope_err": fit.slope_err,
-                "chi2": fit.chi2,
-                "dof": fit.dof,
-            }
-        )
-    return out
+    return combine_packings(quasi_static_packings(cases))[0]
 
 
 @dataclass(frozen=True)

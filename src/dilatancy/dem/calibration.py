@@ -793,6 +793,7 @@ CASE_COLUMNS = [
     "phi_err_block",
     "mu_err_block",
     "phi_scatter",
+    "seed",
 ]
 
 
@@ -815,22 +816,25 @@ def write_calibration(
         "kt": config.contact["kt"],
         "gamma_n": config.contact["gamma_n"],
     }
-    return fit_and_write_closure([r.as_dict() for r in results], calibration, out)
+    cases = [dict(r.as_dict(), seed=config.seed) for r in results]
+    return fit_and_write_closure(cases, calibration, out)
 
 
 def pool_calibrations(directories: list[Path], output: str | Path) -> dict[str, Any]:
     """Fit one closure to the cases of several calibration runs with the same contact law.
 
-    Each directory holds a finished calibration (its ``calibration.toml``).  A case (pressure,
-    inertia number) measured in more than one run is taken from the run listed last: list
-    a refined re-run of some pressures after the run it refines.
+    Each directory holds a finished calibration (its ``calibration.toml``).  Runs with
+    different seeds are different packings, pooled as independent samples (see
+    :func:`~dilatancy.closure_fit.combine_packings`).  A case (pressure, inertia number,
+    seed) measured in more than one run is taken from the run listed last: list a refined
+    re-run of some pressures after the run it refines.
     """
     import tomllib
 
     if not directories:
         raise DemError("pooling needs at least one calibration directory")
-    pooled: dict[tuple[float, float], dict[str, Any]] = {}
-    sources: dict[tuple[float, float], str] = {}
+    pooled: dict[tuple[float, float, Any], dict[str, Any]] = {}
+    sources: dict[tuple[float, float, Any], str] = {}
     reference: dict[str, Any] | None = None
     for directory in directories:
         path = Path(directory) / "calibration.toml"
@@ -847,30 +851,34 @@ def pool_calibrations(directories: list[Path], output: str | Path) -> dict[str, 
             raise DemError(f"{directory}: another contact law than {directories[0]} ({contact})")
         reference["sources"].append(str(directory))
         for case in report["data"]:
-            key = (float(case["pressure"]), float(case["inertia_number"]))
-            pooled[key] = case
+            # Cases of runs written before seeds were recorded per case: the run's seed.
+            seed = int(case.get("seed", calibration["seed"]))
+            key = (float(case["pressure"]), float(case["inertia_number"]), seed)
+            pooled[key] = dict(case, seed=seed)
             sources[key] = str(directory)
     assert reference is not None
-    order = sorted(pooled, key=lambda k: (k[0], -k[1]))  # as a run: by p, then I down
+    order = sorted(pooled, key=lambda k: (k[0], k[2], -k[1]))  # as a run: by p, then I down
     cases = [dict(pooled[k], source=sources[k]) for k in order]
     reference["pressures"] = sorted({k[0] for k in pooled})
     reference["inertia_numbers"] = sorted({k[1] for k in pooled}, reverse=True)
+    reference["seed"] = sorted({k[2] for k in pooled})
     return fit_and_write_closure(cases, reference, Path(output))
 
 
 def pooled_errors(cases: list[dict[str, Any]], blocks: int) -> list[dict[str, Any]]:
     """Standard errors of ``phi`` and ``mu`` from the scatter of block means pooled over
-    the cases of each pressure (``blocks`` blocks per case).
+    the cases of each packing (a pressure and a ``seed``; ``blocks`` blocks per case).
 
     Three blocks per case give an error that is itself uncertain by about +-50 %
     (a chi-square with 2 degrees of freedom); the block scatter of all the cases at one
     pressure (same packing, same fluctuations) estimates it with ``2 x cases`` degrees of
     freedom.  Each case keeps its own estimate as ``phi_err_block``/``mu_err_block`` and
-    gets the pooled one as ``phi_err``/``mu_err``; ``drifting`` is judged on it.
+    gets the pooled one as ``phi_err``/``mu_err``; ``drifting`` is judged on it.  Packings
+    of other seeds fluctuate independently and are pooled separately.
     """
-    groups: dict[float, list[dict[str, Any]]] = {}
+    groups: dict[tuple[float, Any], list[dict[str, Any]]] = {}
     for case in cases:
-        groups.setdefault(float(case["pressure"]), []).append(case)
+        groups.setdefault((float(case["pressure"]), case.get("seed")), []).append(case)
     out = []
     for group in groups.values():
         pooled = {}
@@ -904,15 +912,23 @@ def fit_and_write_closure(
     """Fit the closure and the friction law to steady homogeneous-shear cases; write
     ``calibration.csv``, ``closure.toml`` and ``calibration.png`` in ``out``.
 
-    The errors of ``phi`` and ``mu`` are pooled over the cases of each pressure
-    (:func:`pooled_errors`).  Drifting cases are left out, and so is a pressure left with
-    fewer than two inertia numbers.  The closure written is the first acceptable fit (see
+    The errors of ``phi`` and ``mu`` are pooled over the cases of each packing
+    (:func:`pooled_errors`).  Drifting cases are left out, and so is a packing left with
+    fewer than two inertia numbers.  Packings of several seeds at one pressure are
+    combined as independent samples, with their scatter beyond their own errors measured
+    (:func:`~dilatancy.closure_fit.combine_packings`; the report's ``packings`` table).
+    The closure written is the first acceptable fit (see
     :mod:`dilatancy.closure_fit`) of :data:`CLOSURE_PREFERENCE` ((3.5), the power law, the
     threshold form), else the best by chi-square per degree of freedom among the fits with
     degrees of freedom left, marked ``acceptable = false``.
     """
     from dilatancy.closure_file import toml_text, write_closure_file
-    from dilatancy.closure_fit import fit_closure, fit_friction_law, quasi_static_limit
+    from dilatancy.closure_fit import (
+        combine_packings,
+        fit_closure,
+        fit_friction_law,
+        quasi_static_packings,
+    )
 
     out.mkdir(parents=True, exist_ok=True)
     cases = pooled_errors(cases, int(calibration.get("blocks", 3)))
@@ -929,16 +945,17 @@ def fit_and_write_closure(
     )
     usable_cases = [c for c in cases if not c["drifting"]]
     excluded = [case_name(c["pressure"], c["inertia_number"]) for c in cases if c["drifting"]]
-    kept = {}
+    kept: dict[tuple[float, Any], list[dict[str, Any]]] = {}
     for c in usable_cases:
-        kept.setdefault(c["pressure"], []).append(c)
+        kept.setdefault((c["pressure"], c.get("seed")), []).append(c)
     usable_cases = [c for group in kept.values() if len(group) >= 2 for c in group]
     if not usable_cases:
         raise DemError(
             f"no pressure keeps two steady, non-drifting inertia numbers (excluded: "
             f"{', '.join(excluded) or 'none'}); the cases are in {out / 'calibration.csv'}"
         )
-    points = quasi_static_limit(usable_cases)
+    packings = quasi_static_packings(usable_cases)
+    points, scatter = combine_packings(packings)
     fits = {}
     for form in CLOSURE_PREFERENCE:
         try:
@@ -1001,6 +1018,14 @@ def fit_and_write_closure(
         "quasi_static": points,
         "data": cases,
     }
+    if scatter.dof > 0:
+        report["packings"] = {
+            "scatter": scatter.std,
+            "chi2_without_scatter": scatter.chi2,
+            "dof": scatter.dof,
+            "probability_without_scatter": scatter.probability,
+            "quasi_static": packings,
+        }
     comment = (
         "Critical-state closure p_c = Pi(phi) calibrated by dilatancy dem calibrate:\n"
         "homogeneous simple shear at controlled P_yy, phi extrapolated linearly to I -> 0.\n"
