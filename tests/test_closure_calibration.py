@@ -367,3 +367,35 @@ def test_packings_combine_as_independent_samples():
     )
     with pytest.raises(ParameterError, match=r"pressure 1 \(seed 2\) has one inertia number"):
         quasi_static_packings(cases[:3])
+
+
+def test_packing_scatter_with_unequal_errors_and_three_packings():
+    """Two packings with variances v1, v2: chi2 = (a - b)^2 / (v1 + v2 + 2 tau^2), so
+    tau^2 = ((a - b)^2 - v1 - v2) / 2, and the pressure's mean weighs each by
+    1/(v + tau^2).  Three packings: the chi-square about the weighted mean (written out
+    here) equals its two degrees of freedom at the estimate.  Bad values are refused."""
+    a, b, v1, v2 = 0.590, 0.596, 1e-6, 4e-6
+    scatter = packing_scatter([([a, b], [v1, v2])])
+    assert scatter.chi2 == pytest.approx((a - b) ** 2 / (v1 + v2), rel=1e-12)
+    t = ((a - b) ** 2 - v1 - v2) / 2
+    assert scatter.variance == pytest.approx(t, rel=1e-9)
+    packings = [
+        {"target": 1.0, "seed": s, "pressure": 1.0, "phi": x, "phi_err": math.sqrt(v)}
+        for s, x, v in ((1, a, v1), (2, b, v2))
+    ]
+    (point,), _ = combine_packings(packings)
+    w1, w2 = 1 / (v1 + t), 1 / (v2 + t)
+    assert point["phi"] == pytest.approx((w1 * a + w2 * b) / (w1 + w2), abs=1e-14)
+    assert point["phi_err"] == pytest.approx(1 / math.sqrt(w1 + w2), rel=1e-9)
+    # Agreeing packings: no scatter, the inverse-variance mean.
+    (point,), none = combine_packings([dict(packings[0]), dict(packings[1], phi=a + 1e-3)])
+    assert none.variance == 0.0
+    assert point["phi"] == pytest.approx((a / v1 + (a + 1e-3) / v2) / (1 / v1 + 1 / v2), abs=1e-14)
+    values, variances = np.array([0.590, 0.597, 0.593]), np.array([1e-6, 2e-6, 5e-7])
+    t = packing_scatter([(values, variances)]).variance
+    w = 1 / (variances + t)
+    mean = np.sum(w * values) / np.sum(w)
+    assert np.sum(w * (values - mean) ** 2) == pytest.approx(2.0, rel=1e-9)
+    for bad in ([np.nan, 0.59], [0.59, 0.6]):
+        with pytest.raises(ParameterError, match="packing scatter needs"):
+            packing_scatter([(bad, [1e-6, 0.0 if bad[0] == 0.59 else 1e-6])])

@@ -206,6 +206,76 @@ def test_pooling_seeds_as_independent_packings(smoke, tmp_path):
         assert q["phi_err"] == pytest.approx(math.sqrt((r["phi_err"] ** 2 + tau2) / 2))
 
 
+def _rewrite(run, edit):
+    """Edit a copy's calibration.toml in place: ``edit(record)``."""
+    from dilatancy.closure_file import toml_text
+
+    record = tomllib.loads((run / "calibration.toml").read_text())
+    edit(record)
+    (run / "calibration.toml").write_text(toml_text(record))
+
+
+def test_pooling_rules_for_reruns_and_packings(smoke, tmp_path, capsys):
+    """A re-run with the same seed replaces every case of the pressures it measured; a
+    packing left with one inertia number is left out and named; a pooled file without
+    per-case seeds, and two seeds starting a pressure from the same configuration, are
+    refused."""
+    import shutil
+
+    from dilatancy.dem.calibration import PACKING_SEED_STRIDE
+
+    original = tomllib.loads((smoke / "closure.toml").read_text())
+    first = original["data"][0]["pressure"]
+    delta = 0.01
+
+    def rerun_of_first(record, keep=None):
+        record["data"] = [c for c in record["data"] if c["pressure"] == first][:keep]
+        for case in record["data"]:
+            case["phi"] += delta
+
+    rerun = tmp_path / "rerun"
+    shutil.copytree(smoke, rerun)
+    _rewrite(rerun, rerun_of_first)
+    out = tmp_path / "pooled"
+    assert main(["dem", "fit-closure", str(smoke), str(rerun), "--output", str(out)]) == 0
+    pooled = tomllib.loads((out / "closure.toml").read_text())
+    assert len(pooled["data"]) == len(original["data"]) and "packings" not in pooled
+    assert pooled["quasi_static"][0]["phi"] == pytest.approx(
+        original["quasi_static"][0]["phi"] + delta, abs=1e-12
+    )
+    assert pooled["quasi_static"][1:] == original["quasi_static"][1:]
+    # A re-run of one inertia number only: the packing cannot be extrapolated.
+    single = tmp_path / "single"
+    shutil.copytree(smoke, single)
+    _rewrite(single, lambda r: rerun_of_first(r, keep=1))
+    capsys.readouterr()
+    assert main(["dem", "fit-closure", str(smoke), str(single), "--output", str(out)]) == 0
+    pooled = tomllib.loads((out / "closure.toml").read_text())
+    assert len(pooled["quasi_static"]) == len(original["quasi_static"]) - 1
+    assert len(pooled["calibration"]["excluded_as_alone"]) == 1
+    assert "the only inertia number of their packing" in capsys.readouterr().out
+    # A pooled output written before seeds were kept per case mixes them unknowably.
+    _rewrite(out, lambda r: [c.pop("seed") for c in r["data"]])
+    code = main(["dem", "fit-closure", str(out), "--output", str(tmp_path / "x")])
+    assert code == 1 and "without recording their seeds" in capsys.readouterr().err
+    # Seed s + stride over pressures[1:] starts each of them from the configuration that
+    # seed s used one place further along: the same packings.
+    shifted = tmp_path / "shifted"
+    shutil.copytree(smoke, shifted)
+
+    def shift(record):
+        calibration = record["calibration"]
+        calibration["seed"] += PACKING_SEED_STRIDE
+        calibration["pressures"] = calibration["pressures"][1:]
+        record["data"] = [c for c in record["data"] if c["pressure"] != first]
+        for case in record["data"]:
+            del case["seed"], case["packing_seed"]  # as a run of that time
+
+    _rewrite(shifted, shift)
+    code = main(["dem", "fit-closure", str(smoke), str(shifted), "--output", str(tmp_path / "y")])
+    assert code == 1 and "from the same configuration" in capsys.readouterr().err
+
+
 def test_pooled_errors_average_the_block_variance_of_a_pressure():
     """Errors 1e-3 and 3e-4 at one pressure pool to sqrt((1e-6 + 9e-8)/2); another
     pressure keeps its own; a drift is judged against the pooled error, and pooling twice

@@ -826,11 +826,20 @@ def _report_closure(report: dict[str, Any], output: Path) -> None:
         print(f"  also fitted {k}: chi2/dof = {other['chi2']:.3g}/{other['dof']} ({state})")
     if "packings" in report:
         packings = report["packings"]
-        print(
-            f"  packings (seeds) scatter by {packings['scatter']:.2g} in phi beyond their own "
-            f"errors (chi2/dof = {packings['chi2_without_scatter']:.3g}/{packings['dof']} "
-            "without it); added to every pressure's error"
-        )
+        test = f"chi2/dof = {packings['chi2_without_scatter']:.3g}/{packings['dof']}"
+        if packings["scatter"] > 0:
+            print(
+                f"  packings (seeds) scatter by {packings['scatter']:.2g} in phi beyond their "
+                f"own errors ({test} without it); added to every pressure's error"
+            )
+        else:
+            print(f"  packings (seeds) agree within their own errors ({test})")
+    left_out = report["calibration"]["excluded_as_drifting"]
+    if left_out:
+        print(f"  left out as drifting: {', '.join(left_out)}")
+    alone = report["calibration"].get("excluded_as_alone", [])
+    if alone:
+        print(f"  left out, the only inertia number of their packing: {', '.join(alone)}")
     steady = report["calibration"]["steady_cases"]
     cases = report["calibration"]["cases"]
     print(

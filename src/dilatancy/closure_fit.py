@@ -160,11 +160,27 @@ def packing_scatter(groups: Sequence[tuple[Array, Array]]) -> PackingScatter:
         pressure has two packings).  One ``tau`` for all pressures: the packings of one
         cell size scatter alike, and two or three seeds per pressure could not measure it
         pressure by pressure.
+
+    Notes
+    -----
+    ``tau^2`` is estimated from ``dof`` degrees of freedom and then used as if known, so a
+    chi-square test of a closure fitted with these errors is approximate: with few
+    replicates it rejects a correct closure more often than its nominal level (a Monte
+    Carlo of 8 pressures, 3 of them with two packings, gave 10 % instead of 1 % when
+    ``tau`` equals the packings' own errors).  Without any real scatter the estimate is
+    still positive about 40 % of the time (the estimator's known bias).  Report
+    ``dof`` with it; several seeds at every pressure make both effects small.
     """
     from scipy.optimize import brentq
     from scipy.stats import chi2 as chi2_distribution
 
     groups = [(np.asarray(v, float), np.asarray(e, float)) for v, e in groups if len(v) > 1]
+    for values, variances in groups:
+        if not (np.all(np.isfinite(values)) and np.all(np.isfinite(variances) & (variances > 0))):
+            raise ParameterError(
+                "packing scatter needs finite values and positive finite variances, got "
+                f"{values.tolist()} with variances {variances.tolist()}"
+            )
     dof = sum(v.size - 1 for v, _ in groups)
     if dof == 0:
         return PackingScatter(0.0, 0.0, 0, math.nan)
@@ -196,14 +212,21 @@ def quasi_static_packings(cases: Sequence[Mapping[str, Any]]) -> list[dict[str, 
     -------
     list of dict
         Per pressure (ascending) and seed: ``pressure`` (the mean measured ``P_yy``),
-        ``seed``, ``phi``, ``phi_err``, ``slope`` (``d phi / d I``), ``slope_err``,
-        ``chi2``, ``dof``; ``target`` is the imposed pressure.
+        ``seed`` (when the cases have one), ``phi``, ``phi_err``, ``slope``
+        (``d phi / d I``), ``slope_err``, ``chi2``, ``dof``; ``target`` is the imposed
+        pressure.
     """
     packings: dict[tuple[float, Any], list[Mapping[str, Any]]] = {}
     for case in cases:
         packings.setdefault((float(case["pressure"]), case.get("seed")), []).append(case)
     order = sorted(packings, key=lambda k: (k[0], k[1] is not None, k[1] or 0))
-    return [dict(_extrapolate(packings[k], *k), target=k[0], seed=k[1]) for k in order]
+    out = []
+    for p, seed in order:
+        packing = dict(_extrapolate(packings[p, seed], p, seed), target=p)
+        if seed is not None:
+            packing["seed"] = seed
+        out.append(packing)
+    return out
 
 
 def combine_packings(

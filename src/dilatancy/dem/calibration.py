@@ -27,7 +27,7 @@ from __future__ import annotations
 import json
 import math
 import re
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 from typing import Any
@@ -246,6 +246,11 @@ class DemCalibration:
         """Most strain a case runs: pre-shear, transient and average."""
         return self.skipped_strain(inertia_number) + self.strain_steady + self.strain_average
 
+    def packing_seed(self, pressure: float) -> int:
+        """Seed of the initial configuration of ``pressure``'s packing (one per pressure
+        of the run, from ``seed`` and the pressure's place in ``pressures``)."""
+        return packing_seed(self.seed, self.pressures, pressure)
+
     def cases(self) -> list[tuple[float, float]]:
         """``(pressure, inertia_number)`` in run order: per pressure, I from high to low."""
         ordered = sorted(self.inertia_numbers, reverse=True)
@@ -315,6 +320,15 @@ def calibration_preset(name: str, **overrides: Any) -> DemCalibration:
 
 
 # ---------------------------------------------------------------------- LAMMPS input
+#: Step between the seeds of the packings of a run's pressures.
+PACKING_SEED_STRIDE = 7919
+
+
+def packing_seed(seed: int, pressures: Sequence[float], pressure: float) -> int:
+    """Seed of the initial configuration of ``pressure`` in a run of ``pressures``."""
+    return int(seed) + PACKING_SEED_STRIDE * list(pressures).index(pressure)
+
+
 def case_name(pressure: float, inertia_number: float) -> str:
     return f"p{pressure:g}_I{inertia_number:g}"
 
@@ -725,7 +739,7 @@ def run_calibration(
                 state["start"] = f"{previous[p].parent.name}/{previous[p].name}"
                 (directory / "start.restart").write_bytes(previous[p].read_bytes())
             else:
-                seed = config.seed + 7919 * config.pressures.index(p)
+                seed = config.packing_seed(p)
                 _write_text(directory / "data.initial", initial_configuration(config, seed))
                 _write_text(directory / "prepare.in", preparation_deck(config, p, "start.restart"))
                 run_lammps(directory / "prepare.in", directory, ranks, log="log.prepare")
@@ -794,7 +808,10 @@ CASE_COLUMNS = [
     "mu_err_block",
     "phi_scatter",
     "seed",
+    "packing_seed",
 ]
+#: Columns written as integers.
+INTEGER_COLUMNS = ("seed", "packing_seed")
 
 
 #: Inputs that must agree for calibration runs to be pooled (the same contact law).
@@ -816,25 +833,30 @@ def write_calibration(
         "kt": config.contact["kt"],
         "gamma_n": config.contact["gamma_n"],
     }
-    cases = [dict(r.as_dict(), seed=config.seed) for r in results]
+    cases = [
+        dict(r.as_dict(), seed=config.seed, packing_seed=config.packing_seed(r.pressure))
+        for r in results
+    ]
     return fit_and_write_closure(cases, calibration, out)
 
 
 def pool_calibrations(directories: list[Path], output: str | Path) -> dict[str, Any]:
     """Fit one closure to the cases of several calibration runs with the same contact law.
 
-    Each directory holds a finished calibration (its ``calibration.toml``).  Runs with
-    different seeds are different packings, pooled as independent samples (see
-    :func:`~dilatancy.closure_fit.combine_packings`).  A case (pressure, inertia number,
-    seed) measured in more than one run is taken from the run listed last: list a refined
-    re-run of some pressures after the run it refines.
+    Each directory holds a finished calibration (its ``calibration.toml``).  Runs of
+    different ``--seed`` are different packings, pooled as independent samples (see
+    :func:`~dilatancy.closure_fit.combine_packings`).  A run with the same ``--seed`` as
+    an earlier one is a re-run: its pressures replace the earlier run's cases at those
+    pressures, all of them (one packing per pressure and seed); list a refined re-run of
+    some pressures after the run it refines.
     """
     import tomllib
 
     if not directories:
         raise DemError("pooling needs at least one calibration directory")
-    pooled: dict[tuple[float, float, Any], dict[str, Any]] = {}
-    sources: dict[tuple[float, float, Any], str] = {}
+    # (pressure, seed) -> the cases of that packing, and the run they came from.
+    packings: dict[tuple[float, int], list[dict[str, Any]]] = {}
+    sources: dict[tuple[float, int], str] = {}
     reference: dict[str, Any] | None = None
     for directory in directories:
         path = Path(directory) / "calibration.toml"
@@ -845,24 +867,65 @@ def pool_calibrations(directories: list[Path], output: str | Path) -> dict[str, 
         # Runs written before 2-D calibrations existed are of spheres.
         contact = {k: calibration.get(k, 3 if k == "dimension" else None) for k in CONTACT_INPUTS}
         if reference is None:
-            reference = {**calibration, "sources": []}
+            reference = {k: v for k, v in calibration.items() if k != "seed"}
+            reference["sources"] = []
             first_contact = contact
         elif contact != first_contact:
             raise DemError(f"{directory}: another contact law than {directories[0]} ({contact})")
         reference["sources"].append(str(directory))
-        for case in report["data"]:
-            # Cases of runs written before seeds were recorded per case: the run's seed.
-            seed = int(case.get("seed", calibration["seed"]))
-            key = (float(case["pressure"]), float(case["inertia_number"]), seed)
-            pooled[key] = dict(case, seed=seed)
+        run: dict[tuple[float, int], list[dict[str, Any]]] = {}
+        for recorded in report["data"]:
+            case = _with_seeds(recorded, calibration, directory)
+            run.setdefault((float(case["pressure"]), int(case["seed"])), []).append(case)
+        for key, cases in run.items():
+            packings[key] = cases
             sources[key] = str(directory)
     assert reference is not None
-    order = sorted(pooled, key=lambda k: (k[0], k[2], -k[1]))  # as a run: by p, then I down
-    cases = [dict(pooled[k], source=sources[k]) for k in order]
-    reference["pressures"] = sorted({k[0] for k in pooled})
-    reference["inertia_numbers"] = sorted({k[1] for k in pooled}, reverse=True)
-    reference["seed"] = sorted({k[2] for k in pooled})
+    _check_distinct_packings(packings, sources)
+    order = sorted(packings)
+    cases = [
+        dict(c, source=sources[k])
+        for k in order
+        for c in sorted(packings[k], key=lambda c: -c["inertia_number"])  # as a run: I down
+    ]
+    reference["pressures"] = sorted({k[0] for k in packings})
+    reference["inertia_numbers"] = sorted({c["inertia_number"] for c in cases}, reverse=True)
+    reference["seeds"] = sorted({k[1] for k in packings})
     return fit_and_write_closure(cases, reference, Path(output))
+
+
+def _with_seeds(case: dict[str, Any], calibration: dict[str, Any], directory: Path) -> dict:
+    """A recorded case with its ``seed`` and ``packing_seed``, filled in from the run's
+    inputs for records written before they were kept per case."""
+    if "seed" in case:
+        return case
+    # A pooled output of that time mixes seeds without saying which: refused.
+    if "sources" in calibration:
+        raise DemError(
+            f"{directory} pools runs without recording their seeds: pool the runs "
+            f"it came from ({', '.join(calibration['sources'])})"
+        )
+    seed = int(calibration["seed"])
+    initial = packing_seed(seed, calibration["pressures"], float(case["pressure"]))
+    return dict(case, seed=seed, packing_seed=initial)
+
+
+def _check_distinct_packings(
+    packings: dict[tuple[float, int], list[dict[str, Any]]], sources: dict[tuple[float, int], str]
+) -> None:
+    """Refuse two seeds whose packings at one pressure started from the same configuration
+    (their seeds differ by a multiple of :data:`PACKING_SEED_STRIDE`): not independent."""
+    started: dict[tuple[float, int], tuple[float, int]] = {}
+    for key, cases in packings.items():
+        initial = (key[0], int(cases[0]["packing_seed"]))
+        if initial in started:
+            other = started[initial]
+            raise DemError(
+                f"{sources[other]} (seed {other[1]}) and {sources[key]} (seed {key[1]}) "
+                f"start pressure {key[0]:g} from the same configuration: not independent "
+                "packings (choose another --seed)"
+            )
+        started[initial] = key
 
 
 def pooled_errors(cases: list[dict[str, Any]], blocks: int) -> list[dict[str, Any]]:
@@ -906,6 +969,13 @@ def pooled_errors(cases: list[dict[str, Any]], blocks: int) -> list[dict[str, An
     return out
 
 
+def _csv_value(case: dict[str, Any], column: str) -> str:
+    value = case.get(column)
+    if column in INTEGER_COLUMNS and value is not None:
+        return str(int(value))
+    return repr(float(math.nan if value is None else value))
+
+
 def fit_and_write_closure(
     cases: list[dict[str, Any]], calibration: dict[str, Any], out: Path
 ) -> dict[str, Any]:
@@ -933,7 +1003,7 @@ def fit_and_write_closure(
     out.mkdir(parents=True, exist_ok=True)
     cases = pooled_errors(cases, int(calibration.get("blocks", 3)))
     rows = [",".join(CASE_COLUMNS)]
-    rows += [",".join(repr(float(c.get(k, math.nan))) for k in CASE_COLUMNS) for c in cases]
+    rows += [",".join(_csv_value(c, k) for k in CASE_COLUMNS) for c in cases]
     atomic_write(out / "calibration.csv", lambda t: t.write_text("\n".join(rows) + "\n"))
     # The record every later pooling reads, written whether or not a closure can be fitted.
     record = {"calibration": calibration, "data": cases}
@@ -949,9 +1019,15 @@ def fit_and_write_closure(
     for c in usable_cases:
         kept.setdefault((c["pressure"], c.get("seed")), []).append(c)
     usable_cases = [c for group in kept.values() if len(group) >= 2 for c in group]
+    # A packing left with one inertia number cannot be extrapolated to I = 0.
+    alone = [
+        case_name(p, group[0]["inertia_number"]) + ("" if seed is None else f" (seed {seed})")
+        for (p, seed), group in kept.items()
+        if len(group) < 2
+    ]
     if not usable_cases:
         raise DemError(
-            f"no pressure keeps two steady, non-drifting inertia numbers (excluded: "
+            f"no packing keeps two steady, non-drifting inertia numbers (excluded: "
             f"{', '.join(excluded) or 'none'}); the cases are in {out / 'calibration.csv'}"
         )
     packings = quasi_static_packings(usable_cases)
@@ -1013,6 +1089,7 @@ def fit_and_write_closure(
             "steady_cases": sum(bool(c["steady"]) for c in cases),
             "cases": len(cases),
             "excluded_as_drifting": excluded,
+            "excluded_as_alone": alone,
             "cases_fitted": len(usable_cases),
         },
         "quasi_static": points,
