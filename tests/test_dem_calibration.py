@@ -151,7 +151,7 @@ def _cwd(pid):
 
 def test_pooling_calibrations(smoke, tmp_path, capsys):
     """Pooling a run with itself refits the same cases (a later run replaces an earlier
-    one's cases); a run with another contact law is refused."""
+    one's cases); a run with another contact law, or another cell size, is refused."""
     import shutil
 
     out = tmp_path / "pooled"
@@ -168,6 +168,11 @@ def test_pooling_calibrations(smoke, tmp_path, capsys):
     capsys.readouterr()
     code = main(["dem", "fit-closure", str(smoke), str(other), "--output", str(tmp_path / "x")])
     assert code == 1 and "another contact law" in capsys.readouterr().err
+    bigger = tmp_path / "bigger"
+    shutil.copytree(smoke, bigger)
+    _rewrite(bigger, lambda r: r["calibration"].update(particles=4 * r["calibration"]["particles"]))
+    code = main(["dem", "fit-closure", str(smoke), str(bigger), "--output", str(tmp_path / "x")])
+    assert code == 1 and "or cell" in capsys.readouterr().err
 
 
 def test_pooling_seeds_as_independent_packings(smoke, tmp_path):

@@ -814,8 +814,16 @@ CASE_COLUMNS = [
 INTEGER_COLUMNS = ("seed", "packing_seed")
 
 
-#: Inputs that must agree for calibration runs to be pooled (the same contact law).
-CONTACT_INPUTS = ("working_pressure", "friction", "restitution", "overlap", "dimension")
+#: Inputs that must agree for calibration runs to be pooled: the same contact law, and the
+#: same cell (packings of another size scatter, and may sit, differently).
+POOLED_INPUTS = (
+    "working_pressure",
+    "friction",
+    "restitution",
+    "overlap",
+    "dimension",
+    "particles",
+)
 
 
 def write_calibration(
@@ -841,7 +849,8 @@ def write_calibration(
 
 
 def pool_calibrations(directories: list[Path], output: str | Path) -> dict[str, Any]:
-    """Fit one closure to the cases of several calibration runs with the same contact law.
+    """Fit one closure to the cases of several calibration runs with the same contact law
+    and cell size.
 
     Each directory holds a finished calibration (its ``calibration.toml``).  Runs of
     different ``--seed`` are different packings, pooled as independent samples (see
@@ -865,13 +874,15 @@ def pool_calibrations(directories: list[Path], output: str | Path) -> dict[str, 
         report = tomllib.loads(path.read_text())
         calibration = report["calibration"]
         # Runs written before 2-D calibrations existed are of spheres.
-        contact = {k: calibration.get(k, 3 if k == "dimension" else None) for k in CONTACT_INPUTS}
+        contact = {k: calibration.get(k, 3 if k == "dimension" else None) for k in POOLED_INPUTS}
         if reference is None:
             reference = {k: v for k, v in calibration.items() if k != "seed"}
             reference["sources"] = []
             first_contact = contact
         elif contact != first_contact:
-            raise DemError(f"{directory}: another contact law than {directories[0]} ({contact})")
+            raise DemError(
+                f"{directory}: another contact law or cell than {directories[0]} ({contact})"
+            )
         reference["sources"].append(str(directory))
         run: dict[tuple[float, int], list[dict[str, Any]]] = {}
         for recorded in report["data"]:
