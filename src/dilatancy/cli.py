@@ -424,7 +424,11 @@ def build_parser() -> argparse.ArgumentParser:
         type=Path,
         nargs="+",
         metavar="DIR",
-        help="finished calibrations; a case (p, I) in several is taken from the last listed",
+        help=(
+            "finished calibrations of one contact law and cell size; runs of other --seed "
+            "are pooled as independent packings, a re-run with the same --seed replaces "
+            "the earlier run's cases at its pressures (list it last)"
+        ),
     )
     dfc.add_argument(
         "--output",
