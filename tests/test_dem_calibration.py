@@ -281,6 +281,49 @@ def test_pooling_rules_for_reruns_and_packings(smoke, tmp_path, capsys):
     assert code == 1 and "from the same configuration" in capsys.readouterr().err
 
 
+def test_pooling_refuses_bad_records_and_writes_nothing_on_failure(smoke, tmp_path, capsys):
+    """A damaged calibration.toml is refused in one line naming it; --output among the
+    inputs is refused; a pooling that cannot fit writes nothing (an earlier closure in
+    --output stays with its own record); a same-seed re-run says what it replaced."""
+    import shutil
+
+    def fit(*runs, output):
+        capsys.readouterr()
+        code = main(["dem", "fit-closure", *map(str, runs), "--output", str(output)])
+        return code, capsys.readouterr()
+
+    broken = tmp_path / "broken"
+    shutil.copytree(smoke, broken)
+    text = (smoke / "calibration.toml").read_text()
+    for damage, message in (
+        (text[: len(text) // 2] + "\n[[data", "is not valid TOML"),
+        (text.replace("mu_err = ", "mu_error = ", 1), "lacks a number mu_err"),
+        (text.replace("\nsteady = ", "\nstable = ", 1), "lacks steady"),
+        ("", "lacks its [calibration] table"),
+    ):
+        (broken / "calibration.toml").write_text(damage)
+        code, captured = fit(smoke, broken, output=tmp_path / "x")
+        assert code == 1 and message in captured.err and "Traceback" not in captured.err
+        assert len(captured.err.strip().splitlines()) == 1
+    assert not (tmp_path / "x").exists()
+    code, captured = fit(smoke, broken, output=broken)
+    assert code == 1 and "is one of the runs it pools" in captured.err
+    # An existing pooled output, then a pooling that fails into it: left as it was.
+    out = tmp_path / "pooled"
+    assert fit(smoke, output=out)[0] == 0
+    before = {p.name: p.read_bytes() for p in out.iterdir()}
+    lone = tmp_path / "lone"
+    shutil.copytree(smoke, lone)
+    _rewrite(lone, lambda r: r.update(data=r["data"][:1]))
+    code, captured = fit(lone, output=out)
+    assert code == 1 and "nothing written" in captured.err
+    assert {p.name: p.read_bytes() for p in out.iterdir()} == before
+    rerun = tmp_path / "rerun"
+    shutil.copytree(smoke, rerun)
+    code, captured = fit(smoke, rerun, output=tmp_path / "y")
+    assert code == 0 and f"re-run: {rerun} replaces {smoke} at p = " in captured.out
+
+
 def test_pooled_errors_average_the_block_variance_of_a_pressure():
     """Errors 1e-3 and 3e-4 at one pressure pool to sqrt((1e-6 + 9e-8)/2); another
     pressure keeps its own; a drift is judged against the pooled error, and pooling twice

@@ -844,11 +844,13 @@ def _report_closure(report: dict[str, Any], output: Path) -> None:
     alone = report["calibration"].get("excluded_as_alone", [])
     if alone:
         print(f"  left out, the only inertia number of their packing: {', '.join(alone)}")
+    for line in report.get("replaced", []):
+        print(f"  re-run: {line}")
     steady = report["calibration"]["steady_cases"]
     cases = report["calibration"]["cases"]
     print(
-        f"wrote {output / 'closure.toml'} ({steady} of {cases} cases steady), "
-        "calibration.csv, calibration.png"
+        f"wrote {output / 'closure.toml'} ({steady} of {cases} cases steady, the others "
+        "averaged over their last units), calibration.toml, calibration.csv, calibration.png"
     )
 
 

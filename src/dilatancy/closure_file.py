@@ -17,7 +17,7 @@ Written by ``dilatancy dem calibrate``; read by every solver command through
     [calibration]          # contact law, stiffness, cell, LAMMPS version
     [[quasi_static]]       # phi(p, I -> 0) per pressure, seeds combined
     [packings]             # with several seeds: their scatter and phi(p, I -> 0) per seed
-    [[data]]               # every steady case: p, I, phi, mu, coordination, errors
+    [[data]]               # every case: p, I, phi, mu, coordination, errors, steady, seed
 
 Only ``[closure]`` is read back; the rest documents the calibration.
 """

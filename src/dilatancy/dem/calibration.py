@@ -50,7 +50,7 @@ from dilatancy.dem.lammps import (
 )
 from dilatancy.dem.steady import block_average, steady_start
 from dilatancy.errors import ParameterError
-from dilatancy.io import atomic_write, write_json
+from dilatancy.io import atomic_write, read_toml, write_json
 
 __all__ = [
     "CALIBRATION_PRESETS",
@@ -857,41 +857,43 @@ def pool_calibrations(directories: list[Path], output: str | Path) -> dict[str, 
     :func:`~dilatancy.closure_fit.combine_packings`).  A run with the same ``--seed`` as
     an earlier one is a re-run: its pressures replace the earlier run's cases at those
     pressures, all of them (one packing per pressure and seed); list a refined re-run of
-    some pressures after the run it refines.
+    some pressures after the run it refines.  The report's ``replaced`` says which run
+    replaced which where.  Nothing is written unless the closure can be fitted.
     """
-    import tomllib
-
     if not directories:
         raise DemError("pooling needs at least one calibration directory")
+    out = Path(output)
+    if any(out.resolve() == Path(d).resolve() for d in directories):
+        raise DemError(f"--output {out} is one of the runs it pools: choose another directory")
     # (pressure, seed) -> the cases of that packing, and the run they came from.
     packings: dict[tuple[float, int], list[dict[str, Any]]] = {}
     sources: dict[tuple[float, int], str] = {}
-    reference: dict[str, Any] | None = None
+    settings: list[dict[str, Any]] = []
+    replaced: dict[tuple[str, str], list[float]] = {}
     for directory in directories:
-        path = Path(directory) / "calibration.toml"
-        if not path.exists():
-            raise DemError(f"{directory} holds no finished calibration (no calibration.toml)")
-        report = tomllib.loads(path.read_text())
-        calibration = report["calibration"]
+        calibration, data = read_calibration_record(Path(directory))
         # Runs written before 2-D calibrations existed are of spheres.
         contact = {k: calibration.get(k, 3 if k == "dimension" else None) for k in POOLED_INPUTS}
-        if reference is None:
-            reference = {k: v for k, v in calibration.items() if k != "seed"}
-            reference["sources"] = []
-            first_contact = contact
-        elif contact != first_contact:
-            raise DemError(
-                f"{directory}: another contact law or cell than {directories[0]} ({contact})"
-            )
-        reference["sources"].append(str(directory))
+        if settings:
+            first = {k: settings[0].get(k, 3 if k == "dimension" else None) for k in POOLED_INPUTS}
+            differ = [
+                f"{k} {contact[k]} against {first[k]}" for k in contact if contact[k] != first[k]
+            ]
+            if differ:
+                raise DemError(
+                    f"{directory}: another contact law or cell than {directories[0]} "
+                    f"({'; '.join(differ)}): such runs are not pooled"
+                )
+        settings.append(calibration)
         run: dict[tuple[float, int], list[dict[str, Any]]] = {}
-        for recorded in report["data"]:
+        for recorded in data:
             case = _with_seeds(recorded, calibration, directory)
             run.setdefault((float(case["pressure"]), int(case["seed"])), []).append(case)
         for key, cases in run.items():
+            if key in sources and sources[key] != str(directory):
+                replaced.setdefault((str(directory), sources[key]), []).append(key[0])
             packings[key] = cases
             sources[key] = str(directory)
-    assert reference is not None
     _check_distinct_packings(packings, sources)
     order = sorted(packings)
     cases = [
@@ -899,10 +901,72 @@ def pool_calibrations(directories: list[Path], output: str | Path) -> dict[str, 
         for k in order
         for c in sorted(packings[k], key=lambda c: -c["inertia_number"])  # as a run: I down
     ]
+    # The settings every run shares (the protocol of one run, such as its pre-shear, is not
+    # the pool's); then what the pool covers.
+    reference = {
+        k: v
+        for k, v in settings[0].items()
+        if k not in ("seed", "seeds", "sources") and all(c.get(k) == v for c in settings[1:])
+    }
+    reference["sources"] = [str(d) for d in directories]
     reference["pressures"] = sorted({k[0] for k in packings})
     reference["inertia_numbers"] = sorted({c["inertia_number"] for c in cases}, reverse=True)
     reference["seeds"] = sorted({k[1] for k in packings})
-    return fit_and_write_closure(cases, reference, Path(output))
+    report = fit_and_write_closure(cases, reference, out, record_on_failure=False)
+    report["replaced"] = [
+        f"{new} replaces {old} at p = {', '.join(f'{p:g}' for p in sorted(ps))}"
+        for (new, old), ps in replaced.items()
+    ]
+    return report
+
+
+#: Keys every recorded case must have, with numbers for values.
+_CASE_NUMBERS = (
+    "pressure",
+    "inertia_number",
+    "inertia_number_measured",
+    "phi",
+    "phi_err",
+    "mu",
+    "mu_err",
+)
+
+
+def read_calibration_record(directory: Path) -> tuple[dict[str, Any], list[dict[str, Any]]]:
+    """The ``[calibration]`` table and the ``[[data]]`` cases of a finished calibration's
+    ``calibration.toml``, checked to hold what pooling needs.
+
+    Raises
+    ------
+    DemError
+        Naming the file and what is missing or malformed in it.
+    """
+    if not directory.is_dir():
+        raise DemError(f"{directory} is not a directory (a calibration run or pooled output)")
+    path = directory / "calibration.toml"
+    if not path.exists():
+        raise DemError(f"{directory} holds no finished calibration (no calibration.toml)")
+    try:
+        record = read_toml(path, "calibration record")
+    except ParameterError as exc:
+        raise DemError(str(exc)) from None
+    calibration, data = record.get("calibration"), record.get("data")
+    if not isinstance(calibration, dict) or not isinstance(data, list) or not data:
+        raise DemError(f"{path} lacks its [calibration] table or its [[data]] cases")
+    if not ("seed" in calibration or "sources" in calibration) or "pressures" not in calibration:
+        raise DemError(f"{path}: [calibration] lacks seed or pressures")
+    for i, case in enumerate(data):
+        for key in _CASE_NUMBERS:
+            value = case.get(key) if isinstance(case, dict) else None
+            if isinstance(value, bool) or not isinstance(value, (int, float)):
+                raise DemError(f"{path}: case {i + 1} of [[data]] lacks a number {key}")
+            if not math.isfinite(value):
+                raise DemError(f"{path}: case {i + 1} of [[data]] has {key} = {value}")
+        if not isinstance(case.get("steady"), bool):
+            raise DemError(f"{path}: case {i + 1} of [[data]] lacks steady (true or false)")
+        if case["pressure"] not in calibration["pressures"] and "seed" not in case:
+            raise DemError(f"{path}: case {i + 1} has a pressure its run did not measure")
+    return calibration, data
 
 
 def _with_seeds(case: dict[str, Any], calibration: dict[str, Any], directory: Path) -> dict:
@@ -987,11 +1051,37 @@ def _csv_value(case: dict[str, Any], column: str) -> str:
     return repr(float(math.nan if value is None else value))
 
 
+def _write_record(out: Path, cases: list[dict[str, Any]], calibration: dict[str, Any]) -> None:
+    """``calibration.csv`` and ``calibration.toml``: the cases, which later poolings read."""
+    from dilatancy.closure_file import toml_text
+
+    out.mkdir(parents=True, exist_ok=True)
+    rows = [",".join(CASE_COLUMNS)]
+    rows += [",".join(_csv_value(c, k) for k in CASE_COLUMNS) for c in cases]
+    atomic_write(out / "calibration.csv", lambda t: t.write_text("\n".join(rows) + "\n"))
+    record = {"calibration": calibration, "data": cases}
+    atomic_write(
+        out / "calibration.toml",
+        lambda t: t.write_text(
+            toml_text(record, "homogeneous-shear cases of dilatancy dem calibrate")
+        ),
+    )
+
+
 def fit_and_write_closure(
-    cases: list[dict[str, Any]], calibration: dict[str, Any], out: Path
+    cases: list[dict[str, Any]],
+    calibration: dict[str, Any],
+    out: Path,
+    record_on_failure: bool = True,
 ) -> dict[str, Any]:
-    """Fit the closure and the friction law to steady homogeneous-shear cases; write
-    ``calibration.csv``, ``closure.toml`` and ``calibration.png`` in ``out``.
+    """Fit the closure and the friction law to homogeneous-shear cases; write
+    ``calibration.csv``, ``calibration.toml`` (the cases), ``closure.toml`` and
+    ``calibration.png`` in ``out``.
+
+    With ``record_on_failure`` (a calibration run) the cases are written first, and kept
+    when no closure can be fitted (a later pooling can use them), and the closure and figure
+    of an earlier attempt in ``out`` are removed; without it (a pooling) nothing is written
+    unless the fit succeeds.
 
     The errors of ``phi`` and ``mu`` are pooled over the cases of each packing
     (:func:`pooled_errors`).  Drifting cases are left out, and so is a packing left with
@@ -1003,7 +1093,7 @@ def fit_and_write_closure(
     threshold form), else the best by chi-square per degree of freedom among the fits with
     degrees of freedom left, marked ``acceptable = false``.
     """
-    from dilatancy.closure_file import toml_text, write_closure_file
+    from dilatancy.closure_file import write_closure_file
     from dilatancy.closure_fit import (
         combine_packings,
         fit_closure,
@@ -1011,19 +1101,11 @@ def fit_and_write_closure(
         quasi_static_packings,
     )
 
-    out.mkdir(parents=True, exist_ok=True)
     cases = pooled_errors(cases, int(calibration.get("blocks", 3)))
-    rows = [",".join(CASE_COLUMNS)]
-    rows += [",".join(_csv_value(c, k) for k in CASE_COLUMNS) for c in cases]
-    atomic_write(out / "calibration.csv", lambda t: t.write_text("\n".join(rows) + "\n"))
-    # The record every later pooling reads, written whether or not a closure can be fitted.
-    record = {"calibration": calibration, "data": cases}
-    atomic_write(
-        out / "calibration.toml",
-        lambda t: t.write_text(
-            toml_text(record, "homogeneous-shear cases of dilatancy dem calibrate")
-        ),
-    )
+    if record_on_failure:
+        _write_record(out, cases, calibration)
+        for name in ("closure.toml", "calibration.png"):  # an earlier attempt's, not these
+            (out / name).unlink(missing_ok=True)
     usable_cases = [c for c in cases if not c["drifting"]]
     excluded = [case_name(c["pressure"], c["inertia_number"]) for c in cases if c["drifting"]]
     kept: dict[tuple[float, Any], list[dict[str, Any]]] = {}
@@ -1036,10 +1118,16 @@ def fit_and_write_closure(
         for (p, seed), group in kept.items()
         if len(group) < 2
     ]
+    where = (
+        f"; the cases are in {out / 'calibration.csv'} (pool them with another run: "
+        "dem fit-closure)"
+        if record_on_failure
+        else "; nothing written"
+    )
     if not usable_cases:
         raise DemError(
-            f"no packing keeps two steady, non-drifting inertia numbers (excluded: "
-            f"{', '.join(excluded) or 'none'}); the cases are in {out / 'calibration.csv'}"
+            f"no packing keeps two non-drifting inertia numbers (drifting: "
+            f"{', '.join(excluded) or 'none'}){where}"
         )
     packings = quasi_static_packings(usable_cases)
     points, scatter = combine_packings(packings)
@@ -1051,10 +1139,7 @@ def fit_and_write_closure(
             fits[form] = exc
     usable = {k: f for k, f in fits.items() if not isinstance(f, Exception)}
     if not usable:
-        raise DemError(
-            f"no closure could be fitted: {fits['nott-jackson-1992']}; the cases are in "
-            f"{out / 'calibration.csv'} (pool them with another run: dem fit-closure)"
-        )
+        raise DemError(f"no closure could be fitted: {fits['nott-jackson-1992']}{where}")
     chosen = next(
         (k for k in CLOSURE_PREFERENCE if k in usable and usable[k].acceptable),
         None,
@@ -1120,6 +1205,8 @@ def fit_and_write_closure(
         f"Chosen form: {chosen} (chi2 {fit.chi2:.3g} for {fit.dof} dof, "
         f"P = {fit.probability:.3g}; acceptable: {fit.acceptable})."
     )
+    if not record_on_failure:
+        _write_record(out, cases, calibration)
     write_closure_file(report, out / "closure.toml", comment)
     try:
         from dilatancy.plotting import plot_calibration, save_figure
