@@ -3,6 +3,7 @@ data with known answers, closure.toml, and ``--closure`` on the solver commands.
 
 import dataclasses
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -399,3 +400,38 @@ def test_packing_scatter_with_unequal_errors_and_three_packings():
     for bad in ([np.nan, 0.59], [0.59, 0.6]):
         with pytest.raises(ParameterError, match="packing scatter needs"):
             packing_scatter([(bad, [1e-6, 0.0 if bad[0] == 0.59 else 1e-6])])
+
+
+RUNS = Path(__file__).resolve().parents[1] / "docs" / "data" / "calibration_runs"
+
+
+def test_committed_calibrations_refit_to_their_committed_closures(tmp_path, capsys):
+    """The documented poolings of the committed runs give the committed closures (the three
+    seeds of docs/data/calibration_seeds, pooled as packings); the five pressures of one seed
+    choose a threshold whose sharpness the data do not determine, and the summary says so."""
+    import tomllib
+
+    seeds = [
+        "calib_quick",
+        "calib_dense",
+        "calib_knee",
+        "calib_low_preshear",
+        "calib_knee_seed7",
+        "calib_seed7_rest",
+        "calib_seed11",
+    ]
+    out = tmp_path / "seeds"
+    assert main(["dem", "fit-closure", *(str(RUNS / r) for r in seeds), "--output", str(out)]) == 0
+    printed = capsys.readouterr().out
+    assert "calib_dense replaces" in printed and "calib_low_preshear replaces" in printed
+    refit = tomllib.loads((out / "closure.toml").read_text())
+    committed_path = RUNS.parent / "calibration_seeds" / "closure.toml"
+    committed = tomllib.loads(committed_path.read_text())
+    for table in ("closure", "quasi_static", "packings", "friction"):
+        assert refit[table] == committed[table]
+    assert refit["packings"]["dof"] == 16
+    one_seed = [str(RUNS / "calib_quick"), str(RUNS / "calib_dense")]
+    assert main(["dem", "fit-closure", *one_seed, "--output", str(tmp_path / "one")]) == 0
+    printed = capsys.readouterr().out
+    assert printed.startswith("closure threshold:")
+    assert "k not determined by the data" in printed

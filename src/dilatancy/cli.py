@@ -9,6 +9,7 @@ without a traceback.
 from __future__ import annotations
 
 import argparse
+import math
 import signal
 import sys
 from collections.abc import Sequence
@@ -822,6 +823,9 @@ def _report_closure(report: dict[str, Any], output: Path) -> None:
         if k not in ("form", "stderr")
     )
     verdict = "acceptable" if fit["acceptable"] else f"NOT acceptable: {_why_not(fit)}"
+    loose = [k for k, e in closure["stderr"].items() if not math.isfinite(e)]
+    if loose:  # the data do not determine them (any value fits as well)
+        verdict += f"; {', '.join(loose)} not determined by the data"
     print(f"closure {form}: {values}; chi2/dof = {fit['chi2']:.3g}/{fit['dof']} ({verdict})")
     others = [k for k in report["fits"] if k != form and "chi2" in report["fits"][k]]
     for k in others:
