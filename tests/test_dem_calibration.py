@@ -193,7 +193,7 @@ def test_pooling_seeds_as_independent_packings(smoke, tmp_path):
     record["calibration"]["seed"] = 99
     for case in record["data"]:
         case["phi"] += delta
-        del case["seed"]  # as a run written before the seed was kept per case
+        del case["seed"], case["packing_seed"]  # as a run written before seeds per case
     from dilatancy.closure_file import toml_text
 
     (other / "calibration.toml").write_text(toml_text(record))
@@ -260,7 +260,7 @@ def test_pooling_rules_for_reruns_and_packings(smoke, tmp_path, capsys):
     assert len(pooled["calibration"]["excluded_as_alone"]) == 1
     assert "the only inertia number of their packing" in capsys.readouterr().out
     # A pooled output written before seeds were kept per case mixes them unknowably.
-    _rewrite(out, lambda r: [c.pop("seed") for c in r["data"]])
+    _rewrite(out, lambda r: [(c.pop("seed"), c.pop("packing_seed")) for c in r["data"]])
     code = main(["dem", "fit-closure", str(out), "--output", str(tmp_path / "x")])
     assert code == 1 and "without recording their seeds" in capsys.readouterr().err
     # Seed s + stride over pressures[1:] starts each of them from the configuration that
@@ -308,6 +308,16 @@ def test_pooling_refuses_bad_records_and_writes_nothing_on_failure(smoke, tmp_pa
     assert not (tmp_path / "x").exists()
     code, captured = fit(smoke, broken, output=broken)
     assert code == 1 and "is one of the runs it pools" in captured.err
+    code, captured = fit(broken, output=smoke)
+    assert code == 1 and "is a calibration run" in captured.err
+    for damage, message in (
+        (text.replace("\nseed = ", '\nseed = "abc" #', 1), "lacks an integer seed"),
+        (text.replace("\npressures = [", "\npressures = 1.0 #", 1), "list of pressures"),
+        (text.replace("\npacking_seed = ", "\nseed_of_packing = ", 1), "needs integers seed"),
+    ):
+        (broken / "calibration.toml").write_text(damage)
+        code, captured = fit(smoke, broken, output=tmp_path / "x")
+        assert code == 1 and message in captured.err and "Traceback" not in captured.err
     # An existing pooled output, then a pooling that fails into it: left as it was.
     out = tmp_path / "pooled"
     assert fit(smoke, output=out)[0] == 0

@@ -852,9 +852,11 @@ def _report_closure(report: dict[str, Any], output: Path) -> None:
         print(f"  re-run: {line}")
     steady = report["calibration"]["steady_cases"]
     cases = report["calibration"]["cases"]
+    others = ", the others averaged over their last units" if steady < cases else ""
+    figure = ", calibration.png" if (output / "calibration.png").exists() else ""
     print(
-        f"wrote {output / 'closure.toml'} ({steady} of {cases} cases steady, the others "
-        "averaged over their last units), calibration.toml, calibration.csv, calibration.png"
+        f"wrote {output / 'closure.toml'} ({steady} of {cases} cases steady{others}), "
+        f"calibration.toml, calibration.csv{figure}"
     )
 
 

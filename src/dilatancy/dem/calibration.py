@@ -865,6 +865,8 @@ def pool_calibrations(directories: list[Path], output: str | Path) -> dict[str, 
     out = Path(output)
     if any(out.resolve() == Path(d).resolve() for d in directories):
         raise DemError(f"--output {out} is one of the runs it pools: choose another directory")
+    if (out / "config.json").exists():  # a calibration run's own record would be replaced
+        raise DemError(f"--output {out} is a calibration run: choose another directory")
     # (pressure, seed) -> the cases of that packing, and the run they came from.
     packings: dict[tuple[float, int], list[dict[str, Any]]] = {}
     sources: dict[tuple[float, int], str] = {}
@@ -914,7 +916,7 @@ def pool_calibrations(directories: list[Path], output: str | Path) -> dict[str, 
     reference["seeds"] = sorted({k[1] for k in packings})
     report = fit_and_write_closure(cases, reference, out, record_on_failure=False)
     report["replaced"] = [
-        f"{new} replaces {old} at p = {', '.join(f'{p:g}' for p in sorted(ps))}"
+        f"{new} replaces {old} at p = {', '.join(f'{p:g}' for p in sorted(set(ps)))}"
         for (new, old), ps in replaced.items()
     ]
     return report
@@ -930,6 +932,14 @@ _CASE_NUMBERS = (
     "mu",
     "mu_err",
 )
+
+
+def _is_number(value: Any) -> bool:
+    return isinstance(value, (int, float)) and not isinstance(value, bool)
+
+
+def _is_integer(value: Any) -> bool:
+    return isinstance(value, int) and not isinstance(value, bool)
 
 
 def read_calibration_record(directory: Path) -> tuple[dict[str, Any], list[dict[str, Any]]]:
@@ -953,17 +963,27 @@ def read_calibration_record(directory: Path) -> tuple[dict[str, Any], list[dict[
     calibration, data = record.get("calibration"), record.get("data")
     if not isinstance(calibration, dict) or not isinstance(data, list) or not data:
         raise DemError(f"{path} lacks its [calibration] table or its [[data]] cases")
-    if not ("seed" in calibration or "sources" in calibration) or "pressures" not in calibration:
-        raise DemError(f"{path}: [calibration] lacks seed or pressures")
+    pressures = calibration.get("pressures")
+    if not isinstance(pressures, list) or not all(_is_number(p) for p in pressures):
+        raise DemError(f"{path}: [calibration] lacks its list of pressures")
+    if "sources" in calibration:  # a pooled output: every case says its seed
+        sources = calibration["sources"]
+        if not isinstance(sources, list) or not all(isinstance(x, str) for x in sources):
+            raise DemError(f"{path}: [calibration] sources must be a list of paths")
+    elif not _is_integer(calibration.get("seed")):
+        raise DemError(f"{path}: [calibration] lacks an integer seed")
     for i, case in enumerate(data):
         for key in _CASE_NUMBERS:
             value = case.get(key) if isinstance(case, dict) else None
-            if isinstance(value, bool) or not isinstance(value, (int, float)):
+            if not _is_number(value):
                 raise DemError(f"{path}: case {i + 1} of [[data]] lacks a number {key}")
             if not math.isfinite(value):
                 raise DemError(f"{path}: case {i + 1} of [[data]] has {key} = {value}")
         if not isinstance(case.get("steady"), bool):
             raise DemError(f"{path}: case {i + 1} of [[data]] lacks steady (true or false)")
+        seeds = [k for k in ("seed", "packing_seed") if k in case]
+        if seeds and (len(seeds) < 2 or not all(_is_integer(case[k]) for k in seeds)):
+            raise DemError(f"{path}: case {i + 1} of [[data]] needs integers seed and packing_seed")
         if case["pressure"] not in calibration["pressures"] and "seed" not in case:
             raise DemError(f"{path}: case {i + 1} has a pressure its run did not measure")
     return calibration, data
@@ -1210,8 +1230,8 @@ def fit_and_write_closure(
     write_closure_file(report, out / "closure.toml", comment)
     try:
         from dilatancy.plotting import plot_calibration, save_figure
-    except ImportError:  # matplotlib is optional
-        pass
+    except ImportError:  # matplotlib is optional; an older figure would not be this fit's
+        (out / "calibration.png").unlink(missing_ok=True)
     else:
         save_figure(plot_calibration(cases, points, usable, friction), out / "calibration.png")
     return report
