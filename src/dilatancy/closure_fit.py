@@ -132,13 +132,18 @@ class PackingScatter:
         return math.sqrt(self.variance)
 
 
+def _weighted_mean(values: Array, own: Array, variance: float) -> tuple[float, Array]:
+    """Mean of ``values`` weighted by ``w = 1/(own + variance)``, and ``w``."""
+    w = 1.0 / (own + variance)
+    return np.sum(w * values) / np.sum(w), w
+
+
 def _replicate_chi2(groups: Sequence[tuple[Array, Array]], variance: float) -> float:
     """Sum over pressures of the weighted squared deviations of the packings from their
     weighted mean, each packing with its own variance plus ``variance``."""
     total = 0.0
     for value, own in groups:
-        w = 1.0 / (own + variance)
-        mean = np.sum(w * value) / np.sum(w)
+        mean, w = _weighted_mean(value, own, variance)
         total += float(np.sum(w * (value - mean) ** 2))
     return total
 
@@ -264,11 +269,11 @@ def combine_packings(
             if scatter.variance > 0:
                 point["phi_err"] = math.sqrt(point["phi_err"] ** 2 + scatter.variance)
         else:
-            w = np.array([1.0 / (q["phi_err"] ** 2 + scatter.variance) for q in group])
-            values = np.array([q["phi"] for q in group])
+            own = np.array([q["phi_err"] ** 2 for q in group])
+            mean, w = _weighted_mean(np.array([q["phi"] for q in group]), own, scatter.variance)
             point = {
                 "pressure": float(np.mean([q["pressure"] for q in group])),
-                "phi": float(np.sum(w * values) / np.sum(w)),
+                "phi": float(mean),
                 "phi_err": float(1.0 / math.sqrt(np.sum(w))),
             }
         point["packings"] = len(group)

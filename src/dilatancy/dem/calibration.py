@@ -874,10 +874,8 @@ def pool_calibrations(directories: list[Path], output: str | Path) -> dict[str, 
     replaced: dict[tuple[str, str], list[float]] = {}
     for directory in directories:
         calibration, data = read_calibration_record(Path(directory))
-        # Runs written before 2-D calibrations existed are of spheres.
-        contact = {k: calibration.get(k, 3 if k == "dimension" else None) for k in POOLED_INPUTS}
         if settings:
-            first = {k: settings[0].get(k, 3 if k == "dimension" else None) for k in POOLED_INPUTS}
+            contact, first = _pooled_inputs(calibration), _pooled_inputs(settings[0])
             differ = [
                 f"{k} {contact[k]} against {first[k]}" for k in contact if contact[k] != first[k]
             ]
@@ -920,6 +918,12 @@ def pool_calibrations(directories: list[Path], output: str | Path) -> dict[str, 
         for (new, old), ps in replaced.items()
     ]
     return report
+
+
+def _pooled_inputs(calibration: dict[str, Any]) -> dict[str, Any]:
+    """The :data:`POOLED_INPUTS` of a run (runs written before 2-D calibrations existed
+    are of spheres)."""
+    return {k: calibration.get(k, 3 if k == "dimension" else None) for k in POOLED_INPUTS}
 
 
 #: Keys every recorded case must have, with numbers for values.
@@ -984,7 +988,7 @@ def read_calibration_record(directory: Path) -> tuple[dict[str, Any], list[dict[
         seeds = [k for k in ("seed", "packing_seed") if k in case]
         if seeds and (len(seeds) < 2 or not all(_is_integer(case[k]) for k in seeds)):
             raise DemError(f"{path}: case {i + 1} of [[data]] needs integers seed and packing_seed")
-        if case["pressure"] not in calibration["pressures"] and "seed" not in case:
+        if case["pressure"] not in pressures and "seed" not in case:
             raise DemError(f"{path}: case {i + 1} has a pressure its run did not measure")
     return calibration, data
 
