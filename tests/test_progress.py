@@ -66,3 +66,12 @@ def test_dem_progress_reports_strain_and_eta_in_a_log():
     bar(0.0, 8.0, 0.0)
     assert log.getvalue().startswith("DEM [") and "strain   0.00/8.00" in log.getvalue()
     assert log.getvalue().endswith("min\n")
+
+
+def test_dem_progress_without_a_rate_shows_no_estimate():
+    """A resumed run has no rate until its first new segment: no ETA, not 'nan'."""
+    log = io.StringIO()
+    bar = DemProgress(log)
+    bar(1.0, 13.0, 1.0)
+    bar.finish()
+    assert "ETA     -- min" in log.getvalue() and "nan" not in log.getvalue()

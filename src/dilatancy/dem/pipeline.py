@@ -97,9 +97,10 @@ class DemProgress(ProgressBar):
     def __call__(self, done: float, total: float, started_at: float) -> None:
         elapsed = self.elapsed()
         rate = (done - started_at) / elapsed if elapsed > 0 else 0.0
-        eta = (total - done) / rate if rate > 0 else float("nan")
+        # No rate yet (the first segment of a run, or of a resumed one): no estimate.
+        eta = f"{(total - done) / rate / 60:6.1f}" if rate > 0 else "    --"
         fraction = done / total if total > 0 else 1.0
-        self.update(fraction, f"strain {done:6.2f}/{total:.2f}  ETA {eta / 60:6.1f} min")
+        self.update(fraction, f"strain {done:6.2f}/{total:.2f}  ETA {eta} min")
 
 
 def _write_text(path: Path, text: str) -> None:
