@@ -434,3 +434,17 @@ def test_review_fixes_defaults_follow_immutability_and_fit_bounds(tmp_path):
     assert fit.values["slip"] == pytest.approx(0.5, rel=1e-6)
     with pytest.raises(ParameterError, match="--free outer-slip: the default member"):
         fit_profile(data, options, ["outer-slip", "slip"], flow="annular-shear")
+
+
+@pytest.mark.parametrize("alpha", [1e-30, 1e6])
+def test_the_scale_of_pi_factors_out(alpha):
+    """No gravity: alpha scales p_c and the torque, not phi or u (any unit of stress)."""
+    from dilatancy.rheology import NottJackson1992
+
+    base = AnnularShear(inner_radius=20, outer_radius=60, outer_phi=0.57, **VARIABLE)
+    r = np.linspace(20, 60, 41)
+    ref = solve_annular_shear(base)
+    sol = solve_annular_shear(base.replace(closure=NottJackson1992(alpha=alpha)))
+    np.testing.assert_allclose(sol.phi(r), ref.phi(r), rtol=0, atol=1e-12)
+    np.testing.assert_allclose(sol.velocity(r), ref.velocity(r), rtol=0, atol=1e-10)
+    np.testing.assert_allclose(sol.p_c(r), ref.p_c(r) * alpha / 4e-7, rtol=1e-10)

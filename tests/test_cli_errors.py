@@ -6,6 +6,7 @@ Each case asserts: a non-zero exit status, exactly one line on stderr starting
 """
 
 import os
+import warnings
 
 import pytest
 from hypothesis import HealthCheck, given, settings
@@ -77,8 +78,13 @@ BAD = [
     ),
     # 9. solver messages that name the inputs
     (
-        ["plane-shear", *CASE[2:], "--gap", "1e-3", "--output", "x.csv"],
+        ["plane-shear", *CASE[2:-2], "--mean-phi", "0.62", "--gap", "1e-3", "--output", "x.csv"],
         "no volume-fraction profile found for gap=0.001, ell=10",
+    ),
+    # 10. overflow: a closure scale beyond floating point is an error, not warnings
+    (
+        ["plane-shear", *CASE, "--alpha", "1e300", "--output", "x.csv"],
+        "non-finite entries (the equations overflow",
     ),
     # 12. options
     (["plane-shear", *CASE], "--output"),
@@ -119,6 +125,14 @@ def test_bad_input_is_one_line_and_writes_nothing(workdir, capsys, args, reason)
     line = _one_line_error(capsys, args, code)
     assert reason in line, line
     assert _tree(workdir) == before
+
+
+def test_overflow_is_one_line_without_numpy_warnings(workdir, capsys):
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        code = main(["plane-shear", *CASE, "--alpha", "1e300", "--output", "x.csv"])
+    _one_line_error(capsys, ["--alpha 1e300"], code)
+    assert not [w for w in caught if issubclass(w.category, RuntimeWarning)]
 
 
 def test_underscore_spellings_are_accepted(workdir, capsys):

@@ -484,3 +484,17 @@ def test_normal_stress_condition_reproduces_the_mean_condition():
     # Constant phi under N: phi = Pi^-1(N).
     c = solve_plane_shear(mean.replace(mean_phi=None, normal_stress=P, constant_phi=True))
     assert abs(float(c.phi(y)[0]) - float(NottJackson1992().volume_fraction(P))) < 1e-12
+
+
+@pytest.mark.parametrize("alpha", [1e-30, 1e-12, 1e3, 1e10])
+def test_the_scale_of_pi_factors_out_without_gravity(alpha):
+    """Without gravity alpha only scales the stresses (MODEL.md section 4): the same phi
+    and u, p_c in proportion, for a Pi in any unit (the Newton system's pivot test does not
+    depend on the unit of the pressure constant)."""
+    base = PlaneShear(gap=40, slip=1.65, friction_ratio=0.33, wall_phi=0.56, mean_phi=0.585)
+    scaled = base.replace(closure=NottJackson1992(alpha=alpha))
+    y = np.linspace(0, 40, 81)
+    ref, sol = solve_plane_shear(base), solve_plane_shear(scaled)
+    np.testing.assert_allclose(sol.phi(y), ref.phi(y), rtol=0, atol=1e-12)
+    np.testing.assert_allclose(sol.velocity(y), ref.velocity(y), rtol=0, atol=1e-10)
+    np.testing.assert_allclose(sol.p_c(y), ref.p_c(y) * alpha / 4e-7, rtol=1e-10)

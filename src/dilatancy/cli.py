@@ -906,7 +906,10 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"dilatancy: error: {cli_message(str(exc))}", file=sys.stderr)
         return EXIT_USAGE
     try:
-        COMMANDS[args.command](args)
+        # Floating-point overflow is not reported as numpy's warnings (several lines on
+        # stderr): the solvers check that what they return is finite and say so.
+        with np.errstate(all="ignore"):
+            COMMANDS[args.command](args)
     except DilatancyError as exc:
         print(f"dilatancy: error: {cli_message(str(exc))}", file=sys.stderr)
         return EXIT_FAILURE

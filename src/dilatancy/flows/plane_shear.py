@@ -377,8 +377,9 @@ class PlaneShear(FlowCase):
         text = ", ".join(f"{n}={getattr(self, n):g}" for n in names)
         if not self.gravity and self.mean_phi is not None and self.gap < self.ell:
             text += (
-                " (a gap much below ell leaves phi nearly linear between the wall values, "
-                "so a mean far from them cannot be met)"
+                " (with a gap much below ell a mean far from the wall values needs a "
+                "strongly curved phi and a large p_c: a badly conditioned problem, "
+                "outside the scale separation of the model)"
             )
         return text
 

@@ -217,14 +217,25 @@ def _next_points(g: Grid, w: Array, tol: float, max_points: int) -> int:
 def _solve_linear(J: Array, rhs: Array, rnorm: float) -> Array:
     """Solve ``J x = rhs`` by LU (LAPACK gesv), refusing a singular ``J``.
 
-    Singularity is judged from the pivots: ``min |U_ii| / max |U_ii|`` below
-    :data:`_PIVOT_RATIO_MIN` (a cheap lower bound on ill-conditioning; collocation
-    matrices of the sizes used here stay far above it).  ``J`` is left intact (LAPACK
-    factorises a copy, cheaply when ``J`` is Fortran-ordered).
+    Singularity is judged from the pivots of the column-equilibrated matrix:
+    ``min / max`` of ``|U_ii| / max_j |J_ji|`` below :data:`_PIVOT_RATIO_MIN` (a cheap
+    lower bound on ill-conditioning; collocation matrices of the sizes used here stay far
+    above it).  Partial pivoting picks the same rows whatever the scale of each column,
+    so the test does not depend on the units of the unknowns (a pressure constant in
+    any unit of stress, a field of any size) and the solution is the unscaled solve's.
+    ``J`` is left intact (LAPACK factorises a copy, cheaply when ``J`` is Fortran-ordered).
     """
     lu, _, x, info = _gesv(J, rhs)
-    pivots = np.abs(lu.diagonal())
-    ratio = float(pivots.min() / pivots.max()) if info == 0 else 0.0
+    ratio = 0.0
+    if info == 0:
+        pivots = np.abs(lu.diagonal()) / np.abs(J).max(axis=0)
+        ratio = float(pivots.min() / pivots.max())
+    if np.isnan(ratio):
+        raise ConvergenceError(
+            f"the Newton system with {J.shape[0]} unknowns has non-finite entries (the "
+            "equations overflow: a parameter beyond the range of floating point?)",
+            rnorm,
+        )
     if not ratio > _PIVOT_RATIO_MIN:
         raise ConvergenceError(
             f"singular Newton system with {J.shape[0]} unknowns (pivot ratio {ratio:.1e})", rnorm
