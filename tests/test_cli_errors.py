@@ -76,6 +76,17 @@ BAD = [
         ["sweep", *CASE, "--slip", "1:2:2000", "--ell", "5:10:1000", "--output", "s.nc"],
         "a sweep of 2000000 cases",
     ),
+    # 8. every swept value is checked before the sweep, lists as well as ranges
+    (
+        ["sweep", *CASE, "--friction-ratio", "0.33,1.5", "--output", "s.csv"],
+        "--friction-ratio must be in (0, 1]",
+    ),
+    (["sweep", *CASE, "--slip", "1,nan", "--output", "s.csv"], "--slip must be a finite"),
+    (
+        ["sweep", *CASE[:2], *CASE[4:8], "--gravity", "--normal-stress", "23", "--slip", "1"]
+        + ["--gap", "40,30", "--base-at", "35", "--output", "s.csv"],
+        "--base-at must be in (0, 30]",
+    ),
     # 9. solver messages that name the inputs
     (
         ["plane-shear", *CASE[2:-2], "--mean-phi", "0.62", "--gap", "1e-3", "--output", "x.csv"],

@@ -86,6 +86,7 @@ def test_sweep_cli_writes_netcdf_and_csv(tmp_path, capsys):
     assert main([*args, "--output", str(csv)]) == 0
     lines = csv.read_text().splitlines()
     assert lines[0].startswith("slip,friction_ratio,slip_moving_wall") and len(lines) == 7
+    assert all(line.rsplit(",", 1)[1] == "0" for line in lines[1:])  # status: integer codes
     code = main(["sweep", *args[1:], "--slip", "1:x:3", "--output", str(csv)])
     assert code != 0 and "--slip must be a number" in capsys.readouterr().err
 

@@ -582,7 +582,7 @@ def _figures(args: argparse.Namespace) -> None:
 
 
 def _sweep(args: argparse.Namespace) -> None:
-    from dilatancy.models import model_spec, solve_rate_model
+    from dilatancy.models import model_spec, rate_model_inputs
     from dilatancy.sweep import SWEEP_FORMATS, SweepProgress, parse_values, run_sweep, write_sweep
 
     fixed = read_case_file(args.case, args.flow) if args.case else {}
@@ -606,16 +606,23 @@ def _sweep(args: argparse.Namespace) -> None:
     if args.workers is not None and args.workers < 1:
         raise ParameterError(f"--workers must be >= 1, got {args.workers}")
     check_output_file(args.output, SWEEP_FORMATS)
-    # Check the options (those of another flow or model, the ranges) before the grid.
-    first = {**fixed, **{k: v[0] for k, v in axes.items()}}
+    # Check the options (those of another flow or model) and every swept value, each
+    # with the other axes at their first value, before the grid: a value out of its
+    # range is an input error, not a case of the sweep.  (A combination of swept values
+    # that is invalid is a case, with status 2.)
     spec = model_spec(fixed.get("model", "dsouza-nott"))
-    if spec.rate_dependent:
-        solve_rate_model(first, args.flow)
-    else:
+    first = {**fixed, **{k: v[0] for k, v in axes.items()}}
+    if not spec.rate_dependent:
         first.pop("model", None)
-        case_from_options(
-            {**first, **({"constant-phi": True} if spec.name == "constant-phi" else {})}, args.flow
-        )
+        if spec.name == "constant-phi":
+            first["constant-phi"] = True
+    for name, values in axes.items() or {None: [None]}.items():
+        for value in values:
+            case = first if name is None else {**first, name: float(value)}
+            if spec.rate_dependent:
+                rate_model_inputs(case, args.flow)
+            else:
+                case_from_options(case, args.flow)
     bar = SweepProgress()
     try:
         ds = run_sweep(fixed, axes, workers=args.workers, progress=bar, flow=args.flow)

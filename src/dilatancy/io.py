@@ -132,14 +132,19 @@ def check_output_directory(path: str | os.PathLike[str], option: str = "--output
 
 
 def write_csv(dataset: xr.Dataset, path: str | os.PathLike[str], columns: list[str]) -> Path:
-    """Write ``columns`` of a 1-D dataset as plain CSV: one header row, full precision."""
-    data = np.column_stack([np.asarray(dataset[c], dtype=float) for c in columns])
+    """Write ``columns`` of a 1-D dataset as plain CSV: one header row, full precision;
+    integer variables (a status code) as integers."""
+    arrays = [np.asarray(dataset[c]) for c in columns]
+    text = [
+        [str(int(v)) for v in a] if a.dtype.kind in "biu" else [repr(float(v)) for v in a]
+        for a in arrays
+    ]
 
     def writer(tmp: Path) -> None:
         with open(tmp, "w", encoding="utf-8", newline="\n") as fh:
             fh.write(",".join(columns) + "\n")
-            for row in data:
-                fh.write(",".join(repr(float(v)) for v in row) + "\n")
+            for row in zip(*text, strict=True):
+                fh.write(",".join(row) + "\n")
 
     return atomic_write(path, writer)
 

@@ -171,6 +171,12 @@ def solve_rate_model(options: Mapping[str, Any], flow: str) -> RateDependentSolu
     """Solve ``flow`` with the rate-dependent model ``options["model"]``; options of
     other models (or of Dsouza-Nott) are refused, naming the model."""
     spec = model_spec(options["model"])
+    return spec.solve(*rate_model_inputs(options, flow))
+
+
+def rate_model_inputs(options: Mapping[str, Any], flow: str) -> tuple[ShearLoading, Any]:
+    """The validated loading and model of :func:`solve_rate_model` (nothing solved)."""
+    spec = model_spec(options["model"])
     if not spec.rate_dependent or spec.build is None or spec.solve is None:
         raise ParameterError(f"{spec.name} is not a rate-dependent model")
     allowed = {*RATE_GEOMETRY[flow], "wall-speed", "pressure", "phi", "points", "model"}
@@ -183,7 +189,7 @@ def solve_rate_model(options: Mapping[str, Any], flow: str) -> RateDependentSolu
                 f"{', '.join('--' + k for k in spec.parameters)}"
             )
     parameters = {k: float(options.get(k, v)) for k, v in spec.parameters.items()}
-    return spec.solve(loading_from_options(options, flow), spec.build(parameters))
+    return loading_from_options(options, flow), spec.build(parameters)
 
 
 def solve_model(options: Mapping[str, Any], flow: str = "plane-shear") -> Any:

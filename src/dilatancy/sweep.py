@@ -4,7 +4,8 @@ Each swept option becomes a dimension of the result; every case contributes the 
 ``summary()`` of its solution (:class:`~dilatancy.solution.PlaneShearSolution`,
 :class:`~dilatancy.solution.AnnularShearSolution`) and a ``status`` (0 solved, 1 the
 solver did not converge, 2 the parameters are inadmissible, e.g. a mid-plane velocity
-outside the family).  A failed case never stops the sweep and never passes for a number:
+outside the family, or a combination of swept values that is not valid; the command line
+checks each swept value on its own before the sweep).  A failed case never stops the sweep and never passes for a number:
 its summary is NaN and its status says why.  Cases along the last axis are solved in
 sequence, each warm-started from its neighbour.
 """
@@ -257,5 +258,9 @@ def write_sweep(ds: xr.Dataset, path: str | os.PathLike[str]) -> None:
     )
     columns = [*ds.attrs["swept"].split(), *summary, "status"]
     write_csv(
-        xr.Dataset({c: ("row", table[c].to_numpy(dtype=float)) for c in columns}), path, columns
+        xr.Dataset(
+            {c: ("row", table[c].to_numpy(dtype=int if c == "status" else float)) for c in columns}
+        ),
+        path,
+        columns,
     )
