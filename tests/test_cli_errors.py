@@ -83,8 +83,10 @@ BAD = [
     ),
     (["sweep", *CASE, "--slip", "1,nan", "--output", "s.csv"], "--slip must be a finite"),
     (
-        ["sweep", *CASE[:2], *CASE[4:8], "--gravity", "--normal-stress", "23", "--slip", "1"]
-        + ["--gap", "40,30", "--base-at", "35", "--output", "s.csv"],
+        [
+            *["sweep", *CASE[:2], *CASE[4:8], "--gravity", "--normal-stress", "23"],
+            *["--slip", "1", "--gap", "40,30", "--base-at", "35", "--output", "s.csv"],
+        ],
         "--base-at must be in (0, 30]",
     ),
     # 9. solver messages that name the inputs

@@ -5,9 +5,9 @@ Each swept option becomes a dimension of the result; every case contributes the 
 :class:`~dilatancy.solution.AnnularShearSolution`) and a ``status`` (0 solved, 1 the
 solver did not converge, 2 the parameters are inadmissible, e.g. a mid-plane velocity
 outside the family, or a combination of swept values that is not valid; the command line
-checks each swept value on its own before the sweep).  A failed case never stops the sweep and never passes for a number:
-its summary is NaN and its status says why.  Cases along the last axis are solved in
-sequence, each warm-started from its neighbour.
+checks each swept value on its own before the sweep).  A failed case never stops the
+sweep and never passes for a number: its summary is NaN and its status says why.  Cases
+along the last axis are solved in sequence, each warm-started from its neighbour.
 """
 
 from __future__ import annotations
