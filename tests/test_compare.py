@@ -102,7 +102,17 @@ def test_a_local_profile_prefers_the_local_law_and_failures_are_reported(tmp_pat
     assert [r["model"] for r in failed] == ["dsouza-nott"] and "mean_phi" in failed[0]["reason"]
     assert "fit failed" in printed
     assert main([*args[:-2], "--free", "nope:a", "--output", str(tmp_path / "x")]) == 1
-    assert "--model must be one of" in capsys.readouterr().err
+    assert "--free names an unknown model 'nope'" in capsys.readouterr().err
+    bad_models = [*args[:11], "local,nope", *args[12:-2], "--output", str(tmp_path / "y")]
+    assert main(bad_models) == 1
+    assert "--models names an unknown model 'nope'" in capsys.readouterr().err
+    # Without --wall-speed the rate-dependent models cannot be fitted: an input error
+    # before any fit (not "fit failed" rows and exit status 0).
+    no_speed = [*args[:7], *args[9:-2], "--output", str(tmp_path / "z")]
+    assert main(no_speed) == 1
+    err = capsys.readouterr().err
+    assert "missing required option --wall-speed" in err and "local, ngf" in err
+    assert not (tmp_path / "z" / "comparison.json").exists()
 
 
 def test_fit_takes_a_rate_dependent_model(tmp_path, capsys):
@@ -186,5 +196,8 @@ def test_a_profile_without_phi_or_errors_is_scored_by_its_sum_of_squares(tmp_pat
         assert row["rms_phi"] is None
     assert (out / "comparison.png").stat().st_size > 0
     # Every fit failing is an error, not an empty comparison.
-    assert main([*args[:-6], "--models", "ngf", "--output", str(tmp_path / "none")]) == 1
+    # (Dsouza-Nott with the default closure, phi_max = 0.63 for spheres, cannot hold an
+    # area fraction of discs.)
+    none = [*args[:-4], "--models", "dsouza-nott", "--wall-phi", "0.82", "--mean-phi", "0.83"]
+    assert main([*none, "--output", str(tmp_path / "none")]) == 1
     assert "no model could be fitted" in capsys.readouterr().err

@@ -169,11 +169,22 @@ def compare_models(
     used where the mean is needed and not given.
     """
     free = dict(free or {})
-    for name in [*models, *free]:
-        model_spec(name)
+    for option, names in (("--models", models), ("--free", list(free))):
+        for name in names:
+            if name not in MODELS:
+                raise ParameterError(
+                    f"{option} names an unknown model {name!r}; the models: {', '.join(MODELS)}"
+                )
     unknown = set(free) - set(models)
     if unknown:
         raise ParameterError(f"--free names a model not compared: {', '.join(sorted(unknown))}")
+    rate = [name for name in dict.fromkeys(models) if model_spec(name).rate_dependent]
+    if rate and "wall-speed" not in options:
+        # A missing input, not a failed fit: refused before any model is fitted.
+        raise ParameterError(
+            f"missing required option --wall-speed: the rate-dependent models "
+            f"{', '.join(rate)} need the wall speed u_w (or leave them out of --models)"
+        )
     gravity = bool(options.get("gravity", False))
     mean_phi = _profile_mean_phi(data, flow)
     fits = []
