@@ -100,6 +100,10 @@ BAD = [
         "non-finite entries (the equations overflow",
     ),
     # 12. options
+    (
+        ["start-up", *CASE[:8], "--strain", "1", "--initial-phi", "abc", "--output", "x.nc"],
+        "--initial-phi must be a number (uniform phi), FILE.csv with columns y,phi, or",
+    ),
     (["plane-shear", *CASE], "--output"),
     (["plane-shear", "--gap", "40", "--output", "x.csv"], "missing required option --slip"),
     (["dem", "calibrate", "--preset", "smoke", "--np", "0", "--output", "c"], "--np must be"),

@@ -172,9 +172,14 @@ def start_up_from_options(options: dict[str, Any]) -> StartUp:
                 value = hydrostatic_profile(options, kwargs["closure"])
             elif _is_number(text):
                 value = float(text)
-            else:
+            elif Path(text).suffix.lower() == ".csv" or Path(text).exists():
                 gap = float(options["gap"])
                 value = read_initial_profile(Path(text), gap, kwargs["closure"])
+            else:
+                raise ParameterError(
+                    f"--initial-phi must be a number (uniform phi), FILE.csv with columns "
+                    f"y,phi, or 'hydrostatic', got {text!r}"
+                )
         elif name == "oscillate":
             parts = str(value).split(",")
             if len(parts) != 2 or not all(_is_number(p) for p in parts):
