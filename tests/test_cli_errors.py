@@ -65,6 +65,7 @@ BAD = [
     (["plane-shear", "--case", "bad_key.toml", "--output", "x.csv"], "unknown option"),
     (["plane-shear", "--case", "bad.toml", "--output", "x.csv"], "not valid TOML"),
     ([*FIT, "--free", "slip,frictionratio", "--output", "f.json"], "cannot fit"),
+    ([*FIT, "--free", "slip,slip", "--output", "f.json"], "--free names 'slip' twice"),
     (
         ["dem", "plane-shear", "--preset", "smoke", "--wall-diameter", "0.7", "--output", "d"],
         "--wall-diameter must be 1.0 or 0.5",

@@ -390,3 +390,20 @@ def test_at_bound_includes_values_within_a_relative_1e6_of_a_bound():
         "slip",
         "wall-phi",
     ]
+
+
+def test_fit_names_parameters_the_profile_barely_constrains(tmp_path, capsys):
+    """A linear profile without slip: the fitted slip is zero within an error larger than
+    itself, which the summary and the report say (the friction ratio is determined)."""
+    profile = tmp_path / "linear.csv"
+    profile.write_text(
+        "y,u,phi\n" + "".join(f"{y},{1 - y / 40:.6f},0.585\n" for y in range(1, 40, 2))
+    )
+    out = tmp_path / "f.json"
+    args = ["fit", str(profile), "--gap", "40", "--mean-phi", "0.585", "--wall-phi", "0.56"]
+    assert main([*args, "--free", "slip,friction-ratio", "--output", str(out)]) == 0
+    report = json.loads(out.read_text())
+    assert report["slip"]["stderr"] > report["slip"]["value"] >= 0
+    assert report["error_exceeds_value"] == ["slip"]
+    assert "slip = " in (printed := capsys.readouterr().out)
+    assert "(error exceeds the value), friction-ratio" in printed

@@ -662,11 +662,14 @@ def _fit(args: argparse.Namespace) -> None:
     report["flow"] = args.flow
     report["profile"] = str(args.profile)
     report["bin_width"] = args.bin_width
-    summary = ", ".join(
-        f"{k} = {v:.6g} "
-        + ("(at its bound)" if k in result.at_bound else f"+- {result.stderr[k]:.2g}")
-        for k, v in result.values.items()
-    )
+
+    def stated(name: str, value: float) -> str:
+        if name in result.at_bound:
+            return f"{name} = {value:.6g} (at its bound)"
+        text = f"{name} = {value:.6g} +- {result.stderr[name]:.2g}"
+        return text + (" (error exceeds the value)" if name in result.error_exceeds_value else "")
+
+    summary = ", ".join(stated(k, v) for k, v in result.values.items())
     span = result.solution.loading.domain if spec.rate_dependent else result.solution.span
     model = dict(result.solution.fields(np.linspace(*span, 401)))
     if "phi" not in model and "mean-phi" in options:  # a model with phi uniform

@@ -127,6 +127,17 @@ class FitResult:
     data: dict[str, Array] = field(repr=False, default_factory=dict)
     unreliable_errors: str | None = None
 
+    @property
+    def error_exceeds_value(self) -> list[str]:
+        """Free options whose standard error is not below the size of their value (or is
+        not finite): the data barely constrain them (a value near zero within its error,
+        or a parameter the profile does not determine)."""
+        return [
+            k
+            for k, v in self.values.items()
+            if not (math.isfinite(self.stderr[k]) and self.stderr[k] < abs(v))
+        ]
+
     def to_json(self) -> dict[str, Any]:
         """The JSON form written by ``dilatancy fit``."""
         return {
@@ -139,6 +150,7 @@ class FitResult:
             "residual_rms": self.residual_rms,
             "weighted": self.weighted,
             "at_bound": self.at_bound,
+            "error_exceeds_value": self.error_exceeds_value,
             "unreliable_errors": self.unreliable_errors,
             "fixed": self.fixed,
         }
@@ -197,6 +209,16 @@ def bin_average_points(
     return points, w / w.sum(axis=1, keepdims=True)
 
 
+def _distinct(free: Sequence[str]) -> list[str]:
+    """The free parameters, refusing one named twice (a typo for another, most likely)."""
+    seen = set()
+    for name in free:
+        if name in seen:
+            raise ParameterError(f"--free names {name!r} twice")
+        seen.add(name)
+    return list(free)
+
+
 def fit_profile(
     data: Mapping[str, Array],
     options: Mapping[str, Any],
@@ -216,7 +238,7 @@ def fit_profile(
     ``ell`` at 10, ``base-phi`` at ``wall-phi`` and ``mid-velocity`` at the middle of
     the family (``t = 1/2``); the others need one.
     """
-    free = list(dict.fromkeys(free))
+    free = _distinct(free)
     if not free:
         raise ParameterError("--free names no parameter")
     spec = flow_options(flow)
@@ -486,7 +508,7 @@ def fit_rate_profile(
     spec = model_spec(options.get("model", ""))
     if not spec.rate_dependent:
         raise ParameterError(f"{spec.name} is not a rate-dependent model")
-    free = list(dict.fromkeys(free))
+    free = _distinct(free)
     for name in free:
         if name not in spec.parameters:
             known = ", ".join(spec.parameters)
