@@ -185,7 +185,8 @@ def _integrate(
     h = min(first_step, max_step) if fixed_step is None else fixed_step
     steps = rejected = iterations = jacobians = 0
     smallest, largest = np.inf, 0.0
-    last_error = np.nan
+    # Max-norm of the last Newton residual evaluated: what a ConvergenceError reports.
+    last_residual = np.nan
     last_reason = "none"
     h_min = 1e-14 * t_end
     # The Jacobian is kept from step to step (refactored when h changes) and refreshed
@@ -200,7 +201,7 @@ def _integrate(
         if steps + rejected >= max_steps:
             raise ConvergenceError(
                 f"time integration took more than {max_steps} steps (t = {t:.6g} of {t_end:.6g})",
-                last_error,
+                last_residual,
             )
         target = output_times[next_output]
         # Hit the output time exactly, stretching the step by up to 10 % rather than
@@ -234,7 +235,8 @@ def _integrate(
                     lu = scipy.linalg.lu_factor(row_scale[:, None] * A)
                     lu_key = (h, a_new)
                 G = mass * (a_new * z_new - combo) / h - f(t_new, z_new)
-                if not np.all(np.isfinite(G)):
+                last_residual = float(np.max(np.abs(G)))
+                if not np.isfinite(last_residual):
                     raise StepFailure("non-finite residual")
                 dz = scipy.linalg.lu_solve(lu, -row_scale * G)
                 z_new = z_new + dz
@@ -270,7 +272,6 @@ def _integrate(
                 error = float(np.sqrt(np.mean((local[evolution] / weights[evolution]) ** 2)))
             else:
                 error = 0.0  # the first two (small) steps are taken as they come
-            last_error = error
             if error > 1.0 and fixed_step is None:
                 accepted, last_reason = False, "local error above tolerance"
 
@@ -280,7 +281,7 @@ def _integrate(
                 continue
             raise ConvergenceError(
                 f"Newton did not converge at t = {t_new:.6g} with the fixed step {h:.3g}",
-                last_error,
+                last_residual,
             )
         if not accepted:
             rejected += 1
@@ -292,7 +293,7 @@ def _integrate(
                 raise ConvergenceError(
                     f"time integration stalled at t = {t:.6g}: the step fell below "
                     f"{h_min:.3g}; last rejection: {last_reason}",
-                    last_error,
+                    last_residual,
                 )
             continue
 
