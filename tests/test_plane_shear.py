@@ -498,3 +498,18 @@ def test_the_scale_of_pi_factors_out_without_gravity(alpha):
     np.testing.assert_allclose(sol.phi(y), ref.phi(y), rtol=0, atol=1e-12)
     np.testing.assert_allclose(sol.velocity(y), ref.velocity(y), rtol=0, atol=1e-10)
     np.testing.assert_allclose(sol.p_c(y), ref.p_c(y) * alpha / 4e-7, rtol=1e-10)
+
+
+def test_constant_phi_records_no_wall_values_it_does_not_use():
+    """Without gravity constant phi sits at the mean: the metadata say the wall values are
+    unused (None) rather than repeat a default nobody asked for; with gravity the uniform
+    phi is the wall value and it is recorded."""
+    flat = PlaneShear(gap=40, slip=1.0, friction_ratio=0.3, mean_phi=0.585, constant_phi=True)
+    assert flat.inputs()["wall_phi"] is None and flat.inputs()["base_phi"] is None
+    attrs = solve_plane_shear(flat).to_dataset().attrs
+    assert attrs["wall_phi"] is None and attrs["mean_phi"] == 0.585
+    heavy = PlaneShear(
+        gap=23, slip=1.0, friction_ratio=0.3, wall_phi=0.6, gravity=True, normal_stress=23,
+        constant_phi=True,
+    )  # fmt: skip
+    assert heavy.inputs()["wall_phi"] == 0.6

@@ -50,7 +50,11 @@ PLANE_SHEAR_OPTIONS: dict[str, tuple[type, str]] = {
         "instead of --mean-phi (a stress-controlled cell)",
     ),
     "base-at": (float, "y_b in d_p where the non-shearing base sits, in (0, W] (default W)"),
-    "constant-phi": (bool, "hold phi uniform (incompressible comparison)"),
+    "constant-phi": (
+        bool,
+        "hold phi uniform (incompressible comparison): at --mean-phi (or Pi^-1(N)) "
+        "without gravity, where the wall values are not used; at --wall-phi with gravity",
+    ),
     "phi-min": (float, "phi_min of the closure (3.5) (default 0.50, inferred)"),
     "phi-max": (float, "phi_max of the closure (3.5) (default 0.63, inferred)"),
     "alpha": (float, "alpha of the closure (3.5) in rho_p g d_p (default 4e-7)"),

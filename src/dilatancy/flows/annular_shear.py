@@ -192,6 +192,8 @@ class AnnularShear(FlowCase):
             if f.name != "rheology":
                 out[f.name] = getattr(self, f.name)
         out.update(self.rheology.inputs())
+        if self.constant_phi:  # phi is uniform at the mean: the wall values are not used
+            out["wall_phi"] = out["outer_phi"] = None
         return out
 
     # ------------------------------------------------------------------ phi(r)

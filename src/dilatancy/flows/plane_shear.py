@@ -256,6 +256,9 @@ class PlaneShear(FlowCase):
             out[name] = getattr(self, name)
         out["constant_phi"] = rheology.pop("constant_phi")
         out.update(rheology)
+        if self.constant_phi and not self.gravity:
+            # phi is uniform at the mean (or Pi^-1(N)): the wall values are not used.
+            out["wall_phi"] = out["base_phi"] = None
         return out
 
     # ------------------------------------------------------------------ phi(y)
