@@ -65,7 +65,7 @@ START_UP_OPTIONS: dict[str, tuple[type, str]] = {
         "output strains, geometric from strain/1000 to strain (with --oscillate: equally "
         "spaced) (>= 2; default 40)",
     ),
-    "points": (int, "output points across the gap (default 201)"),
+    "points": (int, "output points across the gap, walls included (2 to 100000; default 201)"),
 }
 REQUIRED = ("gap", "slip", "friction-ratio", "initial-phi", "strain")
 

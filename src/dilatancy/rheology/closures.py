@@ -264,7 +264,7 @@ class _AboveCriticalState:
             bad = float(values[~inside].ravel()[0])
             raise ParameterError(
                 f"{name} must be in ({self.phi_c:g}, {self.phi_max:g}) "
-                f"(phi_c, phi_max of the {self.FORM} closure), got {bad!r}"
+                f"('phi_c', 'phi_max' of the {self.FORM} closure), got {bad!r}"
             )
 
     def pressure_and_derivatives(
