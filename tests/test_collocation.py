@@ -179,6 +179,32 @@ def test_singular_problem_reports_residual():
         solve_linear(helmholtz(-1.0), [(0.0, 1.0)], max_points=129)
 
 
+def test_newton_systems_are_judged_in_any_unit_of_the_unknowns():
+    """Scaling an unknown (a pressure in another unit: a column of J) changes neither the
+    solution nor the verdict; a rank-deficient or non-finite system is refused, each with
+    its own message."""
+    from dilatancy.solvers.collocation import _solve_linear
+
+    rng = np.random.default_rng(3)
+    J = np.asfortranarray(rng.normal(size=(6, 6)) + 6 * np.eye(6))
+    rhs = rng.normal(size=6)
+    x = _solve_linear(J, rhs, 0.0)
+    for scale in (1e-20, 1e20):
+        scaled = J.copy(order="F")
+        scaled[:, 2] *= scale
+        y = _solve_linear(scaled, rhs, 0.0)
+        np.testing.assert_allclose(y * np.where(np.arange(6) == 2, scale, 1.0), x, rtol=1e-12)
+    deficient = J.copy(order="F")
+    deficient[:, 4] = deficient[:, 1]
+    with pytest.raises(ConvergenceError, match="singular Newton system"):
+        _solve_linear(deficient, rhs, 0.0)
+    for bad in (np.inf, np.nan):
+        broken = J.copy(order="F")
+        broken[5, 0] = bad
+        with pytest.raises(ConvergenceError, match="non-finite entries"):
+            _solve_linear(broken, rhs, 0.0)
+
+
 def test_unresolved_problem_says_so():
     with pytest.raises(ConvergenceError, match=r"decayed only to .*residual"):
         solve(quadratic_problem(), linear_guess, tol=1e-14, initial_points=5, max_points=9)

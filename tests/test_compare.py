@@ -106,6 +106,9 @@ def test_a_local_profile_prefers_the_local_law_and_failures_are_reported(tmp_pat
     bad_models = [*args[:11], "local,nope", *args[12:-2], "--output", str(tmp_path / "y")]
     assert main(bad_models) == 1
     assert "--models names an unknown model 'nope'" in capsys.readouterr().err
+    twice = [*args[:-4], "--free", "local:static-friction,static-friction"]
+    assert main([*twice, "--output", str(tmp_path / "w")]) == 1
+    assert "--free local: names static-friction twice" in capsys.readouterr().err
     # Without --wall-speed the rate-dependent models cannot be fitted: an input error
     # before any fit (not "fit failed" rows and exit status 0).
     no_speed = [*args[:7], *args[9:-2], "--output", str(tmp_path / "z")]

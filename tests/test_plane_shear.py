@@ -513,3 +513,15 @@ def test_constant_phi_records_no_wall_values_it_does_not_use():
         constant_phi=True,
     )  # fmt: skip
     assert heavy.inputs()["wall_phi"] == 0.6
+
+
+def test_constant_phi_in_the_largest_unit_of_stress():
+    """lambda = (p_c + sigma/mu)/(ell^2 Pi) takes the ratio of stresses first: with Pi near
+    the largest float, ell^2 Pi alone would overflow and make lambda vanish (a linear
+    profile, silently)."""
+    base = PlaneShear(gap=40, slip=1.65, friction_ratio=0.33, mean_phi=0.585, constant_phi=True)
+    huge = base.replace(closure=NottJackson1992(alpha=1e302))
+    y = np.linspace(0, 40, 41)
+    np.testing.assert_allclose(
+        solve_plane_shear(huge).velocity(y), solve_plane_shear(base).velocity(y), atol=1e-12
+    )

@@ -9,7 +9,8 @@ import xarray as xr
 from dilatancy import ParameterError, PlaneShear, solve_plane_shear
 from dilatancy.cli import main
 from dilatancy.fitting import fit_profile, read_profile
-from dilatancy.sweep import parse_values, run_sweep
+from dilatancy.options import case_from_options
+from dilatancy.sweep import check_swept_values, parse_values, run_sweep
 
 BASE = {"gap": 40.0, "wall-phi": 0.56, "mean-phi": 0.585}
 
@@ -407,3 +408,24 @@ def test_fit_names_parameters_the_profile_barely_constrains(tmp_path, capsys):
     assert report["error_exceeds_value"] == ["slip"]
     assert "slip = " in (printed := capsys.readouterr().out)
     assert "(error exceeds the value), friction-ratio" in printed
+
+
+@pytest.mark.parametrize("outer", ["40,70", "70,40"])
+def test_a_value_valid_with_some_swept_values_is_a_case_in_either_order(tmp_path, outer):
+    """R_i = 50 is valid with R_o = 70 only: the sweep runs, and its case with R_o = 40
+    is status 2, whatever the order of the values; a value valid with none is refused."""
+    out = tmp_path / "a.csv"
+    args = ["sweep", "--flow", "annular-shear", "--slip", "1", "--friction-ratio", "0.3"]
+    args += ["--wall-phi", "0.56", "--mean-phi", "0.585", "--workers", "1"]
+    assert (
+        main([*args, "--inner-radius", "20,50", "--outer-radius", outer, "--output", str(out)]) == 0
+    )
+    rows = [line.split(",") for line in out.read_text().splitlines()[1:]]
+    status = {(float(r[0]), float(r[1])): int(r[-1]) for r in rows}
+    assert status == {(20, 40): 0, (20, 70): 0, (50, 40): 2, (50, 70): 0}
+    with pytest.raises(ParameterError, match="must be > inner_radius = 80"):
+        check_swept_values(
+            {"slip": 1.0, "friction-ratio": 0.3, "wall-phi": 0.56, "mean-phi": 0.585},
+            {"inner-radius": np.array([20.0, 80.0]), "outer-radius": np.array([40.0, 70.0])},
+            lambda case: case_from_options(case, "annular-shear"),
+        )

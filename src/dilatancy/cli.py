@@ -583,7 +583,14 @@ def _figures(args: argparse.Namespace) -> None:
 
 def _sweep(args: argparse.Namespace) -> None:
     from dilatancy.models import model_spec, rate_model_inputs
-    from dilatancy.sweep import SWEEP_FORMATS, SweepProgress, parse_values, run_sweep, write_sweep
+    from dilatancy.sweep import (
+        SWEEP_FORMATS,
+        SweepProgress,
+        check_swept_values,
+        parse_values,
+        run_sweep,
+        write_sweep,
+    )
 
     fixed = read_case_file(args.case, args.flow) if args.case else {}
     axes = {}
@@ -606,23 +613,23 @@ def _sweep(args: argparse.Namespace) -> None:
     if args.workers is not None and args.workers < 1:
         raise ParameterError(f"--workers must be >= 1, got {args.workers}")
     check_output_file(args.output, SWEEP_FORMATS)
-    # Check the options (those of another flow or model) and every swept value, each
-    # with the other axes at their first value, before the grid: a value out of its
-    # range is an input error, not a case of the sweep.  (A combination of swept values
-    # that is invalid is a case, with status 2.)
+    # The options (those of another flow or model) and every swept value are checked
+    # before the grid: a value that no combination of the others makes valid is an input
+    # error, not a case of the sweep.
     spec = model_spec(fixed.get("model", "dsouza-nott"))
-    first = {**fixed, **{k: v[0] for k, v in axes.items()}}
+    options = dict(fixed)
     if not spec.rate_dependent:
-        first.pop("model", None)
+        options.pop("model", None)
         if spec.name == "constant-phi":
-            first["constant-phi"] = True
-    for name, values in axes.items() or {None: [None]}.items():
-        for value in values:
-            case = first if name is None else {**first, name: float(value)}
-            if spec.rate_dependent:
-                rate_model_inputs(case, args.flow)
-            else:
-                case_from_options(case, args.flow)
+            options["constant-phi"] = True
+
+    def check(case: dict) -> None:
+        if spec.rate_dependent:
+            rate_model_inputs(case, args.flow)
+        else:
+            case_from_options(case, args.flow)
+
+    check_swept_values(options, axes, check)
     bar = SweepProgress()
     try:
         ds = run_sweep(fixed, axes, workers=args.workers, progress=bar, flow=args.flow)

@@ -178,6 +178,10 @@ def compare_models(
     unknown = set(free) - set(models)
     if unknown:
         raise ParameterError(f"--free names a model not compared: {', '.join(sorted(unknown))}")
+    for model, names in free.items():
+        repeated = sorted({n for n in names if list(names).count(n) > 1})
+        if repeated:
+            raise ParameterError(f"--free {model}: names {', '.join(repeated)} twice")
     rate = [name for name in dict.fromkeys(models) if model_spec(name).rate_dependent]
     if rate and "wall-speed" not in options:
         # A missing input, not a failed fit: refused before any model is fitted.

@@ -129,13 +129,15 @@ class FitResult:
 
     @property
     def error_exceeds_value(self) -> list[str]:
-        """Free options whose standard error is not below the size of their value (or is
-        not finite): the data barely constrain them (a value near zero within its error,
-        or a parameter the profile does not determine)."""
+        """Free options, not at a bound, whose standard error is not below the size of
+        their value (or is not finite): the data barely constrain them (a value near zero
+        within its error, or a parameter the profile does not determine).  Those at a
+        bound are in :attr:`at_bound` (their errors describe no interval)."""
         return [
             k
             for k, v in self.values.items()
-            if not (math.isfinite(self.stderr[k]) and self.stderr[k] < abs(v))
+            if k not in self.at_bound
+            and not (math.isfinite(self.stderr[k]) and self.stderr[k] < abs(v))
         ]
 
     def to_json(self) -> dict[str, Any]:

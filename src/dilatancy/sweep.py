@@ -4,14 +4,16 @@ Each swept option becomes a dimension of the result; every case contributes the 
 ``summary()`` of its solution (:class:`~dilatancy.solution.PlaneShearSolution`,
 :class:`~dilatancy.solution.AnnularShearSolution`) and a ``status`` (0 solved, 1 the
 solver did not converge, 2 the parameters are inadmissible, e.g. a mid-plane velocity
-outside the family, or a combination of swept values that is not valid; the command line
-checks each swept value on its own before the sweep).  A failed case never stops the
-sweep and never passes for a number: its summary is NaN and its status says why.  Cases
-along the last axis are solved in sequence, each warm-started from its neighbour.
+outside the family, or a combination of swept values that is not valid; a value that
+no combination makes valid is refused before the sweep, :func:`check_swept_values`).
+A failed case never stops the sweep and never passes for a number: its summary is NaN
+and its status says why.  Cases along the last axis are solved in sequence, each
+warm-started from its neighbour.
 """
 
 from __future__ import annotations
 
+import itertools
 import math
 import multiprocessing
 import os
@@ -33,7 +35,15 @@ from dilatancy.progress import ProgressBar
 from dilatancy.simulation import solve_steady
 from dilatancy.solution import AnnularShearSolution, PlaneShearSolution, ShearSolution
 
-__all__ = ["SUMMARY", "SweepProgress", "parse_values", "run_sweep", "summary_names", "write_sweep"]
+__all__ = [
+    "SUMMARY",
+    "SweepProgress",
+    "check_swept_values",
+    "parse_values",
+    "run_sweep",
+    "summary_names",
+    "write_sweep",
+]
 
 #: Summary quantities of plane shear, in output order (see PlaneShearSolution.summary).
 SUMMARY = PlaneShearSolution.SUMMARY
@@ -72,6 +82,59 @@ def parse_values(option: str, text: str) -> np.ndarray:
     if n > MAX_CASES:
         raise ParameterError(f"--{option}: count {n} is above the {MAX_CASES} cases a sweep takes")
     return np.linspace(first, last, n)
+
+
+#: Combinations of the other swept values tried for a value that fails with their first.
+MAX_VALUE_CHECKS = 10_000
+
+
+def check_swept_values(
+    fixed: Mapping[str, Any],
+    axes: Mapping[str, np.ndarray],
+    check: Callable[[dict[str, Any]], None],
+) -> None:
+    """Refuse a swept value that no combination of the other swept values makes valid.
+
+    ``check(options)`` raises :class:`ParameterError` for options that do not make a case.
+    Each value of each axis is checked with the other axes at their first values, and, if
+    that fails, with their other combinations in turn (up to :data:`MAX_VALUE_CHECKS`):
+    a value that fails with every one (a friction ratio of 1.5, say) is an input error,
+    raised as the first failure; one that fails only with some (an inner radius above
+    some of the swept outer radii) is left to the sweep, whose cases it cannot make get
+    status 2.  Without axes, ``fixed`` itself is checked.
+    """
+    if not axes:
+        check(dict(fixed))
+        return
+    for name, values in axes.items():
+        others = {k: v for k, v in axes.items() if k != name}
+        for value in values:
+            error = _error_of_every_combination(fixed, others, {name: float(value)}, check)
+            if error is not None:
+                raise error
+
+
+def _error_of_every_combination(
+    fixed: Mapping[str, Any],
+    others: Mapping[str, np.ndarray],
+    value: Mapping[str, float],
+    check: Callable[[dict[str, Any]], None],
+) -> ParameterError | None:
+    """The first failure of ``value`` if it fails with every combination of ``others``
+    tried (up to :data:`MAX_VALUE_CHECKS`, first values first); None if one passes or
+    the limit is reached."""
+    first_error = None
+    combinations = itertools.product(*others.values())
+    for combination in itertools.islice(combinations, MAX_VALUE_CHECKS):
+        swept = {k: float(x) for k, x in zip(others, combination, strict=True)}
+        try:
+            check({**fixed, **swept, **value})
+        except ParameterError as exc:
+            first_error = first_error or exc
+            continue
+        return None
+    exhausted = math.prod(len(v) for v in others.values()) <= MAX_VALUE_CHECKS
+    return first_error if exhausted else None
 
 
 def _stop(pool: ProcessPoolExecutor) -> None:

@@ -145,8 +145,10 @@ class DsouzaNott:
         ``gdot/mu`` reads ``ell^2 Pi lap_s = (p_c + sigma/mu) s``: the linear equation
         ``lap_s = lambda s`` for the shear rate, ``lap_s`` the component of the tensor
         Laplacian (twice ``(lap D')_xy``).  ``Pi`` as in :meth:`ell_term_pressure`.
+        The stresses are divided by ``Pi`` first: their ratio is the same in any unit of
+        stress, where ``ell^2 Pi`` alone could overflow.
         """
-        return (p_c + shear_stress_over_mu) / (self.ell**2 * self.ell_term_pressure(phi, p_c))
+        return (p_c + shear_stress_over_mu) / self.ell_term_pressure(phi, p_c) / self.ell**2
 
     def shear_stress_over_mu(
         self, shear_rate: Array, lap_shear_rate: Array, phi: Array, p_c: Array

@@ -226,16 +226,17 @@ def _solve_linear(J: Array, rhs: Array, rnorm: float) -> Array:
     ``J`` is left intact (LAPACK factorises a copy, cheaply when ``J`` is Fortran-ordered).
     """
     lu, _, x, info = _gesv(J, rhs)
-    ratio = 0.0
-    if info == 0:
-        pivots = np.abs(lu.diagonal()) / np.abs(J).max(axis=0)
-        ratio = float(pivots.min() / pivots.max())
-    if np.isnan(ratio):
+    column_max = np.abs(J).max(axis=0)
+    if not np.all(np.isfinite(column_max)):
         raise ConvergenceError(
             f"the Newton system with {J.shape[0]} unknowns has non-finite entries (the "
             "equations overflow: a parameter beyond the range of floating point?)",
             rnorm,
         )
+    ratio = 0.0
+    if info == 0:  # (a zero column makes info > 0)
+        pivots = np.abs(lu.diagonal()) / column_max
+        ratio = float(pivots.min() / pivots.max())
     if not ratio > _PIVOT_RATIO_MIN:
         raise ConvergenceError(
             f"singular Newton system with {J.shape[0]} unknowns (pivot ratio {ratio:.1e})", rnorm
