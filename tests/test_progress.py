@@ -69,9 +69,15 @@ def test_dem_progress_reports_strain_and_eta_in_a_log():
 
 
 def test_dem_progress_without_a_rate_shows_no_estimate():
-    """A resumed run has no rate until its first new segment: no ETA, not 'nan'."""
+    """A resumed run has no rate until its first new segment (a sweep none before its
+    first case): no ETA, not 'nan'."""
     log = io.StringIO()
     bar = DemProgress(log)
     bar(1.0, 13.0, 1.0)
     bar.finish()
     assert "ETA     -- min" in log.getvalue() and "nan" not in log.getvalue()
+    log = io.StringIO()
+    sweep = SweepProgress(log)
+    sweep(0, 4, 0.0)
+    sweep.finish()
+    assert "0/4 cases, ETA    -- s" in log.getvalue() and "nan" not in log.getvalue()

@@ -189,8 +189,8 @@ class SweepProgress(ProgressBar):
 
     def __call__(self, done: int, total: int, elapsed: float) -> None:
         rate = done / elapsed if elapsed > 0 else 0.0
-        eta = (total - done) / rate if rate > 0 else float("nan")
-        self.update(done / total, f"{done}/{total} cases, ETA {eta:5.1f} s")
+        eta = f"{(total - done) / rate:5.1f}" if rate > 0 else "   --"  # no rate yet
+        self.update(done / total, f"{done}/{total} cases, ETA {eta} s")
 
 
 def run_sweep(
