@@ -217,15 +217,21 @@ def _next_points(g: Grid, w: Array, tol: float, max_points: int) -> int:
 def _solve_linear(J: Array, rhs: Array, rnorm: float) -> Array:
     """Solve ``J x = rhs`` by LU (LAPACK gesv), refusing a singular ``J``.
 
-    Singularity is judged from the pivots of the column-equilibrated matrix:
-    ``min / max`` of ``|U_ii| / max_j |J_ji|`` below :data:`_PIVOT_RATIO_MIN` (a cheap
-    lower bound on ill-conditioning; collocation matrices of the sizes used here stay far
-    above it).  Partial pivoting picks the same rows whatever the scale of each column,
-    so the test does not depend on the units of the unknowns (a pressure constant in
-    any unit of stress, a field of any size) and the solution is the unscaled solve's.
-    ``J`` is left intact (LAPACK factorises a copy, cheaply when ``J`` is Fortran-ordered).
+    Singularity is judged from the pivots: ``min |U_ii| / max |U_ii|`` below
+    :data:`_PIVOT_RATIO_MIN` (a cheap lower bound on ill-conditioning; collocation
+    matrices of the sizes used here stay far above it), and, where that fails, from the
+    pivots of the column-equilibrated matrix, ``|U_ii| / max_j |J_ji|``: an unknown in a
+    unit far from the others' (a pressure constant in another unit of stress, a field of
+    another size) spreads the pivots without making ``J`` singular.  Partial pivoting
+    picks the same rows whatever the scale of each column, so the second test does not
+    depend on those units, and the solution is the unscaled solve's.  ``J`` is left
+    intact (LAPACK factorises a copy, cheaply when ``J`` is Fortran-ordered).
     """
     lu, _, x, info = _gesv(J, rhs)
+    if info == 0:
+        pivots = np.abs(lu.diagonal())
+        if pivots.min() > _PIVOT_RATIO_MIN * pivots.max():
+            return x
     column_max = np.abs(J).max(axis=0)
     if not np.all(np.isfinite(column_max)):
         raise ConvergenceError(
@@ -239,7 +245,9 @@ def _solve_linear(J: Array, rhs: Array, rnorm: float) -> Array:
         ratio = float(pivots.min() / pivots.max())
     if not ratio > _PIVOT_RATIO_MIN:
         raise ConvergenceError(
-            f"singular Newton system with {J.shape[0]} unknowns (pivot ratio {ratio:.1e})", rnorm
+            f"singular Newton system with {J.shape[0]} unknowns (pivot ratio {ratio:.1e}, "
+            "columns equilibrated)",
+            rnorm,
         )
     return x
 
