@@ -179,9 +179,16 @@ def test_export_runs_as_one_deck_and_collects(tmp_path):
     from dilatancy.dem.lammps import run_lammps
 
     run_lammps(out / "in.plane_shear", out, ranks=1)
+    # Collected elsewhere (as a run still going would be), the run directory is untouched;
+    # collected in place, the same profile.
+    before = sorted(p.name for p in out.iterdir())
+    elsewhere = tmp_path / "peek"
+    assert main(["dem", "collect", str(out), "--output", str(elsewhere)]) == 0
+    assert sorted(p.name for p in out.iterdir()) == before
     assert main(["dem", "collect", str(out)]) == 0
     data = np.loadtxt(out / "profile.csv", delimiter=",", skiprows=1)
     assert data.shape[0] == 4 and np.all(np.isfinite(data[:, :5]))
+    assert (elsewhere / "profile.csv").read_bytes() == (out / "profile.csv").read_bytes()
 
 
 def test_two_ranks_give_a_profile(tmp_path):

@@ -451,7 +451,8 @@ def build_parser() -> argparse.ArgumentParser:
         type=Path,
         default=None,
         metavar="DIR",
-        help="where the combined profile goes (needed for several runs)",
+        help="where the profile goes: needed for several runs (combined); for one run "
+        "default the run directory (another one collects a run still going, untouched)",
     )
 
     fig = sub.add_parser("figures", help="the model curves of figures 2 and 3 of the paper")
@@ -739,10 +740,12 @@ def _dem(args: argparse.Namespace) -> None:
         return
     if args.dem_command == "collect":
         if len(args.directories) == 1:
-            directory = args.directories[0]
-            summary = collect(directory)
+            target = args.output or args.directories[0]
+            if args.output is not None:
+                check_output_directory(target)
+            summary = collect(args.directories[0], target)
             print(
-                f"wrote {directory / 'profile.csv'} (steady: {summary['steady']}, "
+                f"wrote {target / 'profile.csv'} (steady: {summary['steady']}, "
                 f"strain averaged {summary['strain_averaged']:.3g})"
             )
             return

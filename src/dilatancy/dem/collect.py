@@ -160,19 +160,22 @@ def run_flow(directory: Path) -> str:
     return json.loads(path.read_text()).get("flow", "plane-shear")
 
 
-def collect(directory: str | Path) -> dict[str, Any]:
+def collect(directory: str | Path, output: str | Path | None = None) -> dict[str, Any]:
     """Analyse a run directory and write ``profile.csv``, ``profile.nc``, ``summary.json``
-    (plane or annular shear, as its ``config.json`` says).
+    (plane or annular shear, as its ``config.json`` says) into ``output`` (default: the
+    run directory).  A run still going can be collected into another directory: what it
+    has written so far is analysed and the run is left as it was.
 
     Returns the summary.
     """
     directory = Path(directory)
+    target = directory if output is None else Path(output)
     if run_flow(directory) == "annular-shear":
         from dilatancy.dem.annular_collect import collect_annular
 
         summary, columns = collect_annular(directory)
         _write_profile(
-            directory,
+            target,
             columns["r"],
             columns["u"],
             columns["phi"],
@@ -244,7 +247,7 @@ def collect(directory: str | Path) -> dict[str, Any]:
     meta = json.loads(meta_path.read_text())
     summary["lammps_version"] = meta.get("lammps_version", "unknown")
     summary["inputs"] = meta["inputs"]
-    _write_profile(directory, centres, u, phi, u_err, phi_err, inertia, summary)
+    _write_profile(target, centres, u, phi, u_err, phi_err, inertia, summary)
     return summary
 
 
