@@ -5,7 +5,7 @@ import pytest
 
 from dilatancy import ParameterError
 from dilatancy.dem import DemPlaneShear, preset
-from dilatancy.dem.binning import bin_edges, slab_profiles, slab_volumes
+from dilatancy.dem.binning import bin_edges, covering_bin_edges, slab_profiles, slab_volumes
 from dilatancy.dem.steady import block_average, steady_start
 
 
@@ -51,6 +51,11 @@ def test_slab_volumes_sum_to_the_sphere_and_match_caps():
 def test_bin_edges():
     np.testing.assert_allclose(bin_edges(8.0, 2.0), [0, 2, 4, 6, 8])
     np.testing.assert_allclose(bin_edges(9.0, 2.0), [0, 2, 4, 6, 8])
+    # Covering bins: the same edges for a whole number of bins, else equal bins to the end.
+    assert np.array_equal(covering_bin_edges(40.0, 2.0), bin_edges(40.0, 2.0))
+    np.testing.assert_allclose(covering_bin_edges(37.45, 2.0), np.linspace(0, 37.45, 20))
+    np.testing.assert_allclose(covering_bin_edges(36.9, 2.0), np.linspace(0, 36.9, 19))
+    np.testing.assert_allclose(covering_bin_edges(0.5, 2.0), [0, 0.5])
 
 
 def test_steady_start_after_a_transient():

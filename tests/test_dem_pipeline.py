@@ -226,3 +226,11 @@ def test_stress_controlled_without_gravity(tmp_path):
     for wall in ("top_wall", "bottom_wall"):
         assert summary[wall]["normal_stress"] == pytest.approx(1.0, rel=0.2)
     assert summary["antisymmetry_error"] is not None
+    # The bins cover the whole (smallest) gap, not the whole bins that fit in it: the
+    # strip at the stationary wall, where a band may sit, is in the profile.
+    from dilatancy.dem.collect import smallest_gap
+
+    y = np.loadtxt(tmp_path / "p" / "profile.csv", delimiter=",", skiprows=1)[:, 0]
+    width = summary["bin_width"]
+    assert abs(width - config.bin_width) <= config.bin_width / (2 * y.size)
+    np.testing.assert_allclose(y[-1] + width / 2, smallest_gap(tmp_path / "p"), rtol=1e-12)

@@ -431,7 +431,9 @@ def compare_run(run_dir: Path, calibration: Path) -> str:
                     "mean-phi": summary["mean_phi_measured"],
                 }
             )
-        bin_width = BIN_WIDTH
+        # The bins cover the whole gap: a layer that is not a whole number of 2 d_p has
+        # slightly narrower ones (profiles collected before that have 2 d_p bins).
+        bin_width = float(summary.get("bin_width", BIN_WIDTH))
     options["wall-speed"] = config.wall_speed
     options["static-friction"] = tomllib.loads((calibration / "closure.toml").read_text())[
         "friction"

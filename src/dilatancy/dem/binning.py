@@ -14,6 +14,7 @@ from numpy.typing import NDArray
 
 __all__ = [
     "bin_edges",
+    "covering_bin_edges",
     "ring_areas",
     "ring_profiles",
     "shell_volumes",
@@ -30,6 +31,21 @@ def bin_edges(extent: float, width: float) -> Array:
     if n < 1:
         raise ValueError(f"no bin of width {width} fits in {extent}")
     return np.arange(n + 1) * width
+
+
+def covering_bin_edges(extent: float, width: float) -> Array:
+    """Edges of ``n`` equal bins covering ``[0, extent]`` exactly, their width as close to
+    ``width`` as whole bins allow (``n = round(extent / width)``, at least 1); the edges
+    of :func:`bin_edges` when ``extent`` is a whole number of ``width``.
+
+    A layer whose wall moves (stress control, gravity on a free wall) is rarely a whole
+    number of bins: whole bins from one wall would drop the strip at the other, where a
+    shear band may sit.
+    """
+    n = max(1, int(np.rint(extent / width)))
+    if abs(extent - n * width) <= 1e-9 * width:
+        return np.arange(n + 1) * width
+    return np.linspace(0.0, extent, n + 1)
 
 
 def slab_volumes(centres: Array, radii: Array, edges: Array) -> Array:

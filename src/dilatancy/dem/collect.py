@@ -22,7 +22,7 @@ import numpy as np
 import xarray as xr
 from numpy.typing import NDArray
 
-from dilatancy.dem.binning import bin_edges, slab_profiles
+from dilatancy.dem.binning import covering_bin_edges, slab_profiles
 from dilatancy.dem.config import DemPlaneShear
 from dilatancy.dem.lammps import DemError, read_time_averages
 from dilatancy.dem.steady import block_average, steady_start
@@ -62,8 +62,12 @@ class Samples:
     mean_phi: Array  # (n,) particle volume between the wall planes / (L D W)
 
 
-def read_samples(directory: Path, config: DemPlaneShear) -> Samples:
-    """Bin every dump of the run (steps with wall data only), in step order."""
+def read_samples(directory: Path, config: DemPlaneShear, extent: float | None = None) -> Samples:
+    """Bin every dump of the run (steps with wall data only), in step order.
+
+    The bins cover ``[0, extent]`` (default: the smallest gap of the run) at a width as
+    close to ``config.bin_width`` as whole bins allow; runs pooled share one extent.
+    """
     walls = read_time_averages(sorted(directory.glob("walls*.txt")))
     dumps = {}
     for path in (directory / "raw").glob("dump.*.txt"):
@@ -75,10 +79,13 @@ def read_samples(directory: Path, config: DemPlaneShear) -> Samples:
         raise DemError(f"{directory}: fewer than 2 samples with both dumps and wall data")
     dt = config.contact["timestep"]
     area = config.length * config.depth
-    # Bins cover the smallest gap of the run (the top wall moves under a normal stress):
-    # the wall file's top-wall centre height gives the gap, top_y - d_w.
+    # Bins cover the smallest gap of the run (the top wall moves under a normal stress),
+    # all of it, at a width as close to the configured one as whole bins allow: the wall
+    # file's top-wall centre height gives the gap, top_y - d_w.
     smallest_gap = min(walls[step][6] for step in steps) - config.wall_diameter
-    edges = bin_edges(smallest_gap, config.bin_width)
+    if extent is not None and not 0 < extent <= smallest_gap:
+        raise DemError(f"{directory}: bins to y = {extent:g} exceed its gap {smallest_gap:g}")
+    edges = covering_bin_edges(smallest_gap if extent is None else extent, config.bin_width)
     out: dict[str, list] = {k: [] for k in ("phi", "u", "gap", "top", "bottom", "mean_phi")}
     for step in steps:
         data = np.loadtxt(dumps[step], skiprows=9, ndmin=2)
@@ -160,7 +167,18 @@ def run_flow(directory: Path) -> str:
     return json.loads(path.read_text()).get("flow", "plane-shear")
 
 
-def collect(directory: str | Path, output: str | Path | None = None) -> dict[str, Any]:
+def smallest_gap(directory: Path) -> float:
+    """The smallest gap between the wall planes over the samples of a plane run."""
+    config = load_config(directory)
+    walls = read_time_averages(sorted(directory.glob("walls*.txt")))
+    if not walls:
+        raise DemError(f"{directory}: no wall data")
+    return min(row[6] for row in walls.values()) - config.wall_diameter
+
+
+def collect(
+    directory: str | Path, output: str | Path | None = None, extent: float | None = None
+) -> dict[str, Any]:
     """Analyse a run directory and write ``profile.csv``, ``profile.nc``, ``summary.json``
     (plane or annular shear, as its ``config.json`` says) into ``output`` (default: the
     run directory).  A run still going can be collected into another directory: what it
@@ -187,7 +205,7 @@ def collect(directory: str | Path, output: str | Path | None = None) -> dict[str
         )
         return summary
     config = load_config(directory)
-    samples = read_samples(directory, config)
+    samples = read_samples(directory, config, extent)
     start = steady_sample(samples, config)
     steady = start is not None
     first, n, blocks = averaging_window(samples.strain, start, config, directory)
@@ -231,6 +249,7 @@ def collect(directory: str | Path, output: str | Path | None = None) -> dict[str
         "strain_averaged": float(samples.strain[-1] - samples.strain[first]),
         "samples_averaged": n,
         "blocks": blocks,
+        "bin_width": float(samples.edges[1] - samples.edges[0]),
         "gap": gap,
         "mean_phi_measured": float(stress[5]),
         "top_wall": _wall_summary(stress, stress_err, 0, 1.0 - _extrapolate(u, centres, 0.0)),
@@ -302,7 +321,12 @@ def combine(directories: list[Path], output: Path) -> dict[str, Any]:
     """
     if len(directories) < 2:
         raise DemError("combining needs at least two run directories")
-    summaries = [collect(d) for d in directories]
+    # Plane runs whose gap moved (stress control) are binned alike: to the smallest gap
+    # of all of them.
+    extent = None
+    if run_flow(Path(directories[0])) != "annular-shear":
+        extent = min(smallest_gap(Path(d)) for d in directories)
+    summaries = [collect(d, extent=extent) for d in directories]
     reference = {k: v for k, v in summaries[0]["inputs"].items() if k != "seed"}
     for d, s in zip(directories, summaries, strict=True):
         if {k: v for k, v in s["inputs"].items() if k != "seed"} != reference:
@@ -328,6 +352,7 @@ def combine(directories: list[Path], output: Path) -> dict[str, Any]:
         "seeds": seeds,
         "steady_runs": sum(bool(s["steady"]) for s in summaries),
         "strain_averaged_total": float(sum(s["strain_averaged"] for s in summaries)),
+        "bin_width": summaries[0].get("bin_width"),
         "inputs": {**summaries[0]["inputs"], "seed": None},
         "lammps_version": summaries[0]["lammps_version"],
         "per_run": [{k: v for k, v in s.items() if k != "inputs"} for s in summaries],
