@@ -100,6 +100,35 @@ BAD = [
         ["plane-shear", *CASE, "--alpha", "1e300", "--output", "x.csv"],
         "non-finite entries (the equations overflow",
     ),
+    # 11. DEM inputs refused before any run
+    (["dem", "plane-shear", "--preset", "smoke", "--seed", "-3", "--output", "d"], "[0, 2^31)"),
+    (
+        ["dem", "plane-shear", "--preset", "smoke", "--strain-steady", "nan", "--output", "d"],
+        "--strain-steady must be a finite number >= 0",
+    ),
+    (
+        ["dem", "plane-shear", "--preset", "smoke", "--inertia-number", "5", "--output", "d"],
+        "--inertia-number must be in (0, 0.5)",
+    ),
+    (
+        ["dem", "calibrate", "--preset", "smoke", "--strain-steady", "inf", "--output", "d"],
+        "--strain-steady must be a finite number >= 0",
+    ),
+    (
+        [
+            *["dem", "plane-shear", "--preset", "smoke"],
+            *["--gravity", "--stress-controlled", "--output", "d"],
+        ],
+        "--stress-controlled applies without gravity",
+    ),
+    (
+        ["dem", "plane-shear", "--preset", "smoke", "--normal-stress", "5", "--output", "d"],
+        "--normal-stress applies only with --gravity or --stress-controlled",
+    ),
+    (
+        ["dem", "plane-shear", "--preset", "smoke", "--export", "e", "--output", "d"],
+        "without --output, --resume",
+    ),
     # 12. options
     (
         ["start-up", *CASE[:8], "--strain", "1", "--initial-phi", "abc", "--output", "x.nc"],

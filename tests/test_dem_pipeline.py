@@ -17,6 +17,7 @@ import xarray as xr
 from dilatancy.cli import main
 from dilatancy.dem import preset
 from dilatancy.dem.deck import FLOW_DENSITY
+from dilatancy.dem.lammps import DemError
 from dilatancy.dem.pipeline import export_run, run_plane_shear
 
 pytest.importorskip("lammps")
@@ -178,6 +179,8 @@ def test_export_runs_as_one_deck_and_collects(tmp_path):
     assert "srun lmp -in in.plane_shear" in (out / "job.slurm").read_text()
     from dilatancy.dem.lammps import run_lammps
 
+    with pytest.raises(DemError, match="already holds a run or an export"):
+        export_run(config, out, ranks=4)
     run_lammps(out / "in.plane_shear", out, ranks=1)
     # Collected elsewhere (as a run still going would be), the run directory is untouched;
     # collected in place, the same profile.
@@ -216,6 +219,8 @@ def test_combine_seeds(smoke_run, tmp_path, capsys):
     assert "share a seed" in capsys.readouterr().err
     assert main(["dem", "collect", str(out), str(other)]) != 0
     assert "needs --output" in capsys.readouterr().err
+    assert main(["dem", "collect", str(out), str(other), "--output", str(other)]) != 0
+    assert "is one of the runs it pools" in capsys.readouterr().err
 
 
 def test_stress_controlled_without_gravity(tmp_path):

@@ -769,10 +769,23 @@ def _dem(args: argparse.Namespace) -> None:
             raise ParameterError("--depth applies only with --dimension 3 (discs have none)")
         deck_name = "in.annular_shear"
     else:
-        config = preset(args.preset, **_input_overrides(args, DemPlaneShear, OPTION_HELP))
+        overrides = _input_overrides(args, DemPlaneShear, OPTION_HELP)
+        config = preset(args.preset, **overrides)
+        if config.gravity and config.stress_controlled:
+            raise ParameterError(
+                "--stress-controlled applies without gravity (with --gravity the top wall "
+                "already carries --normal-stress and moves freely)"
+            )
+        if "normal_stress" in overrides and not (config.gravity or config.stress_controlled):
+            raise ParameterError(
+                "--normal-stress applies only with --gravity or --stress-controlled (a fixed "
+                "gap sets no normal stress)"
+            )
         deck_name = "in.plane_shear"
     if args.np < 1:
         raise ParameterError(f"--np must be >= 1, got {args.np}")
+    if args.export is not None and (args.output is not None or args.resume):
+        raise ParameterError("--export writes a deck to run elsewhere: without --output, --resume")
     if args.export is not None:
         check_output_directory(args.export, "--export")
         path = export_run(config, args.export, ranks=max(args.np, 1))

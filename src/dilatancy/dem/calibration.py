@@ -37,6 +37,7 @@ from numpy.typing import NDArray
 
 from dilatancy.dem.config import (
     EFFECTIVE_MASS,
+    check_strain_steady_and_seed,
     contact_parameters,
     from_preset,
     particle_set,
@@ -165,8 +166,7 @@ class DemCalibration:
             value = getattr(self, name)
             if not (math.isfinite(value) and value > 0):
                 raise ParameterError(f"{name} must be a finite number > 0, got {value!r}")
-        if self.strain_steady < 0:
-            raise ParameterError(f"strain_steady must be >= 0, got {self.strain_steady!r}")
+        check_strain_steady_and_seed(self)
         if not (math.isfinite(self.preshear) and self.preshear >= 0):
             raise ParameterError(f"preshear must be a finite number >= 0, got {self.preshear!r}")
         if self.overlap >= 0.05:

@@ -321,6 +321,8 @@ def combine(directories: list[Path], output: Path) -> dict[str, Any]:
     """
     if len(directories) < 2:
         raise DemError("combining needs at least two run directories")
+    if any(Path(output).resolve() == Path(d).resolve() for d in directories):
+        raise DemError(f"--output {output} is one of the runs it pools: choose another")
     # Plane runs whose gap moved (stress control) are binned alike: to the smallest gap
     # of all of them.
     extent = None

@@ -117,12 +117,28 @@ def check_positive(config: Any, names: tuple[str, ...]) -> None:
             raise ParameterError(f"{name} must be a finite number > 0, got {value!r}")
 
 
+def check_strain_steady_and_seed(config: Any) -> None:
+    """``strain_steady`` finite and >= 0 (it bounds the run), ``seed`` an integer in
+    ``[0, 2^31)`` (the packing's generator and LAMMPS take it)."""
+    value = config.strain_steady
+    if not (isinstance(value, (int, float)) and math.isfinite(value) and value >= 0):
+        raise ParameterError(f"strain_steady must be a finite number >= 0, got {value!r}")
+    seed = config.seed
+    if isinstance(seed, bool) or not isinstance(seed, int) or not 0 <= seed < 2**31:
+        raise ParameterError(f"seed must be an integer in [0, 2^31), got {seed!r}")
+
+
 def check_run_inputs(config: Any) -> None:
     """The checks every sheared-wall DEM run shares: contact law, strain schedule,
-    sampling (``friction``, ``restitution``, ``overlap``, ``strain_steady``,
-    ``samples_per_strain``, ``blocks``)."""
-    if config.strain_steady < 0:
-        raise ParameterError(f"strain_steady must be >= 0, got {config.strain_steady!r}")
+    sampling, rate (``friction``, ``restitution``, ``overlap``, ``strain_steady``,
+    ``seed``, ``samples_per_strain``, ``blocks``, ``inertia_number``)."""
+    check_strain_steady_and_seed(config)
+    if not config.inertia_number < 0.5:
+        # Dense flow: above, the layer is no longer the quasi-static one (the calibration
+        # has the same bound).
+        raise ParameterError(
+            f"inertia_number must be in (0, 0.5) (dense flow), got {config.inertia_number!r}"
+        )
     if not 0 <= config.friction <= 10:
         raise ParameterError(f"friction must be in [0, 10], got {config.friction!r}")
     if not 0 < config.restitution < 1:

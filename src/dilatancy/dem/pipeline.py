@@ -271,6 +271,9 @@ def export_run(config: DemShear, directory: str | Path, ranks: int = 64) -> Path
     """
     out = Path(directory)
     flow = _flow(config)
+    if (out / "config.json").exists():
+        # Its raw output would be collected with the new inputs: refused, as a run is.
+        raise DemError(f"{out} already holds a run or an export: use another --export")
     (out / "raw").mkdir(parents=True, exist_ok=True)
     (out / "restart").mkdir(exist_ok=True)
     per_segment = config.segment_steps / config.steps_per_strain
