@@ -509,9 +509,10 @@ class CaseResult:
     # Mean x-velocity of the packing relative to the cell's streaming profile (0 at the
     # bottom, gdot L_y at the top), over gdot L_y: -1/2 for a packing at rest in the lab
     # frame, where `fix momentum` holds it.  The fluctuation velocities then carry a
-    # uniform -gdot L_y / 2, which adds phi (I L_y / 2 d_p)^2 of the pressure to the
-    # kinetic part of the controlled pressure: 1.5e-3 of it at I = 1e-2 in a cell of 10
-    # d_p, quadratic in I, so it vanishes from the quasi-static limit.
+    # uniform -gdot L_y / 2 along x: it adds phi (I L_y / 2 d_p)^2 P_yy to P_xx (so a
+    # third of that to the mean pressure reported, 5e-4 of it at I = 1e-2 in a cell of
+    # 10 d_p), nothing to P_yy (the controlled stress, against which phi is measured) or
+    # to P_xy (the mean of the y fluctuations is zero), so phi and mu are unaffected.
     translation: float = 0.0
     phi_drift: float = 0.0  # mean phi of the second half of the average minus the first
     phi_scatter: float = math.nan  # std of one-unit means of phi over the late pre-shear
