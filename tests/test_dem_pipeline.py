@@ -177,6 +177,8 @@ def test_export_runs_as_one_deck_and_collects(tmp_path):
     deck = (out / "in.plane_shear").read_text()
     assert "jump SELF segment_loop" in deck and "write_restart restart/segment" in deck
     assert "srun lmp -in in.plane_shear" in (out / "job.slurm").read_text()
+    # The segments a run here would take at most: 1.5 strain units in segments of 0.5.
+    assert "variable segment loop 3" in deck
     from dilatancy.dem.lammps import run_lammps
 
     with pytest.raises(DemError, match="already holds a run or an export"):

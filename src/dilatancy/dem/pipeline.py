@@ -277,7 +277,10 @@ def export_run(config: DemShear, directory: str | Path, ranks: int = 64) -> Path
     (out / "raw").mkdir(parents=True, exist_ok=True)
     (out / "restart").mkdir(exist_ok=True)
     per_segment = config.segment_steps / config.steps_per_strain
-    segments = math.ceil((config.strain_steady + config.strain_average) / per_segment)
+    # As many segments as a run here takes at most (its budget is spent with less than
+    # half a segment left, :func:`_finished`).
+    budget = config.strain_steady + config.strain_average
+    segments = max(1, math.ceil(budget / per_segment - 0.5))
     write_json(_config_record(config), out / "config.json")
     _write_text(out / "data.initial", flow.initial_configuration(config))
     _write_text(out / flow.deck_name, flow.single_run_deck(config, segments))
