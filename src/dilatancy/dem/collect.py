@@ -331,8 +331,13 @@ def combine(directories: list[Path], output: Path) -> dict[str, Any]:
     summaries = [collect(d, extent=extent) for d in directories]
     reference = {k: v for k, v in summaries[0]["inputs"].items() if k != "seed"}
     for d, s in zip(directories, summaries, strict=True):
-        if {k: v for k, v in s["inputs"].items() if k != "seed"} != reference:
-            raise DemError(f"{d}: inputs differ from {directories[0]} (beyond the seed)")
+        inputs = {k: v for k, v in s["inputs"].items() if k != "seed"}
+        differ = sorted(k for k in {*inputs, *reference} if inputs.get(k) != reference.get(k))
+        if differ:
+            raise DemError(
+                f"{d}: inputs differ from {directories[0]} beyond the seed: "
+                + ", ".join(f"{k} {inputs.get(k)!r} against {reference.get(k)!r}" for k in differ)
+            )
     seeds = [s["inputs"]["seed"] for s in summaries]
     if len(set(seeds)) != len(seeds):
         raise DemError("the runs share a seed: they are not independent")

@@ -342,7 +342,8 @@ OPTION_HELP: dict[str, str] = {
     "depth": "periodic cell depth D (vorticity direction), d_p",
     "gap": "W between the wall planes (initial W with gravity), d_p",
     "mean_phi": "target mean volume fraction between the wall planes",
-    "normal_stress": "N on the top wall with gravity, rho_p g d_p",
+    "normal_stress": "N on the top wall: with --gravity (rho_p g d_p) or "
+    "--stress-controlled (the working pressure's unit)",
     "wall_diameter": "wall sphere diameter d_w: 1 or 0.5 (d_p)",
     "inertia_number": "nominal I = (u_w/W) d_p sqrt(rho_p/p); the local I is measured",
     "working_pressure": "pressure scale of stiffness and nominal I (1; gravity: N + phi W/2)",
