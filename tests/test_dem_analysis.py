@@ -161,3 +161,28 @@ def test_dem_profiles_figure(tmp_path):
     assert [ax.get_xlabel() for ax in fig.axes] == [r"$u/u_w$", r"$\phi$", "local $I$"]
     assert len(fig.axes[0].get_legend().get_texts()) == 2
     assert save_figure(fig, tmp_path / "p.png").stat().st_size > 0
+
+
+def test_a_directory_of_another_kind_of_run_is_named_not_a_traceback(tmp_path):
+    """A calibration's config.json given where a shear run is expected (and the other
+    way round), and a damaged wall file, are one-line DemErrors naming the file."""
+    import json
+
+    from dilatancy.dem.calibration import load_calibration
+    from dilatancy.dem.collect import load_config
+    from dilatancy.dem.lammps import DemError, read_time_averages
+
+    calibration = tmp_path / "cal"
+    calibration.mkdir()
+    (calibration / "config.json").write_text(json.dumps({"inputs": {"pressures": [1.0]}}))
+    with pytest.raises(DemError, match="holds no inputs of a DemPlaneShear run"):
+        load_config(calibration)
+    shear = tmp_path / "ps"
+    shear.mkdir()
+    (shear / "config.json").write_text(json.dumps({"inputs": {"gravity": True}}))
+    with pytest.raises(DemError, match="holds no inputs of a DemCalibration run"):
+        load_calibration(shear)
+    walls = tmp_path / "walls.1.txt"
+    walls.write_text("# header\n100 1 2 3\n200 1 x 3\n")
+    with pytest.raises(DemError, match=r"walls.1.txt: line 3 is not numeric"):
+        read_time_averages([walls])

@@ -35,6 +35,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from dilatancy.dem.collect import inputs_as
 from dilatancy.dem.config import (
     EFFECTIVE_MASS,
     check_strain_steady_and_seed,
@@ -673,8 +674,7 @@ def load_calibration(directory: Path) -> DemCalibration:
     path = directory / "config.json"
     if not path.exists():
         raise DemError(f"{directory} is not a calibration directory (no config.json)")
-    inputs = json.loads(path.read_text())["inputs"]
-    return DemCalibration(**inputs)
+    return inputs_as(path, DemCalibration)
 
 
 def _after_preshear(

@@ -45,7 +45,19 @@ def load_config(directory: Path, kind: type[T] = DemPlaneShear) -> T:
     path = directory / "config.json"
     if not path.exists():
         raise DemError(f"{directory} is not a DEM run directory (no config.json)")
-    return kind(**json.loads(path.read_text())["inputs"])
+    return inputs_as(path, kind)
+
+
+def inputs_as(path: Path, kind: type[T]) -> T:
+    """The ``inputs`` of a ``config.json`` as a ``kind``, or a :class:`DemError` saying
+    the file holds another kind of run (a calibration's inputs given to a shear run, say)."""
+    try:
+        return kind(**json.loads(path.read_text())["inputs"])
+    except (TypeError, KeyError, ValueError) as exc:
+        raise DemError(
+            f"{path.parent}: its config.json holds no inputs of a {kind.__name__} run "
+            f"(another kind of run, or a damaged file: {exc})"
+        ) from None
 
 
 @dataclass

@@ -148,10 +148,13 @@ def read_time_averages(paths: Iterable[Path]) -> dict[int, NDArray[np.float64]]:
     """
     rows: dict[int, NDArray[np.float64]] = {}
     for path in paths:
-        for line in Path(path).read_text().splitlines():
+        for number, line in enumerate(Path(path).read_text().splitlines(), start=1):
             if line.startswith("#") or not line.strip():
                 continue
-            values = np.array(line.split(), dtype=float)
+            try:
+                values = np.array(line.split(), dtype=float)
+            except ValueError:
+                raise DemError(f"{path}: line {number} is not numeric: {line[:60]!r}") from None
             rows[int(values[0])] = values[1:]
     return rows
 
