@@ -269,9 +269,11 @@ def test_stress_control_holds_the_radial_stress_on_the_outer_wall(tmp_path):
     outer = summary["outer_wall"]
     assert outer["normal_stress"] == pytest.approx(2.0, abs=0.1 + 3 * outer["normal_stress_err"])
     assert summary["outer_radius"] == pytest.approx(samples.outer_radius[-10:].mean(), abs=0.05)
-    # Rings end inside the smallest annulus of the run.
+    # Rings cover the smallest annulus of the run, all of it, at about the configured width.
     data = np.loadtxt(tmp_path / "run" / "profile.csv", delimiter=",", skiprows=1)
-    assert data[-1, 0] + config.bin_width / 2 <= samples.outer_radius.min() + 1e-12
+    width = summary["bin_width"]
+    assert abs(width - config.bin_width) <= config.bin_width / (2 * data.shape[0])
+    assert data[-1, 0] + width / 2 == pytest.approx(samples.outer_radius.min(), abs=1e-12)
 
 
 def test_seeds_combine_and_the_profile_feeds_the_annular_fit(smoke_run, tmp_path, capsys):

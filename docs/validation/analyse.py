@@ -417,7 +417,7 @@ def compare_run(run_dir: Path, calibration: Path) -> str:
                 "mean-phi": summary["mean_phi_measured"],
             }
         )
-        bin_width = float(inputs["bin_width"])
+        bin_width = float(summary.get("bin_width", inputs["bin_width"]))
     else:
         config = DemPlaneShear(**{**inputs, "seed": inputs.get("seed") or 1})
         walls = (summary["top_wall"], summary["bottom_wall"])

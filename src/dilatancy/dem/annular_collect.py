@@ -21,7 +21,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from dilatancy.dem.annular import DemAnnularShear
-from dilatancy.dem.binning import bin_edges, ring_profiles
+from dilatancy.dem.binning import covering_bin_edges, ring_profiles
 from dilatancy.dem.collect import (
     STRESS_TOLERANCE,
     VELOCITY_TOLERANCE,
@@ -73,7 +73,19 @@ def _dumps(directory: Path) -> dict[int, Path]:
     return found
 
 
-def read_annular_samples(directory: Path, config: DemAnnularShear) -> AnnularSamples:
+def smallest_annulus(directory: Path) -> float:
+    """``R_o - R_i`` of the smallest annulus over the wall samples of a run."""
+    config = load_annular_config(directory)
+    walls = read_time_averages(sorted(directory.glob("walls*.txt")))
+    if not walls:
+        raise DemError(f"{directory}: no wall data")
+    outer = min(row[4] for row in walls.values()) - config.outer_wall_diameter / 2
+    return float(outer) - config.inner_radius
+
+
+def read_annular_samples(
+    directory: Path, config: DemAnnularShear, extent: float | None = None
+) -> AnnularSamples:
     """Bin every dump of the run that has wall data, in step order."""
     walls = read_time_averages(sorted(directory.glob("walls*.txt")))
     dumps = _dumps(directory)
@@ -84,9 +96,14 @@ def read_annular_samples(directory: Path, config: DemAnnularShear) -> AnnularSam
     # Columns: torque and radial force on the inner wall, on the outer wall, and the mean
     # radius of the outer wall's centres (its surface is half a wall diameter inside).
     outer_radius = rows[:, 4] - config.outer_wall_diameter / 2
-    # Rings cover the smallest annulus of the run (the outer wall moves under a stress).
-    edges = config.inner_radius + bin_edges(
-        outer_radius.min() - config.inner_radius, config.bin_width
+    # Rings cover the smallest annulus of the run (the outer wall moves under a stress),
+    # all of it, at a width as close to the configured one as whole rings allow; pooled
+    # runs share one ``extent`` (from the inner wall).
+    smallest = float(outer_radius.min()) - config.inner_radius
+    if extent is not None and not 0 < extent <= smallest:
+        raise DemError(f"{directory}: rings to R_i + {extent:g} exceed its annulus {smallest:g}")
+    edges = config.inner_radius + covering_bin_edges(
+        smallest if extent is None else extent, config.bin_width
     )
     depth = config.depth if config.dimension == 3 else None
     out: dict[str, list] = {k: [] for k in ("phi", "u", "L", "mean")}
@@ -138,7 +155,9 @@ def _extrapolate(values: Array, centres: Array, at: float) -> float:
     return float(values[a] + slope * (at - centres[a]))
 
 
-def collect_annular(directory: Path) -> tuple[dict[str, Any], dict[str, Array]]:
+def collect_annular(
+    directory: Path, extent: float | None = None
+) -> tuple[dict[str, Any], dict[str, Array]]:
     """Analyse an annular run directory: the summary and the profile columns.
 
     The caller writes them (:func:`dilatancy.dem.collect.collect`).  Wall stresses: the
@@ -150,7 +169,7 @@ def collect_annular(directory: Path) -> tuple[dict[str, Any], dict[str, Array]]:
     the two wall normal stresses (the radial balance makes ``p`` uniform).
     """
     config = load_annular_config(directory)
-    samples = read_annular_samples(directory, config)
+    samples = read_annular_samples(directory, config, extent)
     start = steady_annular_sample(samples, config)
     steady = start is not None
     first, n, blocks = averaging_window(samples.strain, start, config, directory)
@@ -203,6 +222,7 @@ def collect_annular(directory: Path) -> tuple[dict[str, Any], dict[str, Array]]:
         "strain_averaged": float(samples.strain[-1] - samples.strain[first]),
         "samples_averaged": n,
         "blocks": blocks,
+        "bin_width": float(samples.edges[1] - samples.edges[0]),
         "dimension": config.dimension,
         "mean_phi_measured": float(wall[5]),
         "mean_phi_measured_err": float(wall_err[5]),

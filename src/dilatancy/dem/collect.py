@@ -203,7 +203,7 @@ def collect(
     if run_flow(directory) == "annular-shear":
         from dilatancy.dem.annular_collect import collect_annular
 
-        summary, columns = collect_annular(directory)
+        summary, columns = collect_annular(directory, extent)
         _write_profile(
             target,
             columns["r"],
@@ -335,10 +335,13 @@ def combine(directories: list[Path], output: Path) -> dict[str, Any]:
         raise DemError("combining needs at least two run directories")
     if any(Path(output).resolve() == Path(d).resolve() for d in directories):
         raise DemError(f"--output {output} is one of the runs it pools: choose another")
-    # Plane runs whose gap moved (stress control) are binned alike: to the smallest gap
-    # of all of them.
-    extent = None
-    if run_flow(Path(directories[0])) != "annular-shear":
+    # Runs whose wall moved (stress control) are binned alike: to the smallest gap (or
+    # annulus) of all of them.
+    if run_flow(Path(directories[0])) == "annular-shear":
+        from dilatancy.dem.annular_collect import smallest_annulus
+
+        extent = min(smallest_annulus(Path(d)) for d in directories)
+    else:
         extent = min(smallest_gap(Path(d)) for d in directories)
     summaries = [collect(d, extent=extent) for d in directories]
     reference = {k: v for k, v in summaries[0]["inputs"].items() if k != "seed"}
