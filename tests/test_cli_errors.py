@@ -101,7 +101,10 @@ BAD = [
         "non-finite entries (the equations overflow",
     ),
     # 11. DEM inputs refused before any run
-    (["dem", "plane-shear", "--preset", "smoke", "--seed", "-3", "--output", "d"], "[0, 2^31)"),
+    (
+        ["dem", "plane-shear", "--preset", "smoke", "--seed", "-3", "--output", "d"],
+        "--seed must be an integer >= 0",
+    ),
     (
         ["dem", "plane-shear", "--preset", "smoke", "--strain-steady", "nan", "--output", "d"],
         "--strain-steady must be a finite number >= 0",

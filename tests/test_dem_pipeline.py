@@ -209,7 +209,9 @@ def test_combine_seeds(smoke_run, tmp_path, capsys):
     other = tmp_path / "seed2"
     run_plane_shear(preset("smoke", seed=7), other)
     combined = tmp_path / "combined"
+    own = (out / "profile.csv").read_bytes()
     assert main(["dem", "collect", str(out), str(other), "--output", str(combined)]) == 0
+    assert (out / "profile.csv").read_bytes() == own  # a run's own profile is left as it is
     a = np.loadtxt(out / "profile.csv", delimiter=",", skiprows=1)
     b = np.loadtxt(other / "profile.csv", delimiter=",", skiprows=1)
     c = np.loadtxt(combined / "profile.csv", delimiter=",", skiprows=1)
@@ -241,3 +243,25 @@ def test_stress_controlled_without_gravity(tmp_path):
     width = summary["bin_width"]
     assert abs(width - config.bin_width) <= config.bin_width / (2 * y.size)
     np.testing.assert_allclose(y[-1] + width / 2, smallest_gap(tmp_path / "p"), rtol=1e-12)
+
+
+def test_pooling_stress_controlled_runs_leaves_their_own_profiles(tmp_path):
+    """Two stress-controlled seeds (gaps that differ) pool on the bins of the smaller gap,
+    each run keeping its own profile over its own whole gap; a refused pooling (a shared
+    seed) touches nothing."""
+    from dilatancy.dem.collect import combine, smallest_gap
+
+    runs = []
+    for seed in (1, 2):
+        config = preset("smoke", stress_controlled=True, normal_stress=1.0, seed=seed)
+        run_plane_shear(config, tmp_path / f"s{seed}")
+        runs.append(tmp_path / f"s{seed}")
+    own = [(r / "profile.csv").read_bytes() for r in runs]
+    summary = combine(runs, tmp_path / "pooled")
+    assert [(r / "profile.csv").read_bytes() for r in runs] == own
+    y = np.loadtxt(tmp_path / "pooled" / "profile.csv", delimiter=",", skiprows=1)[:, 0]
+    extent = min(smallest_gap(r) for r in runs)
+    np.testing.assert_allclose(y[-1] + summary["bin_width"] / 2, extent, rtol=1e-12)
+    with pytest.raises(DemError, match="share a seed"):
+        combine([runs[0], runs[0]], tmp_path / "again")
+    assert not (tmp_path / "again").exists()

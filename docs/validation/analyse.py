@@ -171,7 +171,11 @@ def analyse_run(run: Path, calibration: Path, data_dir: Path) -> dict[str, Any]:
     gravity = bool(inputs["gravity"])
     top, bottom = summary["top_wall"], summary["bottom_wall"]
     gap = float(summary["gap"])
-    working = DemPlaneShear(**inputs).pressure
+    # (A pooled run has no one seed.)
+    working = DemPlaneShear(**{**inputs, "seed": inputs.get("seed") or 1}).pressure
+    # The bins cover the whole gap: a layer that is not a whole number of 2 d_p has
+    # slightly narrower ones (profiles collected before that have 2 d_p bins).
+    width = float(summary.get("bin_width") or BIN_WIDTH)
     closure = _scaled_closure(calibration, working, out / "closure.toml")
     calibrated = read_closure_file(closure)
     # The DEM's wall phi (first and last bin) as starting values, moved inside the domain.
@@ -198,9 +202,21 @@ def analyse_run(run: Path, calibration: Path, data_dir: Path) -> dict[str, Any]:
     if not gravity:
         paper_start["base-phi"] = min(max(float(data["phi"][-1]), 0.501), 0.629)
     results = [
-        _fit(data, paper_start, free, "paper closure, ell = 10"),
-        _fit(data, {**base, "closure": str(closure)}, free, "calibrated, ell = 10"),
-        _fit(data, {**base, "closure": str(closure)}, [*free, "ell"], "calibrated, ell free"),
+        _fit(data, paper_start, free, "paper closure, ell = 10", bin_width=width),
+        _fit(
+            data,
+            {**base, "closure": str(closure)},
+            free,
+            "calibrated, ell = 10",
+            bin_width=width,
+        ),
+        _fit(
+            data,
+            {**base, "closure": str(closure)},
+            [*free, "ell"],
+            "calibrated, ell free",
+            bin_width=width,
+        ),
     ]
     u_only = {k: v for k, v in data.items() if k in ("y", "u", "u_err")}
     # Constant phi: the closure drops out of the velocity; the calibrated one only sets the
@@ -212,7 +228,9 @@ def analyse_run(run: Path, calibration: Path, data_dir: Path) -> dict[str, Any]:
     const_free = [n for n in free if not n.endswith("phi")]
     for label, extra in (("constant-phi, ell = 10", []), ("constant-phi, ell free", ["ell"])):
         options = {**constant, "constant-phi": True}
-        results.append(_fit(data, options, [*const_free, *extra], label, fitted=u_only))
+        results.append(
+            _fit(data, options, [*const_free, *extra], label, fitted=u_only, bin_width=width)
+        )
     fits = [fit for fit, _ in results]
     mu_s = tomllib.loads((calibration / "closure.toml").read_text())["friction"]["mu_s"]
     report = {
@@ -251,12 +269,12 @@ def analyse_annular_run(run: Path, calibration: Path, data_dir: Path) -> dict[st
     out = _copy_run(run, data_dir)
     data = read_profile(out / "profile.csv", coordinate="r")
     inner, outer = summary["inner_wall"], summary["outer_wall"]
-    config = DemAnnularShear(**inputs)
+    config = DemAnnularShear(**{**inputs, "seed": inputs.get("seed") or 1})
     working = config.pressure
     closure = _scaled_closure(calibration, working, out / "closure.toml")
     calibrated = read_closure_file(closure)
     lo = calibrated.phi_min + 5e-3
-    bin_width = config.bin_width
+    bin_width = float(summary.get("bin_width") or config.bin_width)
     base = {
         "inner-radius": float(inputs["inner_radius"]),
         "outer-radius": float(summary["outer_radius"]),
@@ -407,7 +425,7 @@ def compare_run(run_dir: Path, calibration: Path) -> str:
         "wall-phi": max(float(data["phi"][0]), lo),
     }
     if annular:
-        config = DemAnnularShear(**inputs)
+        config = DemAnnularShear(**{**inputs, "seed": inputs.get("seed") or 1})
         walls = (summary["inner_wall"], summary["outer_wall"])
         options.update(
             {
@@ -417,7 +435,7 @@ def compare_run(run_dir: Path, calibration: Path) -> str:
                 "mean-phi": summary["mean_phi_measured"],
             }
         )
-        bin_width = float(summary.get("bin_width", inputs["bin_width"]))
+        bin_width = float(summary.get("bin_width") or inputs["bin_width"])
     else:
         config = DemPlaneShear(**{**inputs, "seed": inputs.get("seed") or 1})
         walls = (summary["top_wall"], summary["bottom_wall"])
@@ -433,7 +451,7 @@ def compare_run(run_dir: Path, calibration: Path) -> str:
             )
         # The bins cover the whole gap: a layer that is not a whole number of 2 d_p has
         # slightly narrower ones (profiles collected before that have 2 d_p bins).
-        bin_width = float(summary.get("bin_width", BIN_WIDTH))
+        bin_width = float(summary.get("bin_width") or BIN_WIDTH)
     options["wall-speed"] = config.wall_speed
     options["static-friction"] = tomllib.loads((calibration / "closure.toml").read_text())[
         "friction"

@@ -771,12 +771,14 @@ def _dem(args: argparse.Namespace) -> None:
     else:
         overrides = _input_overrides(args, DemPlaneShear, OPTION_HELP)
         config = preset(args.preset, **overrides)
-        if config.gravity and config.stress_controlled:
+        # (Refused for new runs; a run started with them before resumes as it was.)
+        if config.gravity and config.stress_controlled and not args.resume:
             raise ParameterError(
                 "--stress-controlled applies without gravity (with --gravity the top wall "
                 "already carries --normal-stress and moves freely)"
             )
-        if "normal_stress" in overrides and not (config.gravity or config.stress_controlled):
+        fixed_gap = not (config.gravity or config.stress_controlled)
+        if "normal_stress" in overrides and fixed_gap and not args.resume:
             raise ParameterError(
                 "--normal-stress applies only with --gravity or --stress-controlled (a fixed "
                 "gap sets no normal stress)"

@@ -42,6 +42,8 @@ def covering_bin_edges(extent: float, width: float) -> Array:
     number of bins: whole bins from one wall would drop the strip at the other, where a
     shear band may sit.
     """
+    if not extent > 0:
+        raise ValueError(f"no bin fits in an extent of {extent}")
     n = max(1, int(np.rint(extent / width)))
     if abs(extent - n * width) <= 1e-9 * width:
         return np.arange(n + 1) * width

@@ -14,6 +14,7 @@ from __future__ import annotations
 import json
 import math
 import re
+import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, TypeVar
@@ -26,6 +27,7 @@ from dilatancy.dem.binning import covering_bin_edges, slab_profiles
 from dilatancy.dem.config import DemPlaneShear
 from dilatancy.dem.lammps import DemError, read_time_averages
 from dilatancy.dem.steady import block_average, steady_start
+from dilatancy.errors import ParameterError
 from dilatancy.io import write_csv, write_json, write_netcdf
 
 __all__ = ["PROFILE_COLUMNS", "Samples", "collect", "combine", "load_config", "read_samples"]
@@ -53,6 +55,8 @@ def inputs_as(path: Path, kind: type[T]) -> T:
     the file holds another kind of run (a calibration's inputs given to a shear run, say)."""
     try:
         return kind(**json.loads(path.read_text())["inputs"])
+    except ParameterError as exc:  # the right kind, an input out of today's range
+        raise DemError(f"{path}: {exc}") from None
     except (TypeError, KeyError, ValueError) as exc:
         raise DemError(
             f"{path.parent}: its config.json holds no inputs of a {kind.__name__} run "
@@ -326,7 +330,8 @@ def _write_profile(
 def combine(directories: list[Path], output: Path) -> dict[str, Any]:
     """Pool independent runs (e.g. several seeds) into one profile in ``output``.
 
-    Each run is collected on its own; the combined profile is the mean over runs and its
+    Each run is collected on its own (into a scratch directory, its own profile left as it
+    is), over the smallest gap of all of them; the combined profile is the mean over runs and its
     errors are the standard error of that mean from the scatter between runs (which also
     covers a band that wanders between walls in a small cell).  The runs must have the
     same inputs apart from ``seed``.
@@ -335,34 +340,39 @@ def combine(directories: list[Path], output: Path) -> dict[str, Any]:
         raise DemError("combining needs at least two run directories")
     if any(Path(output).resolve() == Path(d).resolve() for d in directories):
         raise DemError(f"--output {output} is one of the runs it pools: choose another")
-    # Runs whose wall moved (stress control) are binned alike: to the smallest gap (or
-    # annulus) of all of them.
-    if run_flow(Path(directories[0])) == "annular-shear":
-        from dilatancy.dem.annular_collect import smallest_annulus
-
-        extent = min(smallest_annulus(Path(d)) for d in directories)
-    else:
-        extent = min(smallest_gap(Path(d)) for d in directories)
-    summaries = [collect(d, extent=extent) for d in directories]
-    reference = {k: v for k, v in summaries[0]["inputs"].items() if k != "seed"}
-    for d, s in zip(directories, summaries, strict=True):
-        inputs = {k: v for k, v in s["inputs"].items() if k != "seed"}
+    # The inputs and seeds first, from the runs' records: a pooling refused touches nothing.
+    for d in directories:
+        run_flow(Path(d))  # a DEM run directory, or a one-line error
+    records = [json.loads((Path(d) / "config.json").read_text()) for d in directories]
+    reference = {k: v for k, v in records[0]["inputs"].items() if k != "seed"}
+    for d, record in zip(directories, records, strict=True):
+        inputs = {k: v for k, v in record["inputs"].items() if k != "seed"}
         differ = sorted(k for k in {*inputs, *reference} if inputs.get(k) != reference.get(k))
         if differ:
             raise DemError(
                 f"{d}: inputs differ from {directories[0]} beyond the seed: "
                 + ", ".join(f"{k} {inputs.get(k)!r} against {reference.get(k)!r}" for k in differ)
             )
-    seeds = [s["inputs"]["seed"] for s in summaries]
+    seeds = [record["inputs"]["seed"] for record in records]
     if len(set(seeds)) != len(seeds):
         raise DemError("the runs share a seed: they are not independent")
-    profiles = [
-        np.loadtxt(Path(d) / "profile.csv", delimiter=",", skiprows=1, ndmin=2) for d in directories
-    ]
-    # Runs whose outer wall moved (stress control) may cover different numbers of rings:
-    # the combined profile keeps the ones they all have.
-    shared = min(p.shape[0] for p in profiles)
-    profiles = [p[:shared] for p in profiles]
+    # Runs whose wall moved (stress control) are binned alike, to the smallest gap (or
+    # annulus) of all of them, each into a scratch directory: a run's own profile (over
+    # its own whole gap) is left as it is.
+    if run_flow(Path(directories[0])) == "annular-shear":
+        from dilatancy.dem.annular_collect import smallest_annulus
+
+        extent = min(smallest_annulus(Path(d)) for d in directories)
+    else:
+        extent = min(smallest_gap(Path(d)) for d in directories)
+    with tempfile.TemporaryDirectory() as scratch:
+        targets = [Path(scratch) / str(i) for i in range(len(directories))]
+        summaries = [
+            collect(d, target, extent) for d, target in zip(directories, targets, strict=True)
+        ]
+        profiles = [
+            np.loadtxt(t / "profile.csv", delimiter=",", skiprows=1, ndmin=2) for t in targets
+        ]
     if any(not np.allclose(p[:, 0], profiles[0][:, 0]) for p in profiles):
         raise DemError("the runs' profiles are on different bins: they cannot be combined")
     stack = np.stack(profiles)  # (runs, bins, columns)

@@ -118,14 +118,14 @@ def check_positive(config: Any, names: tuple[str, ...]) -> None:
 
 
 def check_strain_steady_and_seed(config: Any) -> None:
-    """``strain_steady`` finite and >= 0 (it bounds the run), ``seed`` an integer in
-    ``[0, 2^31)`` (the packing's generator and LAMMPS take it)."""
+    """``strain_steady`` finite and >= 0 (it bounds the run), ``seed`` an integer >= 0
+    (numpy's generator of the initial packing takes no negative seed)."""
     value = config.strain_steady
     if not (isinstance(value, (int, float)) and math.isfinite(value) and value >= 0):
         raise ParameterError(f"strain_steady must be a finite number >= 0, got {value!r}")
     seed = config.seed
-    if isinstance(seed, bool) or not isinstance(seed, int) or not 0 <= seed < 2**31:
-        raise ParameterError(f"seed must be an integer in [0, 2^31), got {seed!r}")
+    if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
+        raise ParameterError(f"seed must be an integer >= 0, got {seed!r}")
 
 
 def check_run_inputs(config: Any) -> None:
