@@ -402,6 +402,30 @@ def test_packing_scatter_with_unequal_errors_and_three_packings():
             packing_scatter([(bad, [1e-6, 0.0 if bad[0] == 0.59 else 1e-6])])
 
 
+
+def assert_same_numbers(refit, committed, where: str) -> None:
+    """Equal structure and strings, numbers equal to 1e-6 relative or 1e-12 absolute.
+
+    Bit-equality would test one build of LAPACK and scipy: the committed tables were
+    written on another, and roundoff alone moves the two-point fits' chi2 (zero in exact
+    arithmetic, ~1e-25 here) and the flat threshold parameters by ~1e-7 relative, and so
+    the standard errors computed at the stopping point by ~1e-6 (they are compared to
+    1e-4: an error is itself uncertain by tens of per cent).
+    """
+    if isinstance(committed, dict):
+        assert refit.keys() == committed.keys(), where
+        for key in committed:
+            assert_same_numbers(refit[key], committed[key], f"{where}.{key}")
+    elif isinstance(committed, list):
+        assert len(refit) == len(committed), where
+        for i, (a, b) in enumerate(zip(refit, committed, strict=True)):
+            assert_same_numbers(a, b, f"{where}[{i}]")
+    elif isinstance(committed, float):
+        rel = 1e-4 if ".stderr." in where else 1e-6
+        assert refit == pytest.approx(committed, rel=rel, abs=1e-12), where
+    else:
+        assert refit == committed, where
+
 RUNS = Path(__file__).resolve().parents[1] / "docs" / "data" / "calibration_runs"
 
 
@@ -428,7 +452,11 @@ def test_committed_calibrations_refit_to_their_committed_closures(tmp_path, caps
     committed_path = RUNS.parent / "calibration_seeds" / "closure.toml"
     committed = tomllib.loads(committed_path.read_text())
     for table in ("closure", "quasi_static", "packings", "friction"):
-        assert refit[table] == committed[table]
+        assert_same_numbers(refit[table], committed[table], table)
+    for name, error in committed["closure"]["stderr"].items():
+        # the threshold's p_knee and k lie along a flat valley (k = 1.5 +- 0.3): another
+        # scipy/LAPACK build stops ~1e-7 away; anything that changes the fit moves it by more
+        assert abs(refit["closure"][name] - committed["closure"][name]) < 1e-5 * error, name
     assert refit["packings"]["dof"] == 16
     one_seed = [str(RUNS / "calib_quick"), str(RUNS / "calib_dense")]
     assert main(["dem", "fit-closure", *one_seed, "--output", str(tmp_path / "one")]) == 0

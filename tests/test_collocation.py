@@ -168,8 +168,10 @@ def test_linear_problem_with_several_right_hand_sides():
     """w'' = w on [0, pi]: w = sinh(pi - y)/sinh(pi) and sinh(y)/sinh(pi)."""
     a, b = solve_linear(helmholtz(1.0), [(1.0, 0.0), (0.0, 1.0)], tol=1e-12)
     y = np.linspace(0, np.pi, 21)
-    np.testing.assert_allclose(a(y), np.sinh(np.pi - y) / np.sinh(np.pi), atol=1e-13)
-    np.testing.assert_allclose(b(y), np.sinh(y) / np.sinh(np.pi), atol=1e-13)
+    # to the tolerance asked for: the roundoff of the LU solve (second-derivative rows
+    # ~N^4 = 1e6 beside O(1) condition rows) is 1e-15 to 2e-13, depending on the LAPACK
+    np.testing.assert_allclose(a(y), np.sinh(np.pi - y) / np.sinh(np.pi), rtol=0, atol=1e-12)
+    np.testing.assert_allclose(b(y), np.sinh(y) / np.sinh(np.pi), rtol=0, atol=1e-12)
     assert a.points == b.points and a.residual < 1e-10
 
 
