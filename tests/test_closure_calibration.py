@@ -402,7 +402,6 @@ def test_packing_scatter_with_unequal_errors_and_three_packings():
             packing_scatter([(bad, [1e-6, 0.0 if bad[0] == 0.59 else 1e-6])])
 
 
-
 def assert_same_numbers(refit, committed, where: str) -> None:
     """Equal structure and strings, numbers equal to 1e-6 relative or 1e-12 absolute.
 
@@ -425,6 +424,7 @@ def assert_same_numbers(refit, committed, where: str) -> None:
         assert refit == pytest.approx(committed, rel=rel, abs=1e-12), where
     else:
         assert refit == committed, where
+
 
 RUNS = Path(__file__).resolve().parents[1] / "docs" / "data" / "calibration_runs"
 
