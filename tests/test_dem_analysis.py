@@ -186,3 +186,24 @@ def test_a_directory_of_another_kind_of_run_is_named_not_a_traceback(tmp_path):
     walls.write_text("# header\n100 1 2 3\n200 1 x 3\n")
     with pytest.raises(DemError, match=r"walls.1.txt: line 3 is not numeric"):
         read_time_averages([walls])
+
+
+def test_a_run_not_steady_is_averaged_past_its_transient_even_while_going(tmp_path):
+    """Not steady: the last strain_average units, and never the first strain_steady ones
+    (a finished run: the same window; a run collected early: from strain_steady on; a run
+    still in its transient: refused, by name)."""
+    from dilatancy.dem.collect import averaging_window
+    from dilatancy.dem.lammps import DemError
+
+    config = preset("quick").replace(strain_steady=3.0, strain_average=10.0)
+    per = int(config.samples_per_strain)
+    finished = np.arange(1, 13 * per + 1) / per  # samples at the end of each interval
+    first, n, _ = averaging_window(finished, None, config, tmp_path)
+    assert (first, n) == (3 * per, 10 * per) and finished[first] > 3.0
+    going = finished[: int(4.5 * per)]  # 4.5 of the 13 units done
+    first, n, _ = averaging_window(going, None, config, tmp_path)
+    assert going[first - 1] <= 3.0 < going[first] and first == 3 * per
+    with pytest.raises(DemError, match="not yet past strain_steady = 3"):
+        averaging_window(finished[: 2 * per], None, config, tmp_path)
+    first, n, _ = averaging_window(going, 7, config, tmp_path)  # steady: from its start
+    assert (first, n) == (7, going.size - 7)

@@ -145,10 +145,21 @@ def steady_sample(samples: Samples, config: DemPlaneShear) -> int | None:
 def averaging_window(
     strain: Array, start: int | None, config: Any, directory: Path
 ) -> tuple[int, int, int]:
-    """``(first sample, samples, blocks)`` averaged: from the steady start, or the last
-    ``strain_average`` units when the run never became steady."""
+    """``(first sample, samples, blocks)`` averaged: from the steady start, or, when the run
+    never became steady, the last ``strain_average`` units and none of the first
+    ``strain_steady`` (the same window in a finished run; a run still going, collected
+    early, is not averaged over its transient)."""
     wanted = round(config.strain_average * int(config.samples_per_strain))
-    first = start if start is not None else max(0, strain.size - wanted)
+    if start is None:
+        past_transient = int(np.searchsorted(strain, config.strain_steady + 1e-9))
+        if past_transient >= strain.size:
+            raise DemError(
+                f"{directory}: not steady, and at strain {strain[-1]:.2f} not yet past "
+                f"strain_steady = {config.strain_steady:g}: nothing to average yet"
+            )
+        first = max(0, strain.size - wanted, past_transient)
+    else:
+        first = start
     n = strain[first:].size
     blocks = int(min(config.blocks, max(2, n // 2)))
     if n < 2 * blocks:
