@@ -5,10 +5,11 @@ Usage (from the repository root)::
     .venv/bin/python docs/validation/structure.py RUN_DIR [RUN_DIR ...] --data docs/data
 
 For each run directory (with its ``raw/`` dumps), the last ``strain_average`` strain units
-are sampled (``--samples`` dumps, evenly spaced), each flowing sphere is classified as
-crystal-like or not (:func:`dilatancy.dem.structure.crystal_like`, neighbours closer than
-``--cutoff`` d_p), and the fraction of crystal-like centres and the mean ``q_6`` per bin of
-2 ``d_p`` from the moving wall plane are written to ``--data/<run>/structure.csv``; a
+(past the first ``strain_steady``, for a run still going) are sampled (``--samples`` dumps,
+evenly spaced), each flowing sphere is classified as crystal-like or not
+(:func:`dilatancy.dem.structure.crystal_like`, neighbours closer than ``--cutoff`` d_p),
+and the fraction of crystal-like centres and the mean ``q_6`` per bin of 2 ``d_p`` from the
+moving wall plane are written to ``--data/<run>/structure.csv``; a
 markdown table goes to standard output.
 """
 
@@ -37,7 +38,9 @@ def run_structure(run: Path, samples: int, cutoff: float) -> dict[str, np.ndarra
     steps = sorted(dumps)
     per_strain = config.steps_per_strain
     last = steps[-1]
-    window = [s for s in steps if s >= last - config.strain_average * per_strain]
+    # the last strain_average units, none of the first strain_steady (a run still going)
+    start = max(last - config.strain_average * per_strain, config.strain_steady * per_strain)
+    window = [s for s in steps if s >= start]
     chosen = [window[int(k)] for k in np.linspace(0, len(window) - 1, samples)]
     box = np.array([config.length, 0.0, config.depth])
     edges = None
