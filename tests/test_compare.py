@@ -53,7 +53,13 @@ def test_a_fluidity_profile_is_ranked_to_ngf_with_its_parameters(tmp_path):
         assert (tmp_path / name).stat().st_size > 0
     saved = json.loads((tmp_path / "comparison.json").read_text())
     assert [m["model"] for m in saved["models"]] == [r["model"] for r in rows]
-    assert saved["models"][0]["aic"] == pytest.approx(rows[0]["chi2"] + 4)
+    # k counts the slip, the two material parameters and the uniform phi.
+    assert rows[0]["free"] == ["slip", "static-friction", "cooperativity", "uniform-phi"]
+    assert saved["models"][0]["aic"] == pytest.approx(rows[0]["chi2"] + 2 * 4)
+    assert rows[0]["acceptable"] and saved["verdict"].startswith("Acceptable")
+    # The uniform phi is the weighted mean of the data's phi; the data do not slip.
+    assert rows[0]["parameters"]["uniform-phi"]["value"] == pytest.approx(np.mean(data["phi"]))
+    assert rows[0]["parameters"]["slip"]["value"] < 3 * rows[0]["parameters"]["slip"]["stderr"]
 
 
 def test_a_dilatant_profile_is_ranked_to_dsouza_nott(tmp_path):
@@ -90,8 +96,11 @@ def test_a_local_profile_prefers_the_local_law_and_failures_are_reported(tmp_pat
         "--outer-radius", "40", "--wall-speed", "0.05", "--models", "local,ngf,dsouza-nott",
         "--free", "dsouza-nott:slip,friction-ratio", "--output", str(out),
     ]  # fmt: skip
-    assert main(args) == 0
-    printed = capsys.readouterr().out
+    # A model that fails: the table is written, the exit status is 1.
+    assert main(args) == 1
+    captured = capsys.readouterr()
+    printed = captured.out
+    assert "dsouza-nott could not be fitted" in captured.err
     rows = json.loads((out / "comparison.json").read_text())["models"]
     assert rows[0]["model"] == "local"
     fitted = rows[0]["parameters"]["static-friction"]
@@ -137,8 +146,8 @@ def test_fit_takes_a_rate_dependent_model(tmp_path, capsys):
     assert report["model"] == "ngf" and report["dof"] == 2 * R.size - 2
     for name, value in (("static-friction", 0.30), ("cooperativity", 0.8)):
         assert abs(report[name]["value"] - value) < 3 * report[name]["stderr"]
-    assert main([*args[:-4], "--free", "slip", "--output", str(out)]) == 1
-    assert "cannot fit 'slip' with --model ngf" in capsys.readouterr().err
+    assert main([*args[:-4], "--free", "friction-ratio", "--output", str(out)]) == 1
+    assert "cannot fit 'friction-ratio' with --model ngf" in capsys.readouterr().err
 
 
 def test_a_gradient_expansion_profile_is_ranked_to_bouzid_with_its_length():
@@ -151,7 +160,8 @@ def test_a_gradient_expansion_profile_is_ranked_to_bouzid_with_its_length():
     options = {**ANNULUS, "wall-speed": 0.05}
     fits = compare_models(data, options, ["bouzid", "ngf", "local"], "annular-shear")
     rows = comparison_table(fits, data, "annular-shear", None)
-    assert rows[0]["model"] == "bouzid" and rows[0]["free"] == ["nonlocality"]
+    assert rows[0]["model"] == "bouzid"
+    assert rows[0]["free"] == ["slip", "nonlocality", "uniform-phi"]
     fitted = rows[0]["parameters"]["nonlocality"]
     assert abs(fitted["value"] - 2.0) < 3 * fitted["stderr"] and fitted["stderr"] < 0.5
 

@@ -193,7 +193,10 @@ def test_command_line_solves_each_model_and_refuses_foreign_options(tmp_path, ca
         assert main(["plane-shear", "--model", model, *gravity, "--output", str(path)]) == 0
     capsys.readouterr()
     for args, message in (
-        (["--model", "ngf", "--gap", "20", "--slip", "1", "--wall-speed", "1"], "--slip does not"),
+        (
+            ["--model", "ngf", "--gap", "20", "--friction-ratio", "0.5", "--wall-speed", "1"],
+            "--friction-ratio does not",
+        ),
         (["--model", "bouzid", "--gap", "20"], "--wall-speed"),
         (["--model", "nope", "--gap", "20"], "--model must be one of"),
         (

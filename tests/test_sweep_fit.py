@@ -201,19 +201,16 @@ def test_fit_unweighted_scales_errors_by_the_residual():
 def test_fit_refuses_what_the_data_cannot_constrain():
     data = synthetic(0)
     del data["phi"], data["phi_err"]
-    # Without phi data and with constant phi nothing depends on the wall volume fraction.
-    with pytest.raises(ParameterError, match="cannot constrain wall-phi"):
-        fit_profile(
-            data,
-            {
-                "gap": 40.0,
-                "mean-phi": 0.585,
-                "wall-phi": 0.57,
-                "constant-phi": True,
-                "friction-ratio": 0.33,
-            },
-            ["slip", "wall-phi"],
-        )
+    # Without phi data and with constant phi nothing depends on the wall volume fraction:
+    # the fit says so (an infinite error), and still determines the slip.
+    fit = fit_profile(
+        data,
+        {"gap": 40.0, "mean-phi": 0.585, "wall-phi": 0.57, "constant-phi": True,
+         "friction-ratio": 0.33},
+        ["slip", "wall-phi"],
+    )  # fmt: skip
+    assert fit.undetermined == ["wall-phi"] and fit.stderr["wall-phi"] == np.inf
+    assert 0 < fit.stderr["slip"] < 0.1 * fit.values["slip"]
     with pytest.raises(ParameterError, match="cannot fit 'speed'"):
         fit_profile(data, {"gap": 40.0, "mean-phi": 0.585}, ["speed"])
 
@@ -378,24 +375,54 @@ def test_fit_survives_trial_points_without_a_solution(monkeypatch):
     assert fit.values["friction-ratio"] == pytest.approx(0.33, rel=1e-6)
 
 
-def test_at_bound_includes_values_within_a_relative_1e6_of_a_bound():
-    from dilatancy.fitting import _at_bound
+def test_at_bound_is_the_optimum_on_a_bound_not_a_value_near_it():
+    """A straight line through the origin fitted with an intercept bounded below by 0:
+    data with a negative intercept put the optimum on the bound (flagged, even a few 1e-6
+    inside it as the solver stops), data with a positive one inside (not flagged)."""
+    from dilatancy.least_squares import Parameter, minimise
 
-    bounds = np.array([[1e-6, 1.0], [0.0, np.inf], [0.5, 0.63]])
-    theta = np.array([1.0003e-6, 2.0, 0.58])
-    assert _at_bound(["friction-ratio", "slip", "wall-phi"], theta, [0, 0, 0], bounds) == [
-        "friction-ratio"
-    ]
-    theta = np.array([0.3, 5e-7, 0.63 - 1e-8])
-    assert _at_bound(["friction-ratio", "slip", "wall-phi"], theta, [0, 0, 0], bounds) == [
-        "slip",
-        "wall-phi",
-    ]
+    x = np.linspace(0, 1, 11)
+    parameters = [Parameter("slip", 0.0, np.inf), Parameter("friction-ratio", 1e-6, 1.0)]
+    for intercept, expected in ((-0.05, ["slip"]), (0.05, [])):
+        data = intercept + 0.5 * x
+
+        def residuals(theta, data=data):
+            return (theta[0] + theta[1] * x - data) / 0.01
+
+        optimum = minimise(residuals, parameters, [np.array([0.3, 0.3])])
+        assert optimum.at_bound == expected
+        if not expected:
+            assert optimum.x[0] == pytest.approx(0.05, rel=1e-6)
+    # The ratio's optimum beyond its upper bound: flagged at 1.
+    data = 1.5 * x
+
+    def steep(theta):
+        return (theta[0] + theta[1] * x - data) / 0.01
+
+    assert minimise(steep, parameters, [np.array([0.3, 0.3])]).at_bound == ["friction-ratio"]
+
+
+def test_covariance_names_undetermined_directions_and_propagates_what_is_determined():
+    """Two parameters entering only as their product: each undetermined (infinite
+    variance), their product determined, with the error of a direct fit of it."""
+    from dilatancy.least_squares import covariance, propagate
+
+    x = np.linspace(0, 1, 20)
+    a, b = 2.0, 3.0
+    J = np.column_stack([b * x, a * x])  # d(a b x)/da, d(a b x)/db
+    cov = covariance(J)
+    assert np.all(np.isinf(np.diag(cov)))
+    value, error = propagate(lambda t: t[0] * t[1], np.array([a, b]), J)
+    assert value == pytest.approx(6.0)
+    assert error == pytest.approx(1 / np.linalg.norm(x), rel=1e-6)  # sigma of c in c x
+    _, ratio_error = propagate(lambda t: t[0] / t[1], np.array([a, b]), J)
+    assert ratio_error == np.inf
 
 
 def test_fit_names_parameters_the_profile_barely_constrains(tmp_path, capsys):
-    """A linear profile without slip: the fitted slip is zero within an error larger than
-    itself, which the summary and the report say (the friction ratio is determined)."""
+    """A linear profile without slip: the optimum is the corner of the fit's box, no slip
+    and the fully rough wall (``mu_w/mu = 1``: no decay), and the report says both are on
+    their bounds."""
     profile = tmp_path / "linear.csv"
     profile.write_text(
         "y,u,phi\n" + "".join(f"{y},{1 - y / 40:.6f},0.585\n" for y in range(1, 40, 2))
@@ -404,10 +431,11 @@ def test_fit_names_parameters_the_profile_barely_constrains(tmp_path, capsys):
     args = ["fit", str(profile), "--gap", "40", "--mean-phi", "0.585", "--wall-phi", "0.56"]
     assert main([*args, "--free", "slip,friction-ratio", "--output", str(out)]) == 0
     report = json.loads(out.read_text())
-    assert report["slip"]["stderr"] > report["slip"]["value"] >= 0
-    assert report["error_exceeds_value"] == ["slip"]
-    assert "slip = " in (printed := capsys.readouterr().out)
-    assert "(error exceeds the value), friction-ratio" in printed
+    # The optimum is on the bounds (errors then describe no interval).
+    assert report["slip"]["value"] == 0 and report["friction-ratio"]["value"] == 1
+    assert report["at_bound"] == ["slip", "friction-ratio"]
+    assert report["error_exceeds_value"] == []
+    assert "slip = " in capsys.readouterr().out
 
 
 @pytest.mark.parametrize("outer", ["40,70", "70,40"])
@@ -429,3 +457,23 @@ def test_a_value_valid_with_some_swept_values_is_a_case_in_either_order(tmp_path
             {"inner-radius": np.array([20.0, 80.0]), "outer-radius": np.array([40.0, 70.0])},
             lambda case: case_from_options(case, "annular-shear"),
         )
+
+
+@pytest.mark.parametrize(
+    ("rows", "message"),
+    [
+        ("1,0.9\n3,0.5\n3,0.4\n5,0.1\n", "row 3 repeats y = 3"),
+        ("1,0.9\n5,0.1\n3,0.5\n", "row 3 goes back to y = 3"),
+    ],
+)
+def test_a_profile_with_repeated_or_unsorted_rows_is_refused(tmp_path, capsys, rows, message):
+    """Two rows at one y would fit a slip of 5e5 +- 1e10 with exit status 0: refused."""
+    profile = tmp_path / "p.csv"
+    profile.write_text("y,u\n" + rows)
+    args = ["fit", str(profile), "--gap", "6", "--mean-phi", "0.585", "--constant-phi"]
+    assert main([*args, "--free", "slip", "--output", str(tmp_path / "f.json")]) == 1
+    err = capsys.readouterr().err
+    assert message in err and len(err.strip().splitlines()) == 1
+    data = {"y": np.array([1.0, 3.0, 3.0]), "u": np.array([0.9, 0.5, 0.4])}
+    with pytest.raises(ParameterError, match="must increase strictly"):
+        fit_profile(data, {"gap": 6.0, "mean-phi": 0.585, "constant-phi": True}, ["slip"])

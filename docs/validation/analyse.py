@@ -113,6 +113,9 @@ def _fit(data, options, free, label, fitted=None, flow="plane-shear", bin_width=
         "values": fit.values,
         "stderr": fit.stderr,
         "at_bound": fit.at_bound,
+        "undetermined": fit.undetermined,
+        "derived": fit.derived,
+        "unreliable_errors": fit.unreliable_errors,
         "chi2": fit.chi2,
         "dof": fit.dof,
         "chi2_u": float(u_res @ u_res),
@@ -123,6 +126,19 @@ def _fit(data, options, free, label, fitted=None, flow="plane-shear", bin_width=
         "p_c_moving_wall": float(at_wall["p_c"][0]),
         "p_c_far_wall": float(at_wall["p_c"][1]),
     }, fit.solution
+
+
+def _dem_friction_fit(data, options, free, ratio, u_only, flow, bin_width):
+    """Constant phi with ``ell`` free and ``mu_w/mu`` fixed to the DEM's (its wall
+    ``tau/N`` over the calibrated ``mu_s``): with constant phi only the decay length
+    ``ell / sqrt(1 - mu_w/mu)`` is determined, so ``ell`` alone needs ``mu_w/mu`` fixed.
+    None where the DEM's ratio is not below 1 (no decay length to split)."""
+    if not ratio < 1:
+        return []
+    names = [n for n in free if n != "friction-ratio"] + ["ell"]
+    label = f"constant-phi, ell free, DEM mu_w/mu = {ratio:.3f}"
+    fixed = {**options, "friction-ratio": ratio}
+    return [_fit(data, fixed, names, label, u_only, flow, bin_width)]
 
 
 def _pooled(summary: dict[str, Any]) -> dict[str, Any]:
@@ -231,8 +247,17 @@ def analyse_run(run: Path, calibration: Path, data_dir: Path) -> dict[str, Any]:
         results.append(
             _fit(data, options, [*const_free, *extra], label, fitted=u_only, bin_width=width)
         )
-    fits = [fit for fit, _ in results]
     mu_s = tomllib.loads((calibration / "closure.toml").read_text())["friction"]["mu_s"]
+    results += _dem_friction_fit(
+        data,
+        {**constant, "constant-phi": True},
+        const_free,
+        top["friction_ratio"] / mu_s,
+        u_only,
+        "plane-shear",
+        width,
+    )
+    fits = [fit for fit, _ in results]
     report = {
         "run": run.name,
         "gravity": gravity,
@@ -298,6 +323,15 @@ def analyse_annular_run(run: Path, calibration: Path, data_dir: Path) -> dict[st
         options = {**constant, "constant-phi": True}
         results.append(fit(options, ["slip", "friction-ratio", *extra], label, u_only))
     mu_s = tomllib.loads((calibration / "closure.toml").read_text())["friction"]["mu_s"]
+    results += _dem_friction_fit(
+        data,
+        {**constant, "constant-phi": True},
+        ["slip", "friction-ratio"],
+        inner["friction_ratio"] / mu_s,
+        u_only,
+        "annular-shear",
+        bin_width,
+    )
     report = {
         "run": run.name,
         "flow": "annular-shear",
@@ -379,13 +413,13 @@ def markdown(report: dict[str, Any]) -> str:
             f"mu_s = {report['mu_s']:.3f}."
         )
     lines = [
-        f"### {report['run']}",
+        f"#### {report['run']}",
         "",
         header,
         "",
-        "| model | K | mu_w/mu | phi_0 | ell | chi2_u / n | chi2_phi / n | rms u | rms phi "
-        "| model p_c at wall | at bound |",
-        "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |",
+        "| model | K | mu_w/mu | phi_0 | ell | decay length | chi2_u / n | chi2_phi / n | rms u "
+        "| rms phi | model p_c at wall | at bound | undetermined |",
+        "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |",
     ]
     for fit in report["fits"]:
         if "error" in fit:
@@ -397,12 +431,17 @@ def markdown(report: dict[str, Any]) -> str:
             return _number(v[name], e.get(name)) if name in v else default
 
         n = fit["points"]
+        decay = fit["derived"].get("decay-length")
+        decay = _number(decay["value"], decay["stderr"]) if decay else ""
+        fixed_ratio = fit["model"].rpartition("= ")[2] if "DEM mu_w/mu" in fit["model"] else ""
+        errors = " (errors not computed)" if fit["unreliable_errors"] else ""
         lines.append(
-            f"| {fit['model']} | {cell('slip')} | {cell('friction-ratio')} "
-            f"| {cell('wall-phi', 'uniform')} | {cell('ell', '10')} "
+            f"| {fit['model']} | {cell('slip')} | {cell('friction-ratio', fixed_ratio)} "
+            f"| {cell('wall-phi', 'uniform')} | {cell('ell', '10')} | {decay} "
             f"| {fit['chi2_u'] / n:.3g} | {fit['chi2_phi'] / n:.3g} | {fit['rms_u']:.3g} "
             f"| {fit['rms_phi']:.3g} | {fit['p_c_moving_wall']:.4g} "
-            f"| {', '.join(fit['at_bound']) or '-'} |"
+            f"| {', '.join(fit['at_bound']) or '-'}{errors} "
+            f"| {', '.join(fit['undetermined']) or '-'} |"
         )
     return "\n".join(lines) + "\n"
 
@@ -462,6 +501,31 @@ def compare_run(run_dir: Path, calibration: Path) -> str:
     fits = compare_models(data, options, models, flow, bin_width=bin_width)
     rows = write_comparison(fits, data, flow, run_dir / "models", bin_width)
     return f"#### {run_dir.name}: all models, same weights\n\n" + comparison_markdown(rows)
+
+
+def compare_summary(comparisons: dict[str, dict[str, Any]]) -> str:
+    """The table of section 3b: per run, each model's rms u (``k`` free parameters,
+    "ok" where the fit is acceptable) and the comparison's verdict."""
+    models = ["dsouza-nott", "constant-phi", "ngf", "bouzid", "local"]
+    lines = [
+        "| run | " + " | ".join(models) + " | acceptable |",
+        "| --- | " + " | ".join("---" for _ in models) + " | --- |",
+    ]
+    for run, comparison in comparisons.items():
+        rows = {row["model"]: row for row in comparison["models"]}
+        cells = []
+        for model in models:
+            row = rows.get(model)
+            if row is None:
+                cells.append("")
+            elif row["status"] != "ok":
+                cells.append("failed")
+            else:
+                mark = " ok" if row["acceptable"] else ""
+                cells.append(f"{row['rms_u']:.3g} (k = {row['free_parameters']}){mark}")
+        accepted = [m for m in models if rows.get(m, {}).get("acceptable")]
+        lines.append(f"| {run} | " + " | ".join(cells) + f" | {', '.join(accepted) or 'none'} |")
+    return "\n".join(lines) + "\n"
 
 
 def main(argv: list[str] | None = None) -> int:

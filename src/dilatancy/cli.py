@@ -714,12 +714,24 @@ def _compare(args: argparse.Namespace) -> None:
         free[model.strip()] = [option_name(n) for n in names.split(",") if n.strip()]
     fits = compare_models(data, options, models, args.flow, free, args.bin_width)
     rows = write_comparison(fits, data, args.flow, args.output, args.bin_width)
+    from dilatancy.compare import verdict
+
     for row in rows:
         if row["status"] == "ok":
-            print(f"{row['model']:>13s}: AIC {row['aic']:.4g}, chi2/dof {row['reduced_chi2']:.3g}")
+            acceptable = {True: "acceptable", False: "not acceptable", None: "no errors"}
+            print(
+                f"{row['model']:>13s}: AIC {row['aic']:.4g}, chi2/dof {row['reduced_chi2']:.3g} "
+                f"({acceptable[row['acceptable']]}), rms u {row['rms_u']:.3g}"
+            )
         else:
             print(f"{row['model']:>13s}: fit failed: {row['reason']}")
+    print(f"verdict: {verdict(rows)}")
     print(f"wrote {args.output}/comparison.csv, .json, .md, .png")
+    failed = [row["model"] for row in rows if row["status"] != "ok"]
+    if failed:
+        raise DilatancyError(
+            f"{', '.join(failed)} could not be fitted (the reasons are in comparison.md)"
+        )
 
 
 def _dem(args: argparse.Namespace) -> None:

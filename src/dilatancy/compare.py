@@ -1,17 +1,22 @@
 """``dilatancy compare``: several models fitted to one profile, side by side.
 
 Every model is fitted to the same data with the same weights (u and, where the profile has
-it, phi, each over its standard errors; bin averages with ``bin_width``): the Dsouza-Nott
-models by :func:`~dilatancy.fitting.fit_profile`, the rate-dependent ones by
-:func:`~dilatancy.fitting.fit_rate_profile` (their phi is uniform, the measured mean).  So
-their chi2 are comparable, and so are ``AIC = chi2 + 2 k`` and ``BIC = chi2 + k ln n``
-(``k`` free parameters, ``n`` residuals; Gaussian errors of known size, the constants
-common to all models dropped).  A profile without errors gives the sum of squares ``S``
-instead of chi2, and then ``AIC = n ln(S/n) + 2 k`` and ``BIC = n ln(S/n) + k ln n``
-(errors of unknown common size, estimated by the fit).  Because the models without
-dilatancy predict a uniform phi whatever their parameters, the phi residuals can dominate
-the ranking; the velocity alone is scored too (``chi2_u``, ``aic_u``: u residuals, the same
-``k``).  A model whose fit fails is reported with its reason.
+it, phi, each over its standard errors; bin averages with ``bin_width``) and sees the same
+walls: the slip law (3.2a) at each wall is fitted for the rate-dependent models too (this
+package's extension of them, docs/models.md).  ``k`` counts every number a model takes
+from the data: the uniform phi of a model without dilatancy is a fitted parameter
+(``uniform-phi``, the same rule for constant phi and the rate-dependent models).  The
+mass (mean phi), gap and normal stress are the experiment's inputs for every model.
+
+Scores: ``chi2`` (u and phi), ``chi2_u`` and ``chi2_phi`` separately, ``AIC = chi2 + 2 k``
+and ``BIC = chi2 + k ln n`` (``k`` free parameters, ``n`` residuals), ``aic_u`` and
+``aic_phi`` of each part, and whether the fit is **acceptable**: its chi-square probability
+for ``n - k`` degrees of freedom at least 1 %.  A profile without errors gives the sum of
+squares ``S`` instead of chi2 (``AIC = n ln(S/n) + 2 k``) and no verdict of acceptability.
+Rows are ranked by AIC among the acceptable fits; when no fit is acceptable the verdict
+says that no model describes the data within their errors and the rows are ranked by the
+rms velocity residual, never by the AIC of failed fits.  A model whose fit fails is a row
+with its reason (and "failed" in the figure's legend).
 """
 
 from __future__ import annotations
@@ -28,8 +33,14 @@ from numpy.typing import NDArray
 from dilatancy.errors import DilatancyError, ParameterError
 from dilatancy.fitting import FitResult, bin_average_points, fit_profile, fit_rate_profile
 from dilatancy.io import atomic_write, write_json
-from dilatancy.models import MODELS, RATE_GEOMETRY, RATE_MODEL_OPTIONS, model_spec
-from dilatancy.options import flow_options
+from dilatancy.models import (
+    MODELS,
+    RATE_GEOMETRY,
+    RATE_MODEL_OPTIONS,
+    RATE_WALL_OPTIONS,
+    model_spec,
+)
+from dilatancy.options import closure_from_options, flow_options
 
 __all__ = [
     "ModelFit",
@@ -43,11 +54,16 @@ __all__ = [
 Array = NDArray[np.float64]
 
 
-def default_free(model: str, flow: str, gravity: bool) -> list[str]:
-    """The parameters a model fits by default: the wall parameters of Dsouza-Nott (and the
-    member of the family without gravity; ``ell`` stays 10), the material parameters of
-    the rate-dependent models that shape the profile (none in plane shear without
-    gravity, where they all predict homogeneous shear)."""
+def default_free(model: str, flow: str, gravity: bool, with_phi: bool = True) -> list[str]:
+    """The parameters a model fits by default.
+
+    Dsouza-Nott: the wall parameters (and the member of the family without gravity;
+    ``ell`` stays 10).  Constant phi: the same without the wall phi's, plus its uniform
+    phi when the profile has phi (``mean-phi`` without gravity, ``wall-phi``, the uniform
+    value, with gravity).  Rate-dependent models: the slip at the walls, the material
+    parameters that shape the profile (none in plane shear without gravity, where the
+    stress is uniform and they all shear the layer homogeneously) and the uniform phi.
+    """
     if model in ("dsouza-nott", "constant-phi"):
         names = ["slip", "friction-ratio"]
         if model == "dsouza-nott":
@@ -56,20 +72,22 @@ def default_free(model: str, flow: str, gravity: bool) -> list[str]:
                 names += ["outer-phi"]
             elif not gravity:
                 names += ["base-phi"]
+        elif with_phi:
+            names += ["wall-phi" if gravity and flow == "plane-shear" else "mean-phi"]
         if flow == "plane-shear" and not gravity:
             names += ["mid-velocity"]
         return names
-    if flow == "plane-shear" and not gravity:
-        # Uniform stress: these models shear the layer homogeneously whatever their
-        # parameters, so none can be fitted; the model is only evaluated.
-        return []
-    return {
-        "ngf": ["static-friction", "cooperativity"],
-        # On one profile mu_s of the gradient expansion is all but degenerate (fits wander
-        # towards mu_s -> mu_2, a flat law, at the same chi2): its length is fitted.
-        "bouzid": ["nonlocality"],
-        "local": ["static-friction"],
-    }[model_spec(model).name]
+    names = ["slip"]
+    if not (flow == "plane-shear" and not gravity):
+        names += {
+            "ngf": ["static-friction", "cooperativity"],
+            # On one profile mu_s of the gradient expansion is all but degenerate (fits
+            # wander towards mu_s -> mu_2, a flat law, at the same chi2): its length is
+            # fitted.
+            "bouzid": ["nonlocality"],
+            "local": ["static-friction"],
+        }[model_spec(model).name]
+    return [*names, "uniform-phi"] if with_phi else names
 
 
 @dataclass
@@ -89,7 +107,8 @@ class ModelFit:
 
     def scores(self, residuals: int) -> dict[str, Any]:
         """chi2 (or the sum of squares of an unweighted profile), reduced chi2, AIC, BIC,
-        the number of free parameters and of residuals (module docstring)."""
+        the chi-square probability, whether the fit is acceptable, the number of free
+        parameters and of residuals (module docstring)."""
         if self.fit is None:
             return {}
         k, chi2 = len(self.free), self.fit.chi2
@@ -99,6 +118,8 @@ class ModelFit:
             "reduced_chi2": chi2 / self.fit.dof if self.fit.dof > 0 else None,
             "aic": aic,
             "bic": bic,
+            "probability": self.fit.probability,
+            "acceptable": self.fit.acceptable,
             "weighted": self.fit.weighted,
             "free_parameters": k,
             "residuals": residuals,
@@ -114,6 +135,15 @@ def information_criteria(chi2: float, k: int, n: int, weighted: bool) -> tuple[f
     return base + 2 * k, base + k * math.log(n)
 
 
+def _weighted_mean_phi(data: Mapping[str, Array]) -> float | None:
+    """The weighted mean of the profile's phi (over ``phi_err^2``): the best uniform phi."""
+    if "phi" not in data:
+        return None
+    phi = np.asarray(data["phi"], dtype=float)
+    weight = np.asarray(data.get("phi_err", np.ones_like(phi)), dtype=float) ** -2
+    return float(np.sum(phi * weight) / np.sum(weight))
+
+
 def _profile_mean_phi(data: Mapping[str, Array], flow: str) -> float | None:
     """The mean of the profile's phi over its points (weighted by ``r`` in annular shear)."""
     if "phi" not in data:
@@ -126,20 +156,21 @@ def _profile_mean_phi(data: Mapping[str, Array], flow: str) -> float | None:
 
 
 def _options_for(
-    model: str, options: Mapping[str, Any], flow: str, mean_phi: float | None
+    model: str,
+    options: Mapping[str, Any],
+    flow: str,
+    mean_phi: float | None,
+    uniform_phi: float | None,
 ) -> dict[str, Any]:
     """The options a model takes out of the comparison's options."""
     spec = model_spec(model)
     gravity = bool(options.get("gravity", False))
     if spec.rate_dependent:
-        allowed = {*RATE_GEOMETRY[flow], *RATE_MODEL_OPTIONS}
+        allowed = {*RATE_GEOMETRY[flow], *RATE_WALL_OPTIONS[flow], *RATE_MODEL_OPTIONS}
         out = {k: v for k, v in options.items() if k in allowed}
         out["model"] = model
-        phi = options.get("mean-phi", mean_phi)
-        if gravity and "phi" not in out and phi is not None:
-            out["phi"] = phi
-        if phi is not None:
-            out["mean-phi"] = phi
+        if "phi" not in out and uniform_phi is not None:
+            out["phi"] = uniform_phi  # the start of a fitted uniform phi
         return out
     dn = flow_options(flow).options
     out = {k: v for k, v in options.items() if k in dn}
@@ -149,8 +180,13 @@ def _options_for(
         out["constant-phi"] = True
         for name in ("wall-phi", "base-phi", "outer-phi"):
             out.pop(name, None)
-        if gravity and "wall-phi" in options:
-            out["wall-phi"] = options["wall-phi"]
+        if uniform_phi is not None:
+            # The uniform phi (fitted by default) starts at the data's weighted mean,
+            # inside the closure's domain.
+            closure = closure_from_options(out)
+            margin = 1e-3 * (closure.phi_max - closure.phi_min)
+            value = min(max(uniform_phi, closure.phi_min + margin), closure.phi_max - margin)
+            out["wall-phi" if gravity and flow == "plane-shear" else "mean-phi"] = value
     return out
 
 
@@ -191,19 +227,22 @@ def compare_models(
         )
     gravity = bool(options.get("gravity", False))
     mean_phi = _profile_mean_phi(data, flow)
+    uniform = _weighted_mean_phi(data)
+    with_phi = "phi" in data
     fits = []
     for model in dict.fromkeys(models):
-        names = list(free.get(model, default_free(model, flow, gravity)))
+        names = list(free.get(model, default_free(model, flow, gravity, with_phi)))
         entry = ModelFit(model, names)
-        model_options = _options_for(model, options, flow, mean_phi)
         try:
+            model_options = _options_for(model, options, flow, mean_phi, uniform)
             if model_spec(model).rate_dependent:
                 entry.fit = fit_rate_profile(data, model_options, names, bin_width, flow)
-                entry.uniform_phi = model_options.get("mean-phi")
+                entry.uniform_phi = entry.fit.values.get("uniform-phi", model_options.get("phi"))
             else:
                 entry.fit = fit_profile(data, model_options, names, bin_width, flow)
                 if model == "constant-phi":
-                    entry.uniform_phi = model_options.get("mean-phi", model_options.get("wall-phi"))
+                    key = "wall-phi" if gravity and flow == "plane-shear" else "mean-phi"
+                    entry.uniform_phi = entry.fit.values.get(key, model_options.get(key))
         except DilatancyError as exc:
             entry.error = str(exc)
         fits.append(entry)
@@ -242,7 +281,8 @@ def _predictions(entry: ModelFit, x: Array, flow: str, bin_width: float | None) 
 def comparison_table(
     fits: Sequence[ModelFit], data: Mapping[str, Array], flow: str, bin_width: float | None
 ) -> list[dict[str, Any]]:
-    """One record per model, best AIC first (failed fits last): parameters, scores, rms."""
+    """One record per model: parameters, scores (module docstring), rms residuals, ranked
+    by AIC among the acceptable fits, then by rms u (failed fits last)."""
     coordinate = flow_options(flow).coordinate
     x = np.asarray(data[coordinate], dtype=float)
     residuals = x.size * (2 if "phi" in data else 1)
@@ -254,14 +294,19 @@ def comparison_table(
             continue
         fit = entry.fit
         predicted = _predictions(entry, x, flow, bin_width)
+        k = len(entry.free)
         rms_u = float(np.sqrt(np.mean((predicted["u"] - data["u"]) ** 2)))
         u_err = np.asarray(data.get("u_err", np.ones_like(data["u"])), dtype=float)
         u_residual = (predicted["u"] - data["u"]) / u_err
         chi2_u = float(u_residual @ u_residual)
-        aic_u, _ = information_criteria(chi2_u, len(entry.free), x.size, fit.weighted)
-        rms_phi = None
+        aic_u, _ = information_criteria(chi2_u, k, x.size, fit.weighted)
+        rms_phi = chi2_phi = aic_phi = None
         if "phi" in data:
+            phi_err = np.asarray(data.get("phi_err", np.ones_like(data["phi"])), dtype=float)
+            phi_residual = (predicted["phi"] - data["phi"]) / phi_err
             rms_phi = float(np.sqrt(np.mean((predicted["phi"] - data["phi"]) ** 2)))
+            chi2_phi = float(phi_residual @ phi_residual)
+            aic_phi, _ = information_criteria(chi2_phi, k, x.size, fit.weighted)
         row.update(
             {
                 "status": "ok",
@@ -269,45 +314,98 @@ def comparison_table(
                 "parameters": {
                     k: {"value": fit.values[k], "stderr": fit.stderr[k]} for k in fit.values
                 },
+                "derived": fit.derived,
                 **entry.scores(residuals),
                 "chi2_u": chi2_u,
+                "chi2_phi": chi2_phi,
                 "aic_u": aic_u,
+                "aic_phi": aic_phi,
                 "rms_u": rms_u,
                 "rms_phi": rms_phi,
                 "phi": "profile" if entry.uniform_phi is None else "uniform",
                 "at_bound": list(fit.at_bound),
                 "any_at_bound": bool(fit.at_bound),
+                "undetermined": list(fit.undetermined),
                 "unreliable_errors": fit.unreliable_errors,
             }
         )
         rows.append(row)
-    return sorted(rows, key=lambda r: (r["status"] != "ok", r.get("aic", math.inf)))
+
+    def rank(row: Mapping[str, Any]) -> tuple:
+        if row["status"] != "ok":
+            return (2, 0.0)
+        if row["acceptable"]:
+            return (0, row["aic"])
+        return (1, row["rms_u"])
+
+    return sorted(rows, key=rank)
+
+
+def verdict(rows: Sequence[Mapping[str, Any]]) -> str:
+    """The one-sentence verdict of a comparison (module docstring)."""
+    ok = [row for row in rows if row["status"] == "ok"]
+    failed = [row["model"] for row in rows if row["status"] != "ok"]
+    tail = f" Failed to fit: {', '.join(failed)}." if failed else ""
+    if not ok:
+        return "No model could be fitted." + tail
+    if ok[0]["acceptable"] is None:
+        return (
+            "The profile has no errors, so no fit can be judged acceptable; ranked by AIC of "
+            f"the sum of squares: {', '.join(row['model'] for row in ok)}." + tail
+        )
+    acceptable = [row["model"] for row in ok if row["acceptable"]]
+    if not acceptable:
+        return (
+            "No model describes these data within their errors (every chi-square "
+            "probability below 1 %); ranked by rms u instead, with that caveat: "
+            + ", ".join(f"{row['model']} ({row['rms_u']:.3g})" for row in ok)
+            + "."
+            + tail
+        )
+    return (
+        f"Acceptable (chi-square probability >= 1 %): {', '.join(acceptable)}; best AIC "
+        f"among them: {acceptable[0]}." + tail
+    )
+
+
+def _parameter_text(row: Mapping[str, Any]) -> str:
+    items = [f"{k} = {v['value']:.4g} +- {v['stderr']:.2g}" for k, v in row["parameters"].items()]
+    items += [f"{k} = {v['value']:.4g} +- {v['stderr']:.2g}" for k, v in row["derived"].items()]
+    return ", ".join(items)
 
 
 def comparison_markdown(rows: Sequence[Mapping[str, Any]]) -> str:
+    """The comparison table in Markdown, its verdict line first."""
     lines = [
-        "| model | k | chi2 | chi2/dof | AIC | BIC | AIC of u | rms u | rms phi | parameters "
-        "| at bound |",
-        "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |",
+        f"Verdict: {verdict(rows)}",
+        "",
+        "| model | k | chi2/dof | P | acceptable | chi2_u | chi2_phi | AIC | AIC of u "
+        "| AIC of phi | rms u | rms phi | parameters | at bound | undetermined |",
+        "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- "
+        "| --- |",
     ]
+
+    def number(value: float | None, digits: str = ".4g") -> str:
+        return "" if value is None else format(value, digits)
+
     for row in rows:
         if row["status"] != "ok":
-            lines.append(f"| {row['model']} | fit failed: {row['reason']} | | | | | | | | | |")
+            cells = ["fit failed: " + str(row["reason"])] + [""] * 13
+            lines.append(f"| {row['model']} | " + " | ".join(cells) + " |")
             continue
-        params = ", ".join(
-            f"{k} = {v['value']:.4g} +- {v['stderr']:.2g}" for k, v in row["parameters"].items()
-        )
-        rms_phi = "" if row["rms_phi"] is None else f"{row['rms_phi']:.3g}"
+        rms_phi = number(row["rms_phi"], ".3g")
         if row["phi"] == "uniform" and rms_phi:
             rms_phi += " (uniform)"
-        reduced = row["reduced_chi2"]
         note = " (errors not computed: no solution next to the optimum)"
         note = note if row["unreliable_errors"] else ""
+        acceptable = {True: "yes", False: "no", None: "-"}[row["acceptable"]]
         lines.append(
-            f"| {row['model']} | {row['free_parameters']} | {row['chi2']:.4g} "
-            f"| {'' if reduced is None else f'{reduced:.3g}'} | {row['aic']:.4g} "
-            f"| {row['bic']:.4g} | {row['aic_u']:.4g} | {row['rms_u']:.3g} | {rms_phi} | {params} "
-            f"| {', '.join(row['at_bound']) or '-'}{note} |"
+            f"| {row['model']} | {row['free_parameters']} | {number(row['reduced_chi2'], '.3g')} "
+            f"| {number(row['probability'], '.2g')} | {acceptable} | {number(row['chi2_u'])} "
+            f"| {number(row['chi2_phi'])} | {number(row['aic'])} | {number(row['aic_u'])} "
+            f"| {number(row['aic_phi'])} | {row['rms_u']:.3g} | {rms_phi} "
+            f"| {_parameter_text(row)} | {', '.join(row['at_bound']) or '-'}{note} "
+            f"| {', '.join(row['undetermined']) or '-'} |"
         )
     return "\n".join(lines) + "\n"
 
@@ -318,14 +416,20 @@ CSV_COLUMNS = (
     "free_parameters",
     "chi2",
     "reduced_chi2",
+    "probability",
+    "acceptable",
     "aic",
     "bic",
     "chi2_u",
+    "chi2_phi",
     "aic_u",
+    "aic_phi",
     "rms_u",
     "rms_phi",
     "any_at_bound",
+    "undetermined",
     "parameters",
+    "derived",
     "reason",
 )
 
@@ -333,8 +437,10 @@ CSV_COLUMNS = (
 def _csv(rows: Sequence[Mapping[str, Any]]) -> str:
     def cell(row: Mapping[str, Any], key: str) -> str:
         value = row.get(key)
-        if key == "parameters" and value:
+        if key in ("parameters", "derived") and value:
             value = ";".join(f"{k}={v['value']!r}+-{v['stderr']!r}" for k, v in value.items())
+        if key == "undetermined":
+            value = ";".join(value or [])
         if value is None:
             return ""
         text = repr(value) if isinstance(value, float) else str(value)
@@ -360,7 +466,10 @@ def write_comparison(
     out = Path(directory)
     out.mkdir(parents=True, exist_ok=True)
     rows = comparison_table(fits, data, flow, bin_width)
-    write_json({"flow": flow, "bin_width": bin_width, "models": rows}, out / "comparison.json")
+    write_json(
+        {"flow": flow, "bin_width": bin_width, "verdict": verdict(rows), "models": rows},
+        out / "comparison.json",
+    )
     for name, text in (
         ("comparison.csv", _csv(rows)),
         ("comparison.md", comparison_markdown(rows)),
@@ -370,9 +479,10 @@ def write_comparison(
         from dilatancy.plotting import plot_comparison, save_figure
 
         coordinate = flow_options(flow).coordinate
-        curves = {}
+        curves: dict[str, Any] = {}
         for entry in fits:
             if entry.fit is None:
+                curves[f"{entry.model} (failed)"] = None
                 continue
             solution = entry.fit.solution
             x = np.linspace(*_span(solution, flow), 201)

@@ -17,21 +17,28 @@ from __future__ import annotations
 
 import math
 import os
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy.optimize import least_squares
 
 from dilatancy.errors import ConvergenceError, ParameterError
 from dilatancy.io import read_profile_csv
+from dilatancy.least_squares import Parameter, minimise, propagate
 from dilatancy.options import case_from_options, closure_from_options, flow_options
 from dilatancy.simulation import solve_steady
 from dilatancy.solution import ShearSolution
 
-__all__ = ["FitResult", "bin_average_points", "fit_profile", "fit_rate_profile", "read_profile"]
+__all__ = [
+    "FitResult",
+    "bin_average_points",
+    "check_positions",
+    "fit_profile",
+    "fit_rate_profile",
+    "read_profile",
+]
 
 Array = NDArray[np.float64]
 
@@ -54,9 +61,12 @@ BOUNDS: dict[str, tuple[float | None, float | None]] = {
 }
 
 
-#: Residual norm of a trial point where the model has no solution, in units of the largest
-#: norm of a solved one.
-FAILED_TRIAL_FACTOR = 1e3
+#: Smallest chi-square probability of a fit that describes its data.
+ACCEPTABLE_PROBABILITY = 0.01
+
+#: Starts of the family coordinate ``t`` besides the middle (and a given start): near
+#: each end of the family, where a second minimum can sit.
+FAMILY_STARTS = (0.1, 0.9)
 
 
 def read_profile(path: str | os.PathLike[str], coordinate: str = "y") -> dict[str, Array]:
@@ -81,7 +91,26 @@ def read_profile(path: str | os.PathLike[str], coordinate: str = "y") -> dict[st
             raise ParameterError(f"profile {path}: column {name!r} must be > 0")
     if data[coordinate].size < 2:
         raise ParameterError(f"profile {path} has fewer than 2 rows")
+    check_positions(data[coordinate], coordinate, f"profile {path}")
     return data
+
+
+def check_positions(x: Array, coordinate: str = "y", where: str = "profile") -> None:
+    """Refuse a profile whose positions are not strictly increasing: a repeated ``y`` (or
+    ``r``) row makes two residuals of one point (a fit would weigh it twice, or find
+    nothing to tell them apart), and unsorted rows are most likely two profiles in one
+    file.  The message names the first offending rows (counted from 1)."""
+    x = np.asarray(x, dtype=float)
+    steps = np.diff(x)
+    bad = np.flatnonzero(~(steps > 0))
+    if bad.size:
+        i = int(bad[0])
+        kind = "repeats" if steps[i] == 0 else "goes back to"
+        raise ParameterError(
+            f"{where}: {coordinate} must increase strictly down the rows; row {i + 2} "
+            f"{kind} {coordinate} = {x[i + 1]:g} (row {i + 1}: {x[i]:g}); average repeated "
+            "rows or sort the file"
+        )
 
 
 @dataclass
@@ -112,6 +141,13 @@ class FitResult:
     unreliable_errors : str or None
         Why the standard errors are NaN, when they could not be computed (the model has
         no solution at a point of the finite-difference stencil around the optimum).
+    undetermined : list of str
+        Free options in a direction the data do not constrain (infinite standard
+        errors): only a combination of them is determined (see :attr:`derived`).
+    derived : dict of str to dict
+        Combinations the profile determines, ``{"value", "stderr"}`` each: the decay
+        length ``ell / sqrt(1 - mu_w/mu)`` (d_p) and ``zeta = sqrt(1 - mu_w/mu) / ell``
+        (1/d_p) when ``ell`` or ``friction-ratio`` is free.
     """
 
     values: dict[str, float]
@@ -126,6 +162,25 @@ class FitResult:
     at_bound: list[str] = field(default_factory=list)
     data: dict[str, Array] = field(repr=False, default_factory=dict)
     unreliable_errors: str | None = None
+    undetermined: list[str] = field(default_factory=list)
+    derived: dict[str, dict[str, float]] = field(default_factory=dict)
+
+    @property
+    def probability(self) -> float | None:
+        """The chi-square probability ``P(chi2' >= chi2)`` for ``dof`` degrees of freedom
+        (None for data without errors, whose chi2 is a sum of squares)."""
+        if not self.weighted or self.dof <= 0:
+            return None
+        from scipy.stats import chi2 as chi2_distribution
+
+        return float(chi2_distribution.sf(self.chi2, self.dof))
+
+    @property
+    def acceptable(self) -> bool | None:
+        """Whether the model describes the data within their errors: chi2 consistent with
+        ``dof`` at the 1 % level (:data:`ACCEPTABLE_PROBABILITY`); None without errors."""
+        probability = self.probability
+        return None if probability is None else probability >= ACCEPTABLE_PROBABILITY
 
     @property
     def error_exceeds_value(self) -> list[str]:
@@ -154,6 +209,10 @@ class FitResult:
             "at_bound": self.at_bound,
             "error_exceeds_value": self.error_exceeds_value,
             "unreliable_errors": self.unreliable_errors,
+            "undetermined": self.undetermined,
+            "derived": self.derived,
+            "probability": self.probability,
+            "acceptable": self.acceptable,
             "fixed": self.fixed,
         }
 
@@ -267,6 +326,7 @@ def fit_profile(
         raise ParameterError("--free mid-velocity applies only without gravity")
     coordinate = spec.coordinate
     y = np.asarray(data[coordinate], dtype=float)
+    check_positions(y, coordinate)
     u = np.asarray(data["u"], dtype=float)
     if flow == "annular-shear":
         ends = [options.get("inner-radius"), options.get("outer-radius")]
@@ -348,114 +408,104 @@ def fit_profile(
             for k in ("u", "phi")
         }
 
-    n_residuals = u.size * (2 if use_phi else 1)
-    state["largest"] = 0.0  # largest residual norm of a solved trial point
-
     def residuals(theta: Array) -> Array:
         try:
             fields = predictions(model(theta))
         except (ConvergenceError, ParameterError):
             # A trial point where the model has no solution (e.g. the volume-fraction
-            # problem has none): a residual well above that of every solved point, so the
-            # trust region rejects the step and shortens it.
+            # problem has none): the next solve starts cold; minimise() rejects the step.
             state["warm"] = None
-            norm = FAILED_TRIAL_FACTOR * max(state["largest"], 1.0)
-            return np.full(n_residuals, norm / math.sqrt(n_residuals))
+            raise
         parts = [(fields["u"] - u) / u_err]
         if use_phi:
             parts.append((fields["phi"] - phi) / phi_err)
-        value = np.concatenate(parts)
-        state["largest"] = max(state["largest"], float(np.linalg.norm(value)))
-        return value
+        return np.concatenate(parts)
 
     model(start)  # the fixed options and the start are checked here, with their names
-    result = _least_squares(residuals, start, bounds)
-    theta, J = result.x, result.jac
-    n_data = result.fun.size
+    parameters = [Parameter(n, lo, hi) for n, (lo, hi) in zip(free, bounds, strict=True)]
+    starts = [start]
+    if fitted_family:
+        # The chi-square can have a minimum near each end of the family (the band at one
+        # wall or at the other): start there too and keep the best.
+        i = free.index("mid-velocity")
+        for t in FAMILY_STARTS:
+            other = start.copy()
+            other[i] = t
+            starts.append(other)
+    optimum = minimise(residuals, parameters, starts)
+    theta = optimum.x
+    n_data = optimum.fun.size
     dof = n_data - len(free)
     if dof <= 0:
         raise ParameterError(f"{n_data} data values cannot constrain {len(free)} parameters")
-    chi2 = float(result.fun @ result.fun)
-    covariance = _covariance(J, free)
-    if not weighted:
-        covariance *= chi2 / dof
+    chi2 = optimum.chi2
+    covariance = optimum.covariance.copy()
+    weight = 1.0 if weighted else math.sqrt(chi2 / dof)
+    covariance *= weight**2
     solution = model(theta)
     values = dict(zip(free, (float(v) for v in theta), strict=True))
     if fitted_family:
         covariance, values = _to_mid_velocity(covariance, values, free, solution)
-    stderr = {k: float(math.sqrt(covariance[i, i])) for i, k in enumerate(free)}
-    scale = np.sqrt(np.diag(covariance))
-    correlation = covariance / np.outer(scale, scale)
     fields = predictions(solution)
-    return FitResult(
+    result = FitResult(
         values=values,
-        stderr=stderr,
-        correlation=correlation,
+        stderr=_stderr(covariance, free),
+        correlation=_correlation(covariance),
         chi2=chi2,
         dof=dof,
         residual_rms=float(np.sqrt(np.mean((fields["u"] - u) ** 2))),
         weighted=weighted,
         fixed={k: v for k, v in options.items() if k not in free},
         solution=solution,
-        at_bound=_at_bound(free, result.x, result.active_mask, bounds),
+        at_bound=optimum.at_bound,
         data=dict(data),
+        unreliable_errors=optimum.unreliable,
+        undetermined=optimum.undetermined,
     )
-
-
-def _least_squares(residuals: Callable[[Array], Array], start: Array, bounds: Array) -> Any:
-    """The trust-region least-squares fit every fit here runs (bounds ``(k, 2)``), or a
-    :class:`ConvergenceError` with the final cost."""
-    result = least_squares(
-        residuals,
-        start,
-        bounds=(bounds[:, 0], bounds[:, 1]),
-        x_scale="jac",
-        diff_step=1e-6,
-        xtol=1e-12,
-        ftol=1e-12,
-        gtol=1e-12,
-        max_nfev=200,
-    )
-    if result.status <= 0:
-        raise ConvergenceError(f"fit did not converge: {result.message}", float(result.cost))
+    if optimum.unreliable is None and ("ell" in free or "friction-ratio" in free):
+        result.derived.update(_decay_length(free, theta, options, optimum.jacobian, weight))
     return result
 
 
-def _at_bound(free: Sequence[str], theta: Array, active: Array, bounds: Array) -> list[str]:
-    """Free options on a bound: active in the solver, or within a relative 1e-6 of a
-    finite bound (relative to the width of the bounds, or to the bound itself, at least 1,
-    when the other bound is infinite)."""
-    out = []
-    for name, value, flag, (lo, hi) in zip(free, theta, active, bounds, strict=True):
-        near = False
-        for b in (lo, hi):
-            if not math.isfinite(b):
-                continue
-            scale = hi - lo if math.isfinite(hi - lo) else max(abs(b), 1.0)
-            near = near or abs(value - b) <= 1e-6 * scale
-        if flag != 0 or near:
-            out.append(name)
+def _stderr(covariance: Array, free: Sequence[str]) -> dict[str, float]:
+    """Standard errors from a covariance (infinite for undetermined parameters)."""
+    return {k: float(math.sqrt(covariance[i, i])) for i, k in enumerate(free)}
+
+
+def _correlation(covariance: Array) -> Array:
+    scale = np.sqrt(np.diag(covariance))
+    with np.errstate(invalid="ignore", divide="ignore"):
+        return covariance / np.outer(scale, scale)
+
+
+def _decay_length(
+    free: Sequence[str], theta: Array, options: Mapping[str, Any], J: Array, weight: float
+) -> dict[str, dict[str, float]]:
+    """The combinations of ``ell`` and ``mu_w/mu`` the velocity of constant phi depends on
+    (section 4 of the model notes): the decay length ``ell / sqrt(1 - mu_w/mu)`` and
+    ``zeta = sqrt(1 - mu_w/mu) / ell``, with errors propagated on the directions the data
+    determine (finite even when ``ell`` and ``mu_w/mu`` are not determined one by one)."""
+
+    def pick(name: str, x: Array) -> float:
+        if name in free:
+            return float(x[list(free).index(name)])
+        default = {"ell": 10.0, "friction-ratio": 0.5}[name]
+        return float(options.get(name, default))
+
+    if pick("friction-ratio", theta) >= 1.0:
+        return {}  # fully rough: no decay
+
+    def decay(x: Array) -> float:
+        return pick("ell", x) / math.sqrt(1.0 - min(pick("friction-ratio", x), 1 - 1e-15))
+
+    def zeta(x: Array) -> float:
+        return 1.0 / decay(x)
+
+    out = {}
+    for name, function in (("decay-length", decay), ("zeta", zeta)):
+        value, error = propagate(function, theta, J, weight)
+        out[name] = {"value": value, "stderr": error}
     return out
-
-
-def _covariance(J: Array, free: Sequence[str]) -> Array:
-    """``(J^T J)^-1``, or a clear error naming what the data cannot constrain."""
-    norms = np.linalg.norm(J, axis=0)
-    for name, norm in zip(free, norms, strict=True):
-        if not norm > 0:
-            raise ParameterError(
-                f"the data cannot constrain {name}: the residuals do not depend on it"
-            )
-    Js = J / norms
-    s = np.linalg.svd(Js, compute_uv=False)
-    if s[-1] < 1e-8 * s[0]:
-        raise ParameterError(
-            "the data cannot constrain "
-            + ", ".join(free)
-            + f" together: singular Jacobian (condition {s[0] / max(s[-1], 1e-300):.1e})"
-        )
-    inverse = np.linalg.inv(Js.T @ Js)
-    return inverse / np.outer(norms, norms)
 
 
 def _to_mid_velocity(covariance, values, free, solution):
@@ -475,14 +525,19 @@ def _to_mid_velocity(covariance, values, free, solution):
     return A @ covariance @ A.T, values
 
 
-#: Rate-dependent model parameters that can be free, with their bounds.
+#: Rate-dependent model parameters that can be free, with their bounds: physical ranges
+#: of the material parameters (docs/models.md), the slip coefficients of (3.2a), and the
+#: uniform phi (fitted to the profile's phi).
 RATE_BOUNDS: dict[str, tuple[float, float]] = {
-    "static-friction": (1e-3, 5.0),
-    "limit-friction": (1e-3, 10.0),
-    "inertia-scale": (1e-6, 10.0),
-    "friction-slope": (1e-6, 1e3),
-    "cooperativity": (1e-4, 1e2),
-    "nonlocality": (1e-6, 1e4),
+    "static-friction": (0.05, 1.0),
+    "limit-friction": (0.05, 2.0),
+    "inertia-scale": (1e-3, 10.0),
+    "friction-slope": (1e-2, 10.0),
+    "cooperativity": (1e-3, 5.0),
+    "nonlocality": (1e-3, 1e4),
+    "slip": (0.0, np.inf),
+    "outer-slip": (0.0, np.inf),
+    "uniform-phi": (1e-3, 1.0 - 1e-3),
 }
 
 
@@ -498,12 +553,13 @@ def fit_rate_profile(
     Dsouza-Nott: the same residuals (u, and phi where the data has it), weights, bin
     averages, failed trial points and bound reports.
 
-    These models have no dilatancy: their phi is uniform, the ``mean-phi`` of ``options``
-    (the measured mean, as the Dsouza-Nott fits use it), so phi enters their chi2 as the
-    scatter of the data about it.  Starting values: the model's defaults, or ``options``.
-    With ``free`` empty the model is only evaluated (its chi2 with no parameter fitted):
-    in plane shear without gravity, where the stress is uniform, these models shear the
-    layer homogeneously whatever their parameters.
+    These models have no dilatancy: their phi is uniform.  ``uniform-phi`` free fits it to
+    the profile's phi (it is then counted as a parameter; with gravity it also sets the
+    hydrostatic pressure); fixed, it is ``options["phi"]``.  ``slip`` (and ``outer-slip``
+    in annular shear; in plane shear without gravity ``slip`` is the same at both walls,
+    as for Dsouza-Nott) gives the walls the slip law (3.2a), this package's extension of
+    these models.  Starting values: the model's defaults, or ``options``.  With ``free``
+    empty the model is only evaluated.
     """
     from dilatancy.models import model_spec, solve_rate_model
 
@@ -511,30 +567,44 @@ def fit_rate_profile(
     if not spec.rate_dependent:
         raise ParameterError(f"{spec.name} is not a rate-dependent model")
     free = _distinct(free)
+    fittable = [*spec.parameters, "slip", "uniform-phi"]
+    if flow == "annular-shear":
+        fittable.append("outer-slip")
     for name in free:
-        if name not in spec.parameters:
-            known = ", ".join(spec.parameters)
+        if name not in fittable:
             raise ParameterError(
-                f"--free: cannot fit {name!r} with --model {spec.name} (free parameters: {known})"
+                f"--free: cannot fit {name!r} with --model {spec.name} (free parameters: "
+                f"{', '.join(fittable)})"
             )
     coordinate = flow_options(flow).coordinate
     x = np.asarray(data[coordinate], dtype=float)
+    check_positions(x, coordinate)
     u = np.asarray(data["u"], dtype=float)
     base = {k: v for k, v in options.items() if k != "mean-phi"}
-    mean_phi = options.get("mean-phi")
+    if "mean-phi" in options and "phi" not in options:
+        # The command line's --mean-phi: the uniform phi, held fixed.
+        base["phi"] = options["mean-phi"]
+    options = base
     use_phi = "phi" in data
-    if use_phi and mean_phi is None:
+    if "uniform-phi" in free and not use_phi:
+        raise ParameterError("--free uniform-phi needs a profile with a phi column")
+    if use_phi and "uniform-phi" not in free and "phi" not in options:
         raise ParameterError(
-            f"--model {spec.name} predicts a uniform phi: give --mean-phi to compare it with "
-            "the profile's phi"
+            f"--model {spec.name} predicts a uniform phi: fit it (--free uniform-phi) or "
+            "give --phi to compare it with the profile's phi"
         )
     weighted = "u_err" in data or "phi_err" in data
     if weighted and use_phi and ("u_err" in data) != ("phi_err" in data):
         raise ParameterError("profile: give both u_err and phi_err, or neither")
     u_err = np.asarray(data.get("u_err", np.ones_like(u)), dtype=float)
+    phi = np.asarray(data["phi"], dtype=float) if use_phi else None
     phi_err = np.asarray(data.get("phi_err", np.ones_like(u)), dtype=float)
-    phi_part = (float(mean_phi) - np.asarray(data["phi"])) / phi_err if use_phi else None
-    start = np.array([float(options.get(n, spec.parameters[n])) for n in free])
+    defaults = {**spec.parameters, "slip": 0.0, "outer-slip": 0.0}
+    if use_phi:
+        defaults["uniform-phi"] = float(np.sum(phi / phi_err**2) / np.sum(phi_err**-2))
+    start = np.array(
+        [float(options.get("phi" if n == "uniform-phi" else n, defaults[n])) for n in free]
+    )
     bounds = np.array([RATE_BOUNDS[n] for n in free])
     if "static-friction" in free and "limit-friction" in spec.parameters:
         # mu(I) needs mu_s < mu_2: with mu_2 fixed, it bounds mu_s (a trial beyond would
@@ -547,8 +617,18 @@ def fit_rate_profile(
         if not lo <= value <= hi:
             raise ParameterError(f"--{name} (start of the fit) must be in [{lo:g}, {hi:g}]")
 
+    def trial(theta: Array) -> dict[str, Any]:
+        values = dict(zip(free, map(float, theta), strict=True))
+        out = {**base, **values}
+        if "uniform-phi" in values:
+            out.pop("uniform-phi")
+            out["phi"] = values["uniform-phi"]
+        if not out.get("gravity"):
+            out.pop("phi", None)  # phi enters only the hydrostatic pressure
+        return out
+
     def model(theta: Array) -> Any:
-        return solve_rate_model({**base, **dict(zip(free, map(float, theta), strict=True))}, flow)
+        return solve_rate_model(trial(theta), flow)
 
     first = model(start)  # the fixed options are checked here, with their names
     a, b = first.loading.domain
@@ -566,77 +646,52 @@ def fit_rate_profile(
             return solution.velocity(x)
         return (solution.velocity(points.ravel()).reshape(points.shape) * weights).sum(axis=1)
 
-    n_residuals = u.size * (2 if use_phi else 1)
-    state = {"largest": 0.0, "failures": 0}
+    def uniform_phi(theta: Array) -> float:
+        if "uniform-phi" in free:
+            return float(theta[free.index("uniform-phi")])
+        return float(options["phi"])
 
     def residuals(theta: Array) -> Array:
-        try:
-            u_part = (velocity(model(theta)) - u) / u_err
-        except (ConvergenceError, ParameterError):
-            state["failures"] += 1
-            norm = FAILED_TRIAL_FACTOR * max(state["largest"], 1.0)
-            return np.full(n_residuals, norm / math.sqrt(n_residuals))
-        value = u_part if phi_part is None else np.concatenate([u_part, phi_part])
-        state["largest"] = max(state["largest"], float(np.linalg.norm(value)))
-        return value
+        u_part = (velocity(model(theta)) - u) / u_err
+        if phi is None:
+            return u_part
+        return np.concatenate([u_part, (uniform_phi(theta) - phi) / phi_err])
 
-    if not free:
-        fun = residuals(start)
-        theta, J, active = start, np.zeros((fun.size, 0)), np.zeros(0)
-    else:
-        result = _least_squares(residuals, start, bounds)
-        fun, theta, J, active = result.fun, result.x, result.jac, result.active_mask
-    # The errors come from the curvature at the optimum: a stencil point there where the
-    # model has no solution (a large residual stands in for it) would make them nonsense.
-    unreliable = None
     if free:
-        before = state["failures"]
-        J = _forward_jacobian(residuals, theta, fun, bounds)
-        if state["failures"] > before:
-            unreliable = (
-                "the model has no solution next to the optimum (a finite-difference step "
-                "failed): standard errors not computed"
-            )
+        optimum = minimise(
+            residuals, [Parameter(n, *b) for n, b in zip(free, bounds, strict=True)], [start]
+        )
+        theta, fun = optimum.x, optimum.fun
+        covariance = optimum.covariance.copy()
+        at_bound, undetermined, unreliable = (
+            optimum.at_bound,
+            optimum.undetermined,
+            optimum.unreliable,
+        )
+    else:
+        theta, fun = start, residuals(start)
+        covariance = np.zeros((0, 0))
+        at_bound, undetermined, unreliable = [], [], None
     dof = fun.size - len(free)
     if dof <= 0:
         raise ParameterError(f"{fun.size} data values cannot constrain {len(free)}")
     chi2 = float(fun @ fun)
-    if unreliable is not None:
-        covariance = np.full((len(free), len(free)), np.nan)
-    else:
-        covariance = _covariance(J, free) if free else np.zeros((0, 0))
     if not weighted:
         covariance *= chi2 / dof
     solution = model(theta)
-    stderr = {k: float(math.sqrt(covariance[i, i])) for i, k in enumerate(free)}
-    scale = np.sqrt(np.diag(covariance))
+    values = dict(zip(free, (float(v) for v in theta), strict=True))
     return FitResult(
-        values=dict(zip(free, (float(v) for v in theta), strict=True)),
-        stderr=stderr,
-        correlation=covariance / np.outer(scale, scale),
+        values=values,
+        stderr=_stderr(covariance, free),
+        correlation=_correlation(covariance),
         chi2=chi2,
         dof=dof,
         residual_rms=float(np.sqrt(np.mean((velocity(solution) - u) ** 2))),
         weighted=weighted,
         fixed={k: v for k, v in options.items() if k not in free},
         solution=solution,
-        at_bound=_at_bound(free, theta, active, bounds) if free else [],
+        at_bound=at_bound,
         data=dict(data),
         unreliable_errors=unreliable,
+        undetermined=undetermined,
     )
-
-
-def _forward_jacobian(
-    residuals: Callable[[Array], Array], theta: Array, at: Array, bounds: Array
-) -> Array:
-    """Forward differences of ``residuals`` at ``theta`` (steps of 1e-6 relative, taken
-    towards the inside of the bounds)."""
-    J = np.empty((at.size, theta.size))
-    for i in range(theta.size):
-        h = 1e-6 * max(abs(theta[i]), 1e-3)
-        if theta[i] + h > bounds[i, 1]:
-            h = -h
-        shifted = theta.copy()
-        shifted[i] += h
-        J[:, i] = (residuals(shifted) - at) / h
-    return J

@@ -135,6 +135,14 @@ RATE_GEOMETRY = {
 }
 
 
+#: The wall options of the rate-dependent models: the slip law (3.2a), this package's
+#: extension of them (docs/models.md).
+RATE_WALL_OPTIONS = {
+    "plane-shear": ("slip",),
+    "annular-shear": ("slip", "outer-slip"),
+}
+
+
 def loading_from_options(options: Mapping[str, Any], flow: str) -> ShearLoading:
     """The :class:`ShearLoading` of a rate-dependent model from CLI-named options."""
     if "wall-speed" not in options:
@@ -147,7 +155,12 @@ def loading_from_options(options: Mapping[str, Any], flow: str) -> ShearLoading:
             if name not in options:
                 raise ParameterError(f"missing required option --{name}")
         return ShearLoading.annular(
-            options["inner-radius"], options["outer-radius"], speed, options.get("pressure", 1.0)
+            options["inner-radius"],
+            options["outer-radius"],
+            speed,
+            options.get("pressure", 1.0),
+            options.get("slip", 0.0),
+            options.get("outer-slip", 0.0),
         )
     if "gap" not in options:
         raise ParameterError("missing required option --gap")
@@ -159,12 +172,18 @@ def loading_from_options(options: Mapping[str, Any], flow: str) -> ShearLoading:
         if "normal-stress" not in options:
             raise ParameterError("normal_stress is required with gravity (N > 0, rho_p g d_p)")
         return ShearLoading.plane(
-            options["gap"], speed, options["normal-stress"], options.get("phi", 0.6)
+            options["gap"],
+            speed,
+            options["normal-stress"],
+            options.get("phi", 0.6),
+            options.get("slip", 0.0),
         )
     for name in ("normal-stress", "phi"):
         if name in options:
             raise ParameterError(f"--{name} applies only with gravity")
-    return ShearLoading.plane(options["gap"], speed, options.get("pressure", 1.0))
+    return ShearLoading.plane(
+        options["gap"], speed, options.get("pressure", 1.0), slip=options.get("slip", 0.0)
+    )
 
 
 def solve_rate_model(options: Mapping[str, Any], flow: str) -> RateDependentSolution:
@@ -179,13 +198,14 @@ def rate_model_inputs(options: Mapping[str, Any], flow: str) -> tuple[ShearLoadi
     spec = model_spec(options["model"])
     if not spec.rate_dependent or spec.build is None or spec.solve is None:
         raise ParameterError(f"{spec.name} is not a rate-dependent model")
-    allowed = {*RATE_GEOMETRY[flow], "wall-speed", "pressure", "phi", "points", "model"}
+    allowed = {*RATE_GEOMETRY[flow], *RATE_WALL_OPTIONS[flow]}
+    allowed |= {"wall-speed", "pressure", "phi", "points", "model"}
     allowed |= set(spec.parameters)
     for name in options:
         if name not in allowed:
             raise ParameterError(
-                f"--{name} does not apply to --model {spec.name} (no dilatancy, no slip, "
-                f"rough no-slip walls); its parameters: "
+                f"--{name} does not apply to --model {spec.name} (no dilatancy; walls: "
+                f"{', '.join('--' + k for k in RATE_WALL_OPTIONS[flow])}); its parameters: "
                 f"{', '.join('--' + k for k in spec.parameters)}"
             )
     parameters = {k: float(options.get(k, v)) for k, v in spec.parameters.items()}

@@ -258,8 +258,9 @@ def plot_comparison(
     data : mapping
         The coordinate, ``u``, ``phi`` and optionally ``u_err``, ``phi_err`` (arrays,
         shape (n,)).
-    models : mapping of str to mapping
-        Per label, the coordinate, ``u``, ``phi`` of a model (arrays of one shape).
+    models : mapping of str to mapping or None
+        Per label, the coordinate, ``u``, ``phi`` of a model (arrays of one shape); None
+        for a model that could not be fitted (listed in the legend, nothing drawn).
     title : str
         Figure title.
     coordinate : str
@@ -290,8 +291,13 @@ def plot_comparison(
             label=data_label,
             zorder=3,
         )
-        for label, model in models.items():
-            ax.plot(model[name], model[coordinate], "-", lw=1.2, label=label)
+        for i, (label, model) in enumerate(models.items()):
+            # Distinct dashes: models that coincide (homogeneous shear) all stay visible.
+            style = ("-", "--", "-.", ":")[i % 4]
+            if model is None:  # a model that could not be fitted: in the legend only
+                ax.plot([], [], style, lw=1.2, color="0.6", label=label)
+                continue
+            ax.plot(model[name], model[coordinate], style, lw=1.2, label=label)
         ax.grid(alpha=0.3)
     first = axes[0]
     if ax_phi is not None:

@@ -11,10 +11,14 @@ moving wall.  So ``mu(x) = mu_w m(x)`` with a known shape ``m``:
   ``m = N / p(y)``;
 * annular shear: ``tau = T / r^2``, ``p`` uniform, so ``m = (R_i / r)^2``.
 
-The walls are rough and do not slip (the condition of the NGF papers); the wall speed
-fixes ``mu_w``: ``integral gdot dy = u_w`` (plane), ``integral gdot / r dr = u_w / R_i``
-(annular, ``gdot = -r d(u/r)/dr``).  NGF's fluidity has zero flux at both walls
-(``dg/dn = 0``, Henann & Kamrin 2013).
+The walls do not slip in the NGF papers (rough walls); here they may have the slip law
+(3.2a) of Dsouza-Nott, ``u - u_wall = n K d_p u'`` (``s`` for ``u'`` in annular shear),
+this package's extension of these models so that every model sees the same walls
+(``K = 0``, the default, is the original condition).  The wall speed fixes ``mu_w``:
+``integral gdot w dx + K gdot(a) w(a) + K_o gdot(b) w(b) = target`` with ``w = 1`` and
+target ``u_w`` (plane), ``w = 1/r`` and target ``u_w / R_i`` (annular, ``gdot = -r
+d(u/r)/dr``): the shear across the layer plus the slip at each wall.  NGF's fluidity
+has zero flux at both walls (``dg/dn = 0``, Henann & Kamrin 2013).
 
 NGF as one :class:`~dilatancy.solvers.problem.Problem` with a linear set of conditions:
 the field is ``h = mu_w g = gdot / m`` and the constant ``mu_w``; the fluidity equation
@@ -75,6 +79,8 @@ class ShearLoading:
         ``p`` at the moving wall (the normal stress ``N``), in ``p_0``, > 0.
     hydrostatic_gradient : float
         ``dp/dy``: ``phi`` with gravity in plane shear (``p_0 = rho_p g d_p``), else 0.
+    slip, outer_slip : float
+        ``K`` of (3.2a) at the moving wall and ``K_o`` at the other (d_p units), >= 0.
     """
 
     geometry: Geometry
@@ -82,6 +88,8 @@ class ShearLoading:
     wall_speed: float
     pressure: float
     hydrostatic_gradient: float = 0.0
+    slip: float = 0.0
+    outer_slip: float = 0.0
 
     def __post_init__(self) -> None:
         for name in ("wall_speed", "pressure"):
@@ -91,28 +99,46 @@ class ShearLoading:
         gradient = finite("hydrostatic_gradient", self.hydrostatic_gradient)
         if gradient < 0:
             raise ParameterError(f"the hydrostatic gradient (phi) must be >= 0, got {gradient!r}")
+        for name in ("slip", "outer_slip"):
+            value = finite(name, getattr(self, name))
+            if value < 0:
+                raise ParameterError(f"{name} must be >= 0 (K in d_p), got {value!r}")
 
     @classmethod
     def plane(
-        cls, gap: float, wall_speed: float, pressure: float, gravity_phi: float | None = None
+        cls,
+        gap: float,
+        wall_speed: float,
+        pressure: float,
+        gravity_phi: float | None = None,
+        slip: float = 0.0,
     ) -> ShearLoading:
         """Plane shear across ``gap`` with the moving wall at ``y = 0``; ``gravity_phi``:
-        the (uniform) volume fraction of a layer under gravity along ``+y``."""
+        the (uniform) volume fraction of a layer under gravity along ``+y``.  ``slip``:
+        ``K`` at both walls without gravity (as in Dsouza-Nott), at the moving wall only
+        with gravity (the base does not slip, (3.3))."""
         gap = length("gap", gap, "W in d_p")
         if gravity_phi is not None and not 0 < finite("phi", gravity_phi) < 1:
             raise ParameterError(f"phi must be in (0, 1), got {gravity_phi!r}")
-        return cls(PLANAR, (0.0, gap), wall_speed, pressure, gravity_phi or 0.0)
+        outer = 0.0 if gravity_phi is not None else slip
+        return cls(PLANAR, (0.0, gap), wall_speed, pressure, gravity_phi or 0.0, slip, outer)
 
     @classmethod
     def annular(
-        cls, inner_radius: float, outer_radius: float, wall_speed: float, pressure: float
+        cls,
+        inner_radius: float,
+        outer_radius: float,
+        wall_speed: float,
+        pressure: float,
+        slip: float = 0.0,
+        outer_slip: float = 0.0,
     ) -> ShearLoading:
-        """Annular shear between ``R_i`` (moving) and ``R_o``."""
+        """Annular shear between ``R_i`` (moving, slip ``K``) and ``R_o`` (``K_o``)."""
         inner = length("inner_radius", inner_radius, "R_i in d_p")
         outer = length("outer_radius", outer_radius, "R_o in d_p")
         if not outer > inner:
             raise ParameterError(f"outer_radius must exceed inner_radius, got {outer!r}")
-        return cls(CYLINDRICAL, (inner, outer), wall_speed, pressure)
+        return cls(CYLINDRICAL, (inner, outer), wall_speed, pressure, 0.0, slip, outer_slip)
 
     # ------------------------------------------------------------ the loading
     def pressure_at(self, x: Any) -> Any:
@@ -134,11 +160,20 @@ class ShearLoading:
         """``u_w`` (plane) or ``u_w / R_i`` (annular)."""
         return self.wall_speed / self.domain[0] if self.geometry.curved else self.wall_speed
 
-    def velocity(self, x: Array, integral: Array) -> Array:
-        """``u / u_w`` at ``x`` from ``integral_a^x gdot w`` (no slip at the moving wall)."""
+    def slip_weights(self) -> tuple[float, float]:
+        """``(K w(a), K_o w(b))``: the slip at each wall per unit shear rate there, in the
+        kinematic condition (module docstring)."""
+        a, b = self.domain
+        w = self.velocity_weight(np.array([a, b], dtype=float))
+        return self.slip * float(w[0]), self.outer_slip * float(w[1])
+
+    def velocity(self, x: Array, integral: Array, wall_rate: float = 0.0) -> Array:
+        """``u / u_w`` at ``x`` from ``integral_a^x gdot w`` and the shear rate at the
+        moving wall (its slip, (3.2a): ``u(a) = u_w - K gdot(a)``)."""
+        start = self.kinematic_target - self.slip_weights()[0] * wall_rate
         if self.geometry.curved:
-            return x * (self.kinematic_target - integral) / self.wall_speed
-        return 1.0 - integral / self.wall_speed
+            return x * (start - integral) / self.wall_speed
+        return (start - integral) / self.wall_speed
 
 
 @dataclass(frozen=True)
@@ -185,9 +220,10 @@ class RateDependentSolution:
         return np.clip(x, a, b)
 
     def velocity(self, x: ArrayLike) -> Array:
-        """``u / u_w`` at ``x`` (no slip at the moving wall)."""
+        """``u / u_w`` at ``x`` (with the slip of the walls, if any)."""
         x = self._check(x)
-        return self.loading.velocity(x, self.rate_integral(x))
+        wall_rate = float(self.shear_rate(np.array([self.loading.domain[0]]))[0])
+        return self.loading.velocity(x, self.rate_integral(x), wall_rate)
 
     def fields(self, x: ArrayLike) -> dict[str, Array]:
         """The coordinate, ``u`` (over u_w), ``shear_rate``, ``friction`` (tau/p),
@@ -324,14 +360,18 @@ def solve_local_mu_of_i(loading: ShearLoading, law: MuOfI) -> RateDependentSolut
 
         return gdot
 
+    slip_a, slip_b = loading.slip_weights()
+
     def excess(mu_w: float) -> float:
-        a = loading.domain[0]
+        a, b = loading.domain
         end = _yield_point(loading, mu_w, law.static_friction)
         if end <= a:
             return -loading.kinematic_target
         t = 0.5 * (end + a) + 0.5 * (end - a) * nodes
         values = rate(mu_w)(t) * loading.velocity_weight(t)
-        return 0.5 * (end - a) * float(weights @ values) - loading.kinematic_target
+        walls = rate(mu_w)(np.array([a, b], dtype=float))
+        slipped = slip_a * float(walls[0]) + slip_b * float(walls[1])
+        return 0.5 * (end - a) * float(weights @ values) + slipped - loading.kinematic_target
 
     lo = law.static_friction
     if law.linear:
@@ -428,11 +468,17 @@ def fluidity_problem(
         return weight
 
     first, last = pieces[0], pieces[-1]
+    a, b = loading.domain
+    m = loading.friction_shape(np.array([a, b], dtype=float))
+    slip_a, slip_b = loading.slip_weights()
+    # The slip at each wall, K gdot w = K m w h there.
+    slipped = ((slip_a * m[0], EndValue(first[0], "a")), (slip_b * m[1], EndValue(last[0], "b")))
     conditions = [
         Condition(((1.0, EndValue(first[0], "a", 1)),)),
         Condition(((1.0, EndValue(last[0], "b", 1)),)),
         Condition(
-            tuple((1.0, Integral(n, kinematic_weight(x0, L))) for n, x0, L in pieces),
+            tuple((1.0, Integral(n, kinematic_weight(x0, L))) for n, x0, L in pieces)
+            + tuple((c, end) for c, end in slipped if c != 0),
             loading.kinematic_target,
         ),
     ]
@@ -593,10 +639,18 @@ def bouzid_problem(loading: ShearLoading, model: BouzidGradientExpansion) -> Pro
     def kinematic_weight(x: Array) -> Array:
         return np.sqrt(loading.pressure_at(x)) * loading.velocity_weight(x)
 
+    a, b = loading.domain
+    root_p = np.sqrt(loading.pressure_at(np.array([a, b], dtype=float)))
+    slip_a, slip_b = loading.slip_weights()
+    # The slip at each wall, K gdot w = K sqrt(p) w I there.
+    slipped = ((slip_a * root_p[0], EndValue("I", "a")), (slip_b * root_p[1], EndValue("I", "b")))
     conditions = (
         Condition(((1.0, EndValue("I", "a", 1)),)),
         Condition(((1.0, EndValue("I", "b", 1)),)),
-        Condition(((1.0, Integral("I", kinematic_weight)),), loading.kinematic_target),
+        Condition(
+            ((1.0, Integral("I", kinematic_weight)), *((c, e) for c, e in slipped if c != 0)),
+            loading.kinematic_target,
+        ),
     )
     return Problem(loading.domain, ("I",), residual, conditions, constants=1)
 

@@ -1,0 +1,323 @@
+"""Regenerate every committed fit, comparison and closure from the committed data, and
+check them against the committed files: ``make validate``.
+
+Usage (from the repository root, after ``make test`` or ``make demo`` made .venv)::
+
+    .venv/bin/python docs/validation/validate.py            # check, one line per file
+    .venv/bin/python docs/validation/validate.py --update   # rewrite the committed files
+    .venv/bin/python docs/validation/validate.py --runs ps_dw1 --calibrations none
+
+What is regenerated, into a scratch directory:
+
+* the closures of ``docs/data/calibration*``: ``dem fit-closure`` on the runs their
+  ``calibration.toml`` names (the committed ``docs/data/calibration_runs/*``), giving
+  ``closure.toml`` and ``calibration.csv``;
+* per DEM run ``docs/data/<run>`` with a ``fits.json``: ``analyse.py``'s fits
+  (``fits.json``, ``closure.toml``) and ``dilatancy compare`` (``models/comparison.json``,
+  ``.csv``, ``.md``) from the committed ``profile.csv`` and ``summary.json``, with the
+  calibration its ``closure.toml`` names;
+* the tables of ``docs/validation.md`` between ``<!-- validate: NAME -->`` and
+  ``<!-- /validate -->`` (``NAME``: ``fits RUN`` or ``compare RUN``).
+
+Numbers are compared to ``1e-6`` relative (and ``1e-12`` absolute), or, for a fitted
+parameter, within ``1e-3`` of its standard error (a parameter in a flat valley moves along
+it by far less than its error when a solve changes by roundoff); text must match once
+paths are made relative.  A Markdown table's printed numbers must round to the same digits
+or differ by one unit of the last printed digit.  One line per file; the exit status is 1 if
+anything differs or is missing.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import re
+import shutil
+import sys
+import tempfile
+import tomllib
+from concurrent.futures import ProcessPoolExecutor
+from pathlib import Path
+from typing import Any
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+import analyse
+
+ROOT = Path(__file__).resolve().parents[2]
+DATA = ROOT / "docs" / "data"
+DOC = ROOT / "docs" / "validation.md"
+RELATIVE = 1e-6
+ABSOLUTE = 1e-12
+OF_ERROR = 1e-3
+NUMBER = re.compile(r"[-+]?(?:\d+\.\d*|\.\d+|\d+)(?:[eE][-+]?\d+)?")
+BLOCK = re.compile(r"<!-- validate: (?P<name>[^>]+?) -->\n(?P<body>.*?)<!-- /validate -->", re.S)
+
+
+# ------------------------------------------------------------------ comparing
+def _close(a: float, b: float, error: float | None = None) -> bool:
+    if math.isnan(a) and math.isnan(b):
+        return True
+    if math.isinf(a) or math.isinf(b):
+        return a == b
+    tolerance = max(RELATIVE * max(abs(a), abs(b)), ABSOLUTE)
+    if error is not None and math.isfinite(error):
+        tolerance = max(tolerance, OF_ERROR * error)
+    return abs(a - b) <= tolerance
+
+
+def _text(value: str, scratch: Path) -> str:
+    return value.replace(str(scratch), "docs/data").replace(str(DATA), "docs/data")
+
+
+def differences(new: Any, old: Any, scratch: Path, where: str = "", error: Any = None) -> list:
+    """Where two JSON-like values differ (numbers as in the module docstring)."""
+    if isinstance(new, bool) or isinstance(old, bool) or new is None or old is None:
+        return [] if new == old else [f"{where}: {new!r} != {old!r}"]
+    if isinstance(new, int | float) and isinstance(old, int | float):
+        err = error if isinstance(error, int | float) else None
+        return [] if _close(float(new), float(old), err) else [f"{where}: {new!r} != {old!r}"]
+    if isinstance(new, str) and isinstance(old, str):
+        same = _text(new, scratch) == _text(old, scratch)
+        return [] if same else [f"{where}: {new!r} != {old!r}"]
+    if isinstance(new, dict) and isinstance(old, dict):
+        if set(new) != set(old):
+            return [f"{where}: keys {sorted(set(new) ^ set(old))} differ"]
+        out = []
+        for key in new:
+            err = None
+            if key == "value" and isinstance(old.get("stderr"), int | float):
+                err = old["stderr"]
+            elif key == "values" and isinstance(old.get("stderr"), dict):
+                err = old["stderr"]
+            elif isinstance(error, dict):
+                err = error.get(key)
+            out += differences(new[key], old[key], scratch, f"{where}.{key}", err)
+        return out
+    if isinstance(new, list) and isinstance(old, list):
+        if len(new) != len(old):
+            return [f"{where}: {len(new)} items != {len(old)}"]
+        out = []
+        for i, (a, b) in enumerate(zip(new, old, strict=True)):
+            out += differences(a, b, scratch, f"{where}[{i}]")
+        return out
+    return [f"{where}: {type(new).__name__} != {type(old).__name__}"]
+
+
+def _printed_close(a: str, b: str) -> bool:
+    """Two printed numbers: equal, or one unit of the last printed digit apart."""
+    if a == b:
+        return True
+    x, y = float(a), float(b)
+
+    def unit(text: str) -> float:
+        mantissa, _, exponent = text.lower().partition("e")
+        decimals = len(mantissa.split(".")[1]) if "." in mantissa else 0
+        return 10.0 ** (int(exponent or 0) - decimals)
+
+    return abs(x - y) <= 1.0001 * max(unit(a), unit(b))
+
+
+def text_differences(new: str, old: str, scratch: Path) -> list[str]:
+    """Where two texts with printed numbers differ (module docstring)."""
+    new, old = _text(new, scratch), _text(old, scratch)
+    if NUMBER.sub("#", new) != NUMBER.sub("#", old):
+        for i, (a, b) in enumerate(zip(new.splitlines(), old.splitlines(), strict=False)):
+            if NUMBER.sub("#", a) != NUMBER.sub("#", b):
+                return [f"line {i + 1}: {a!r} != {b!r}"]
+        return ["the number of lines differs"]
+    out = []
+    for a, b in zip(NUMBER.findall(new), NUMBER.findall(old), strict=True):
+        if not _printed_close(a, b):
+            out.append(f"{a} != {b}")
+    return out
+
+
+def _read(path: Path) -> Any:
+    if path.suffix == ".json":
+        return json.loads(path.read_text())
+    if path.suffix == ".toml":
+        return tomllib.loads(path.read_text())
+    if path.suffix == ".csv":
+        return [line.split(",") for line in path.read_text().splitlines()]
+    return path.read_text()
+
+
+def compare_file(new: Path, old: Path, scratch: Path) -> list[str]:
+    if not old.exists():
+        return ["not committed"]
+    if not new.exists():
+        return ["not regenerated"]
+    if new.suffix == ".md":
+        return text_differences(new.read_text(), old.read_text(), scratch)
+    a, b = _read(new), _read(old)
+    if new.suffix == ".csv":
+        a = [[_cell(c) for c in row] for row in a]
+        b = [[_cell(c) for c in row] for row in b]
+    return differences(a, b, scratch)
+
+
+def _cell(text: str) -> Any:
+    try:
+        return float(text)
+    except ValueError:
+        return text
+
+
+# ------------------------------------------------------------------ regenerating
+def calibration_of(run: Path) -> str:
+    """The calibration directory a run's committed closure was scaled from."""
+    header = (run / "closure.toml").read_text().splitlines()[0]
+    match = re.search(r"closure of (\S+)/closure\.toml", header)
+    if match is None:
+        raise SystemExit(f"{run}/closure.toml does not name its calibration")
+    return Path(match.group(1)).name
+
+
+def regenerate_calibration(name: str, scratch: Path) -> Path:
+    """``dem fit-closure`` of the runs a committed calibration names, into scratch."""
+    from dilatancy.cli import main
+
+    table = tomllib.loads((DATA / name / "calibration.toml").read_text())["calibration"]
+    sources = [str(ROOT / s) for s in table["sources"]]
+    out = scratch / name
+    status = main(["dem", "fit-closure", *sources, "--output", str(out)])
+    if status:
+        raise SystemExit(f"fit-closure of {name} failed")
+    return out
+
+
+def regenerate_run(name: str, scratch: Path) -> tuple[Path, dict[str, str]]:
+    """The fits and comparison of a committed run, into ``scratch/<run>``; returns it and
+    the Markdown tables (``fits RUN``, ``compare RUN``)."""
+    committed = DATA / name
+    calibration = scratch / calibration_of(committed)
+    if not calibration.exists():
+        calibration.mkdir(parents=True)
+        for item in ("closure.toml", "calibration.csv"):
+            shutil.copy2(DATA / calibration.name / item, calibration / item)
+    run = scratch / name
+    run.mkdir(parents=True)
+    for item in ("profile.csv", "summary.json"):
+        shutil.copy2(committed / item, run / item)
+    flow = json.loads((run / "summary.json").read_text()).get("flow")
+    annular = flow == "annular-shear"
+    report = (analyse.analyse_annular_run if annular else analyse.analyse_run)(
+        run, calibration, scratch
+    )
+    tables = {f"fits {name}": analyse.markdown(report)}
+    tables[f"compare {name}"] = analyse.compare_run(run, calibration)
+    return run, tables
+
+
+RUN_FILES = (
+    "fits.json",
+    "closure.toml",
+    "models/comparison.json",
+    "models/comparison.csv",
+    "models/comparison.md",
+)
+CALIBRATION_FILES = ("closure.toml", "calibration.csv")
+FIGURES = ("comparison.png", "models/comparison.png")
+
+
+def committed_runs() -> list[str]:
+    return sorted(p.parent.name for p in DATA.glob("*/fits.json"))
+
+
+def committed_calibrations() -> list[str]:
+    return sorted(
+        p.parent.name
+        for p in DATA.glob("calibration*/calibration.toml")
+        if "sources" in tomllib.loads(p.read_text()).get("calibration", {})
+    )
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--update", action="store_true", help="rewrite the committed files")
+    parser.add_argument("--runs", default="all", help="comma-separated run names, or all")
+    parser.add_argument("--calibrations", default="all", help="names, all or none")
+    parser.add_argument("--jobs", type=int, default=2, help="runs refitted at once")
+    args = parser.parse_args(argv)
+    runs = committed_runs() if args.runs == "all" else args.runs.split(",")
+    calibrations = {"all": committed_calibrations(), "none": []}.get(
+        args.calibrations, args.calibrations.split(",")
+    )
+    failures = 0
+    doc = DOC.read_text()
+    blocks = {m["name"]: m["body"] for m in BLOCK.finditer(doc)}
+    new_doc = doc
+    with tempfile.TemporaryDirectory(prefix="dilatancy-validate-") as tmp:
+        scratch = Path(tmp)
+
+        def report(label: str, problems: list[str]) -> None:
+            nonlocal failures
+            if problems:
+                failures += 1
+                shown = "; ".join(problems[:3]) + (" ..." if len(problems) > 3 else "")
+                print(f"DIFFERS {label}: {shown}", flush=True)
+            else:
+                print(f"ok      {label}", flush=True)
+
+        for name in calibrations:
+            out = regenerate_calibration(name, scratch / "fit-closure")
+            for item in CALIBRATION_FILES:
+                label = f"docs/data/{name}/{item}"
+                if args.update:
+                    shutil.copy2(out / item, DATA / name / item)
+                    print(f"updated {label}", flush=True)
+                else:
+                    report(label, compare_file(out / item, DATA / name / item, out))
+        with ProcessPoolExecutor(max(1, args.jobs)) as pool:
+            results = list(pool.map(regenerate_run, runs, [scratch] * len(runs)))
+        summary_rows = {}
+        for name, (run, tables) in zip(runs, results, strict=True):
+            summary_rows[name] = json.loads((run / "models" / "comparison.json").read_text())
+            for item in RUN_FILES:
+                label = f"docs/data/{name}/{item}"
+                if args.update:
+                    (DATA / name / item).parent.mkdir(parents=True, exist_ok=True)
+                    text = _text((run / item).read_text(), scratch)
+                    (DATA / name / item).write_text(text)
+                    print(f"updated {label}", flush=True)
+                else:
+                    report(label, compare_file(run / item, DATA / name / item, scratch))
+            if args.update:
+                for item in FIGURES:
+                    shutil.copy2(run / item, DATA / name / item)
+            for key, table in tables.items():
+                label = f"docs/validation.md [{key}]"
+                if args.update:
+                    if key in blocks:
+                        new_doc = new_doc.replace(
+                            f"<!-- validate: {key} -->\n{blocks[key]}<!-- /validate -->",
+                            f"<!-- validate: {key} -->\n{_text(table, scratch)}<!-- /validate -->",
+                        )
+                        print(f"updated {label}", flush=True)
+                elif key in blocks:  # (the tables validation.md shows)
+                    report(label, text_differences(table, blocks[key], scratch))
+        if args.runs == "all":
+            key = "compare summary"
+            table = analyse.compare_summary(summary_rows)
+            if args.update and key in blocks:
+                new_doc = new_doc.replace(
+                    f"<!-- validate: {key} -->\n{blocks[key]}<!-- /validate -->",
+                    f"<!-- validate: {key} -->\n{table}<!-- /validate -->",
+                )
+            elif key in blocks:
+                report(f"docs/validation.md [{key}]", text_differences(table, blocks[key], scratch))
+            else:
+                report(f"docs/validation.md [{key}]", ["no such block in docs/validation.md"])
+    if args.update and new_doc != doc:
+        DOC.write_text(new_doc)
+    if failures:
+        print(f"validate: {failures} file(s) differ from what the committed data give")
+        return 1
+    print("validate: every checked number comes back from the committed data")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
