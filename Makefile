@@ -5,7 +5,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: demo test lint bench clean
+.PHONY: demo test lint bench clean validate
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -21,6 +21,11 @@ lint: $(STAMP)
 
 test: lint
 	$(BIN)/python -m pytest -q
+
+# Regenerate every committed fit, comparison and closure from the committed data and check
+# them against the committed files (docs/validation/validate.py); about 15 min on 2 cores.
+validate: $(STAMP)
+	MPLBACKEND=Agg $(BIN)/python docs/validation/validate.py
 
 clean:
 	rm -rf $(VENV) results build src/*.egg-info .pytest_cache

@@ -49,19 +49,33 @@ ROOT = Path(__file__).resolve().parents[2]
 DATA = ROOT / "docs" / "data"
 DOC = ROOT / "docs" / "validation.md"
 RELATIVE = 1e-6
+#: Errors and correlations come from the curvature of the chi-square, which in a flat
+#: valley (a knee sharper than the pressures resolve) refits 1e-6..1e-5 apart.
+RELATIVE_ERRORS = 1e-4
 ABSOLUTE = 1e-12
 OF_ERROR = 1e-3
+#: Committed files kept on purpose although today's code gives other numbers, and why.
+KEPT = {
+    "calibration": (
+        "the closure of section 1 (a power law), chosen before the threshold form existed; "
+        "fit-closure on the same runs now chooses the threshold (validation.md section 1), "
+        "and section 3 keeps this file"
+    ),
+}
 NUMBER = re.compile(r"[-+]?(?:\d+\.\d*|\.\d+|\d+)(?:[eE][-+]?\d+)?")
 BLOCK = re.compile(r"<!-- validate: (?P<name>[^>]+?) -->\n(?P<body>.*?)<!-- /validate -->", re.S)
 
 
 # ------------------------------------------------------------------ comparing
-def _close(a: float, b: float, error: float | None = None) -> bool:
+def _close(a: float, b: float, error: float | None = None, where: str = "") -> bool:
     if math.isnan(a) and math.isnan(b):
         return True
     if math.isinf(a) or math.isinf(b):
         return a == b
-    tolerance = max(RELATIVE * max(abs(a), abs(b)), ABSOLUTE)
+    relative = RELATIVE
+    if any(word in where for word in ("stderr", "correlation", "_err")):
+        relative = RELATIVE_ERRORS
+    tolerance = max(relative * max(abs(a), abs(b)), ABSOLUTE)
     if error is not None and math.isfinite(error):
         tolerance = max(tolerance, OF_ERROR * error)
     return abs(a - b) <= tolerance
@@ -77,7 +91,8 @@ def differences(new: Any, old: Any, scratch: Path, where: str = "", error: Any =
         return [] if new == old else [f"{where}: {new!r} != {old!r}"]
     if isinstance(new, int | float) and isinstance(old, int | float):
         err = error if isinstance(error, int | float) else None
-        return [] if _close(float(new), float(old), err) else [f"{where}: {new!r} != {old!r}"]
+        same = _close(float(new), float(old), err, where)
+        return [] if same else [f"{where}: {new!r} != {old!r}"]
     if isinstance(new, str) and isinstance(old, str):
         same = _text(new, scratch) == _text(old, scratch)
         return [] if same else [f"{where}: {new!r} != {old!r}"]
@@ -159,10 +174,21 @@ def compare_file(new: Path, old: Path, scratch: Path) -> list[str]:
 
 
 def _cell(text: str) -> Any:
+    """A CSV cell: a number, a list ``name=value+-stderr;...`` (the parameters of a
+    comparison, compared as values with errors), or text."""
     try:
         return float(text)
     except ValueError:
-        return text
+        pass
+    items = text.strip('"').split(";")
+    if all("=" in item and "+-" in item for item in items) and items != [""]:
+        out = {}
+        for item in items:
+            name, _, rest = item.partition("=")
+            value, _, error = rest.partition("+-")
+            out[name] = {"value": float(value), "stderr": float(error)}
+        return out
+    return text
 
 
 # ------------------------------------------------------------------ regenerating
@@ -241,7 +267,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--calibrations", default="all", help="names, all or none")
     parser.add_argument("--jobs", type=int, default=2, help="runs refitted at once")
     args = parser.parse_args(argv)
-    runs = committed_runs() if args.runs == "all" else args.runs.split(",")
+    runs = committed_runs() if args.runs == "all" else [r for r in args.runs.split(",") if r]
     calibrations = {"all": committed_calibrations(), "none": []}.get(
         args.calibrations, args.calibrations.split(",")
     )
@@ -262,6 +288,9 @@ def main(argv: list[str] | None = None) -> int:
                 print(f"ok      {label}", flush=True)
 
         for name in calibrations:
+            if name in KEPT:
+                print(f"kept    docs/data/{name}: {KEPT[name]}", flush=True)
+                continue
             out = regenerate_calibration(name, scratch / "fit-closure")
             for item in CALIBRATION_FILES:
                 label = f"docs/data/{name}/{item}"

@@ -332,11 +332,13 @@ def comparison_table(
         rows.append(row)
 
     def rank(row: Mapping[str, Any]) -> tuple:
+        # Ten significant digits: models that coincide (homogeneous shear) keep the order
+        # they were given in, not one set by roundoff (the sort is stable).
         if row["status"] != "ok":
             return (2, 0.0)
         if row["acceptable"]:
-            return (0, row["aic"])
-        return (1, row["rms_u"])
+            return (0, float(f"{row['aic']:.10g}"))
+        return (1, float(f"{row['rms_u']:.10g}"))
 
     return sorted(rows, key=rank)
 

@@ -393,7 +393,13 @@ def fit_profile(
         warm = state["warm"]
         if warm is not None and warm.case.domain != case.domain:
             warm = None
-        solution = solve_steady(case, warm_start=warm, select=not fitted_family)
+        try:
+            solution = solve_steady(case, warm_start=warm, select=not fitted_family)
+        except ConvergenceError:
+            if warm is None:
+                raise
+            # A warm start from a distant trial can lead the solver astray: once more cold.
+            solution = solve_steady(case, select=not fitted_family)
         state["warm"] = solution
         if fitted_family:
             solution = solution.member(float(theta[free.index("mid-velocity")]))
@@ -518,11 +524,12 @@ def _to_mid_velocity(covariance, values, free, solution):
     i = free.index("mid-velocity")
     m = float(solution.velocity(np.array([solution.case.mid_point]))[0])
     m_a, m_b = solution.extreme_mid_velocities
-    A = np.eye(len(free))
-    A[i, i] = m_a - m_b
+    scale = np.ones(len(free))
+    scale[i] = m_a - m_b
     values = dict(values)
     values["mid-velocity"] = m
-    return A @ covariance @ A.T, values
+    # A diagonal map: scaled elementwise, so an infinite variance stays infinite.
+    return covariance * np.outer(scale, scale), values
 
 
 #: Rate-dependent model parameters that can be free, with their bounds: physical ranges

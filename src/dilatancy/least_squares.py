@@ -252,10 +252,7 @@ def minimise(
                 continue
             distance = abs(z[i] - bound)
             size = span if math.isfinite(span) else max(1.0, abs(bound))
-            if best.active_mask[i] != 0 or distance <= AT_BOUND * size:
-                at_bound.append(name)
-                break
-            if distance <= NEAR_BOUND * size:
+            if distance <= NEAR_BOUND * size or best.active_mask[i] != 0:
                 # The solver stops a little inside a bound it is pressed against: if the
                 # bound itself fits as well, it is the optimum.
                 pinned = z.copy()
@@ -263,7 +260,10 @@ def minimise(
                 value = evaluate(unscaled(pinned))
                 if value is not None and value @ value <= chi2 * (1 + 1e-9) + 1e-12:
                     at_bound.append(name)
-                    z, fun, chi2 = pinned, value, min(chi2, float(value @ value))
+                    z, fun, chi2 = pinned, value, float(value @ value)
+                    break
+                if best.active_mask[i] != 0 or distance <= AT_BOUND * size:
+                    at_bound.append(name)  # pressed against the bound, kept just inside
                     break
     x = unscaled(z)
     J, unreliable = _error_jacobian(evaluate, z, fun, z_lower, z_upper, unscaled)

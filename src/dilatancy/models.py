@@ -3,7 +3,8 @@
 ``dsouza-nott`` (the default) and ``constant-phi`` are the rate-independent model of this
 package (:mod:`dilatancy.simulation`); ``ngf``, ``bouzid`` and ``local`` are the
 rate-dependent competitors of :mod:`dilatancy.flows.rate_dependent`.  The rate-dependent
-models have no dilatancy (phi uniform), rough no-slip walls and a wall speed that matters:
+models have no dilatancy (phi uniform), no-slip walls unless given the slip law (3.2a)
+(``slip``, ``outer-slip``: this package's extension) and a wall speed that matters:
 they take ``--wall-speed`` (in ``d_p sqrt(p_0/rho_p)``), the pressure (``--pressure``
 without gravity, ``--normal-stress`` and the uniform ``--phi`` with gravity) and their own
 parameters; the Dsouza-Nott options (slip, wall friction, wall volume fractions, the
