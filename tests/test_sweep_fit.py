@@ -477,3 +477,12 @@ def test_a_profile_with_repeated_or_unsorted_rows_is_refused(tmp_path, capsys, r
     data = {"y": np.array([1.0, 3.0, 3.0]), "u": np.array([0.9, 0.5, 0.4])}
     with pytest.raises(ParameterError, match="must increase strictly"):
         fit_profile(data, {"gap": 6.0, "mean-phi": 0.585, "constant-phi": True}, ["slip"])
+
+
+def test_a_profile_with_a_byte_order_mark_reads_like_one_without(tmp_path):
+    """An Excel export (UTF-8 with a byte-order mark) has its first column named 'y'."""
+    from dilatancy.fitting import read_profile
+
+    profile = tmp_path / "excel.csv"
+    profile.write_bytes("y,u\n1,0.9\n3,0.5\n".encode("utf-8-sig"))
+    np.testing.assert_array_equal(read_profile(profile)["y"], [1.0, 3.0])

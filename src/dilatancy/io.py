@@ -193,7 +193,8 @@ def read_profile_csv(path: str | os.PathLike[str]) -> dict[str, np.ndarray]:
         If the file is empty, has no data rows, repeats a column, or a row is not numeric
         or has another number of values than the header.
     """
-    with open(path, encoding="utf-8") as fh:
+    # utf-8-sig: an Excel export starts with a byte-order mark, which is not part of "y".
+    with open(path, encoding="utf-8-sig") as fh:
         lines = [line for line in fh.read().splitlines() if line.strip()]
     if not lines:
         raise ValueError("the file is empty")

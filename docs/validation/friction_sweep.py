@@ -1,0 +1,118 @@
+"""The critical state against contact friction: docs/validation.md section 1, "Contact
+friction".
+
+Usage (from the repository root, after ``make test`` or ``make demo`` made .venv)::
+
+    .venv/bin/python docs/validation/friction_sweep.py docs/data/calibration_friction/f* \\
+        --reference docs/data/calibration_seeds --figure docs/data/calibration_friction/phi_c.png
+
+Each directory is a ``dilatancy dem calibrate`` run (its ``calibration.toml``) with one
+contact friction; the reference is the pooled calibration of friction 0.5.  Per friction
+and pressure, ``phi`` extrapolated linearly in ``I`` to ``I = 0`` (the closure's quasi-static
+limit, as ``dem fit-closure`` does it), and ``mu = mu_s + b_mu I`` over all cases.  Writes
+the Markdown table to standard output and the figure of ``phi_c`` and ``mu_s`` against
+friction.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import tomllib
+from pathlib import Path
+from typing import Any
+
+from dilatancy.closure_fit import fit_friction_law, quasi_static_limit
+
+
+def measure(directory: Path) -> dict[str, Any]:
+    """Contact friction, phi(p, I -> 0) per pressure and the friction law of one run."""
+    record = tomllib.loads((directory / "calibration.toml").read_text())
+    cases = [case for case in record["data"] if not case.get("drifting", False)]
+    law = fit_friction_law(cases)
+    return {
+        "name": directory.name,
+        "friction": float(record["calibration"]["friction"]),
+        "limits": quasi_static_limit(cases),
+        "mu_s": law.intercept,
+        "mu_s_err": law.intercept_err,
+        "b_mu": law.slope,
+        "b_mu_err": law.slope_err,
+    }
+
+
+def table(rows: list[dict[str, Any]]) -> str:
+    pressures = sorted({round(p["pressure"], 2) for r in rows for p in r["limits"]})
+    lines = [
+        "| contact friction | "
+        + " | ".join(f"phi(I -> 0), p ~ {p:g} p_w" for p in pressures)
+        + " | mu_s | b_mu |",
+        "| --- | " + " | ".join("---" for _ in pressures) + " | --- | --- |",
+    ]
+    for r in sorted(rows, key=lambda r: r["friction"]):
+        cells = []
+        for p in pressures:
+            match = [x for x in r["limits"] if round(x["pressure"], 2) == p]
+            cells.append(f"{match[0]['phi']:.4f} +- {match[0]['phi_err']:.4f}" if match else "")
+        lines.append(
+            f"| {r['friction']:g} ({r['name']}) | "
+            + " | ".join(cells)
+            + f" | {r['mu_s']:.3f} +- {r['mu_s_err']:.3f}"
+            + f" | {r['b_mu']:.2f} +- {r['b_mu_err']:.2f} |"
+        )
+    return "\n".join(lines) + "\n"
+
+
+def figure(rows: list[dict[str, Any]], path: Path) -> None:
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(8, 3.4), layout="constrained")
+    ax_phi, ax_mu = fig.subplots(1, 2)
+    rows = sorted(rows, key=lambda r: r["friction"])
+    for marker, low in (("o", True), ("s", False)):
+        xs, ys, es = [], [], []
+        for r in rows:
+            limits = sorted(r["limits"], key=lambda x: x["pressure"])
+            point = limits[0] if low else limits[-1]
+            if not low and len(limits) < 2:
+                continue
+            xs.append(r["friction"])
+            ys.append(point["phi"])
+            es.append(point["phi_err"])
+        label = "lowest pressure" if low else "highest pressure"
+        ax_phi.errorbar(xs, ys, yerr=es, fmt=marker, capsize=3, label=label)
+    ax_phi.axhline(0.585, color="0.5", ls="--", lw=1, label=r"paper's $\bar\phi$ = 0.585")
+    ax_phi.set_xlabel(r"contact friction $\mu_p$")
+    ax_phi.set_ylabel(r"$\phi_c$ ($I \to 0$)")
+    ax_phi.legend(fontsize="small")
+    ax_mu.errorbar(
+        [r["friction"] for r in rows],
+        [r["mu_s"] for r in rows],
+        yerr=[r["mu_s_err"] for r in rows],
+        fmt="o",
+        capsize=3,
+    )
+    ax_mu.set_xlabel(r"contact friction $\mu_p$")
+    ax_mu.set_ylabel(r"$\mu_s$ (macroscopic, $I \to 0$)")
+    for ax in (ax_phi, ax_mu):
+        ax.grid(alpha=0.3)
+    fig.savefig(path, dpi=150)
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("runs", type=Path, nargs="+")
+    parser.add_argument("--reference", type=Path, default=None)
+    parser.add_argument("--figure", type=Path, default=None)
+    args = parser.parse_args(argv)
+    rows = [measure(run) for run in args.runs]
+    if args.reference is not None:
+        rows.append(measure(args.reference))
+    sys.stdout.write(table(rows))
+    if args.figure is not None:
+        figure(rows, args.figure)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
