@@ -488,3 +488,55 @@ def test_a_case_file_flag_must_be_a_boolean(tmp_path, capsys):
     args = [*CLI_WALLS, "--case", str(case), "--initial-phi", "0.58", "--strain", "1"]
     assert main([*args, "--output", str(tmp_path / "s.nc")]) == 1
     assert "gravity must be true or false" in capsys.readouterr().err
+
+
+def _mid_velocity(regularisation, friction_slope):
+    case = StartUp(
+        gap=40.0, slip=1.65, friction_ratio=0.33, wall_phi=0.56, base_phi=0.58,
+        initial_phi=0.585, strain=2.0, regularisation=regularisation,
+        friction_slope=friction_slope,
+    )  # fmt: skip
+    dataset = solve_start_up(case, outputs=[1.0, 2.0]).dataset
+    u = dataset.u.isel(t=-1).values
+    return float(np.interp(20.0, dataset.y.values, u))
+
+
+def test_a_weak_rate_dependence_selects_the_member_with_equal_wall_inertia_numbers():
+    """Unequal walls (phi 0.56 and 0.58): the rate-independent family has one steady
+    member per u(W/2), and the start-up's member depends on the regularisation gdot_0.
+    With mu = mu_s + b_mu I (b_mu = 0.43, the DEM's) and the wall friction (mu_w/mu) mu(I),
+    the friction conditions of the two walls agree only where the walls' inertia numbers
+    do, I(0) = I(W): the member the steady solver gives for that condition, approached as
+    gdot_0 -> 0 at fixed b_mu (converging, not drifting)."""
+    import scipy.optimize
+
+    from dilatancy.options import case_from_options
+    from dilatancy.simulation import solve_steady
+
+    steady_case = case_from_options(
+        {"gap": 40.0, "slip": 1.65, "friction-ratio": 0.33, "wall-phi": 0.56,
+         "base-phi": 0.58, "mean-phi": 0.585, "mid-velocity": 0.5},
+        "plane-shear",
+    )  # fmt: skip
+    family = solve_steady(steady_case, select=False)
+    Pi = steady_case.closure.pressure(np.array([0.56, 0.58]))
+
+    def unequal_inertia(t):
+        rate = np.abs(family.member(t).fields(np.array([0.0, 40.0]))["shear_rate"])
+        return rate[0] / np.sqrt(Pi[0]) - rate[1] / np.sqrt(Pi[1])
+
+    t = scipy.optimize.brentq(unequal_inertia, 1e-6, 1 - 1e-6)
+    selected = float(family.member(t).velocity(np.array([20.0]))[0])
+    assert selected == pytest.approx(0.7695, abs=1e-3)
+    mids = [_mid_velocity(g, 0.43) for g in (0.05, 0.025, 0.0125)]
+    steps = np.diff(mids)
+    assert steps[0] > 2 * steps[1] > 0  # converging as gdot_0 halves (order ~1.6)
+    limit = mids[2] + steps[1] / (steps[0] / steps[1] - 1)  # Richardson
+    # The limit is that member to within the bulk's own rate dependence, O(b_mu I / mu_s)
+    # ~ 0.5 % (the start-ups run at I = 1e-3).
+    assert abs(limit - selected) < 0.01
+    # Without the rate dependence the state at the same strain is set by gdot_0 (still
+    # drifting, towards members that also depend on gdot_0: docs/unsteady.md section 5),
+    # far from that member.
+    plain = [_mid_velocity(g, 0.0) for g in (0.05, 0.025)]
+    assert all(abs(selected - m) > 0.2 for m in plain) and plain[0] - plain[1] > 0.03

@@ -40,6 +40,11 @@ START_UP_OPTIONS: dict[str, tuple[type, str]] = {
         "base; needs --normal-stress",
     ),
     "friction": (float, f"material friction mu (> 0; default {DEFAULT_FRICTION})"),
+    "friction-slope": (
+        float,
+        "b_mu of mu(I) = mu + b_mu I (>= 0; default 0, rate-independent; the DEM's 0.43): "
+        "selects the steady member with unequal walls",
+    ),
     "yield-exponent": (float, f"n of the yield condition (> 1; default {DEFAULT_YIELD_EXPONENT})"),
     "inertia-number": (
         float,

@@ -124,7 +124,14 @@ class StartUp:
         Non-local length in ``d_p``, > 0 (default 10).
     friction : float
         Material friction ``mu``, > 0 (default :data:`DEFAULT_FRICTION`): with ``n`` it
-        sets ``mu_b = (n - 1)/(n mu)``.
+        sets ``mu_b = (n - 1)/(n mu)``.  With ``friction_slope`` it is ``mu_s`` of
+        ``mu(I) = mu_s + b_mu I``.
+    friction_slope : float
+        ``b_mu`` >= 0 of a weak rate dependence ``mu(I) = mu_s + b_mu I`` (default 0: the
+        rate-independent model), ``I = gdot d_p sqrt(rho_p / Pi(phi))`` the local inertia
+        number; the wall friction is ``(mu_w/mu) mu(I)`` at the wall, so that ``mu_w/mu``
+        stays the paper's parameter.  It selects the member of the steady family with
+        unequal walls (docs/unsteady.md section 5); ``mu_b`` keeps ``mu_s``.
     yield_exponent : float
         ``n`` > 1 of the yield condition (2.2) (default :data:`DEFAULT_YIELD_EXPONENT`).
     inertia_number : float
@@ -166,6 +173,7 @@ class StartUp:
     gravity: bool = False
     ell: float = 10.0
     friction: float = DEFAULT_FRICTION
+    friction_slope: float = 0.0
     yield_exponent: float = DEFAULT_YIELD_EXPONENT
     inertia_number: float = 1e-3
     regularisation: float = 0.1
@@ -183,8 +191,13 @@ class StartUp:
         set_(self, "strain", finite("strain", self.strain))
         if not self.strain > 0:
             raise ParameterError(f"strain must be > 0 (u_w t / W_0), got {self.strain!r}")
-        for name in ("slip", "friction_ratio", "friction", "yield_exponent"):
+        for name in ("slip", "friction_ratio", "friction", "friction_slope", "yield_exponent"):
             set_(self, name, finite(name, getattr(self, name)))
+        if self.friction_slope < 0:
+            raise ParameterError(
+                f"friction_slope must be >= 0 (b_mu of mu = mu_s + b_mu I), got "
+                f"{self.friction_slope!r}"
+            )
         if self.slip < 0:
             raise ParameterError(f"slip must be >= 0 (K), got {self.slip!r}")
         if not 0 < self.friction_ratio <= 1:
@@ -346,7 +359,6 @@ class _System:
             mass[self.iW] = 1.0
         self.mass = mass
         self.mu_b = case.bulk_plastic_modulus
-        self.mu_w = case.friction_ratio * case.friction
         phi_ref = float(self.initial_mean())
         p_ref = (
             case.normal_stress if case.stress_controlled else float(case.closure.pressure(phi_ref))
@@ -403,7 +415,8 @@ class _System:
         u_y, u_yyy = dy(u, self.D, 1), dy(u, self.D3, 3)
         v_y, v_yyy = dy(v, self.D, 1), dy(v, self.D3, 3)
         gdot = np.sqrt(u_y**2 + self.gdot_0**2)
-        mu = case.friction
+        # mu(I) = mu_s + b_mu I, I = gdot d_p sqrt(rho_p/Pi) (self.inertia = rho_p u_w^2).
+        mu = case.friction + case.friction_slope * gdot * np.sqrt(self.inertia / Pi)
         shear_stress = mu * deviatoric_stress_over_mu(u_y / 2, u_yyy / 2, p_c, Pi, gdot, case.ell)
         p = mean_pressure(p_c, Pi, gdot, v_y, v_yyy, self.mu_b, case.ell)
         normal_stress = -p + mu * deviatoric_stress_over_mu(
@@ -421,6 +434,7 @@ class _System:
             "shear_stress": shear_stress,
             "normal_stress": normal_stress,
             "gdot": gdot,
+            "friction": mu * np.ones_like(gdot),
             "W": W[..., 0],
         }
 
@@ -438,7 +452,8 @@ class _System:
         # u: slip (3.2a), friction (3.2b, regularised), momentum with particle inertia.
         fu = out[..., self.u]
         fu[..., 0] = u[..., 0] - case.wall_velocity(t) - case.slip * u_y[..., 0]
-        friction = sigma_yx + self.mu_w * sigma_yy * u_y / gdot
+        # The wall friction is (mu_w/mu) mu(I) at the wall (= mu_w when b_mu = 0).
+        friction = sigma_yx + case.friction_ratio * F["friction"] * sigma_yy * u_y / gdot
         fu[..., 1] = friction[..., 0]
         if case.gravity:  # the non-shearing base (3.3)
             fu[..., -1] = u[..., -1]
