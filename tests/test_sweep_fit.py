@@ -399,7 +399,18 @@ def test_at_bound_is_the_optimum_on_a_bound_not_a_value_near_it():
     def steep(theta):
         return (theta[0] + theta[1] * x - data) / 0.01
 
-    assert minimise(steep, parameters, [np.array([0.3, 0.3])]).at_bound == ["friction-ratio"]
+    optimum = minimise(steep, parameters, [np.array([0.3, 0.3])])
+    assert optimum.at_bound == ["friction-ratio"] and optimum.x[1] == 1.0
+    # A squared length in [1e-3, 1e4] fitted at 0.025 is a decade from its bound: not
+    # at it, and its error comes from steps of its own size, not of its range.
+    wide = [Parameter("nonlocality", 1e-3, 1e4)]
+
+    def quadratic(theta):
+        return np.array([(theta[0] - 0.025) / 1e-3, 0.0])
+
+    optimum = minimise(quadratic, wide, [np.array([1.0])])
+    assert optimum.at_bound == [] and optimum.x[0] == pytest.approx(0.025, rel=1e-6)
+    assert np.sqrt(optimum.covariance[0, 0]) == pytest.approx(1e-3, rel=1e-6)
 
 
 def test_covariance_names_undetermined_directions_and_propagates_what_is_determined():

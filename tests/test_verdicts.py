@@ -73,6 +73,42 @@ def _row(model, acceptable, rms_u, aic=1.0):
     return {"model": model, "status": "ok", "acceptable": acceptable, "rms_u": rms_u, "aic": aic}
 
 
+def test_rows_are_ranked_by_aic_among_acceptable_fits_then_by_rms_u():
+    from dilatancy.compare import comparison_table
+
+    class Fit:
+        def __init__(self, chi2, acceptable, rms):
+            self.chi2, self.dof, self.weighted = chi2, 10, True
+            self.acceptable, self.probability = acceptable, 0.5 if acceptable else 0.0
+            self.values, self.stderr, self.derived = {}, {}, {}
+            self.at_bound, self.undetermined, self.unreliable_errors = [], [], None
+            self.rms = rms
+
+    from dilatancy import compare
+
+    entries = []
+    for name, chi2, ok, rms in (
+        ("local", 5e3, False, 0.01), ("ngf", 12.0, True, 0.05), ("bouzid", 9.0, True, 0.06),
+        ("dsouza-nott", 4e3, False, 0.02),
+    ):  # fmt: skip
+        entry = compare.ModelFit(name, [], Fit(chi2, ok, rms))
+        entries.append(entry)
+    entries.append(compare.ModelFit("constant-phi", [], error="no solution"))
+    x = np.linspace(1.0, 9.0, 6)
+
+    def predictions(entry, x, flow, bin_width):
+        return {"u": np.full(x.shape, entry.fit.rms), "phi": np.zeros(x.shape)}
+
+    original = compare._predictions
+    compare._predictions = predictions
+    try:
+        data = {"y": x, "u": np.zeros(x.shape), "phi": np.zeros(x.shape)}
+        rows = comparison_table(entries, data, "plane-shear", None)
+    finally:
+        compare._predictions = original
+    assert [r["model"] for r in rows] == ["bouzid", "ngf", "local", "dsouza-nott", "constant-phi"]
+
+
 def test_the_verdict_never_ranks_failed_fits_by_aic():
     rows = [_row("dsouza-nott", False, 0.17), _row("constant-phi", False, 0.05)]
     rows.append({"model": "ngf", "status": "failed", "reason": "x"})
@@ -101,11 +137,15 @@ def test_validate_finds_one_changed_number_in_a_committed_comparison(checker, tm
     changed["models"][0]["chi2"] *= 1 + 1e-5
     found = checker.differences(changed, data, tmp_path)
     assert len(found) == 1 and found[0].startswith(".models[0].chi2")
-    # A fitted value may move within a thousandth of its error, not more.
+    # A fitted value may move within a thousandth of its error, not more, and never by
+    # more than 1e-4 of itself (an undetermined value is not free to move).
     old = {"parameters": {"slip": {"value": 50.0, "stderr": 20.0}}}
-    for shift, same in ((0.5e-3 * 20, True), (2e-3 * 20, False)):
+    for shift, same in ((0.5e-3 * 20 * 0.4, True), (2e-3 * 20, False)):
         new = {"parameters": {"slip": {"value": 50.0 + shift, "stderr": 20.0}}}
         assert (checker.differences(new, old, tmp_path) == []) == same
+    old = {"parameters": {"friction-ratio": {"value": 0.9954, "stderr": 6.2e4}}}
+    new = {"parameters": {"friction-ratio": {"value": 0.5, "stderr": 6.2e4}}}
+    assert checker.differences(new, old, tmp_path) != []
 
 
 def test_validate_compares_printed_numbers_to_their_last_digit(checker, tmp_path):

@@ -434,7 +434,10 @@ def markdown(report: dict[str, Any]) -> str:
         decay = fit["derived"].get("decay-length")
         decay = _number(decay["value"], decay["stderr"]) if decay else ""
         fixed_ratio = fit["model"].rpartition("= ")[2] if "DEM mu_w/mu" in fit["model"] else ""
-        errors = " (errors not computed)" if fit["unreliable_errors"] else ""
+        errors = ""
+        if fit["unreliable_errors"]:
+            mid_only = fit["unreliable_errors"].startswith("the mid-velocity's")
+            errors = " (mid-velocity error not computed)" if mid_only else " (errors not computed)"
         lines.append(
             f"| {fit['model']} | {cell('slip')} | {cell('friction-ratio', fixed_ratio)} "
             f"| {cell('wall-phi', 'uniform')} | {cell('ell', '10')} | {decay} "

@@ -69,18 +69,15 @@ def figure(rows: list[dict[str, Any]], path: Path) -> None:
     fig = Figure(figsize=(8, 3.4), layout="constrained")
     ax_phi, ax_mu = fig.subplots(1, 2)
     rows = sorted(rows, key=lambda r: r["friction"])
-    for marker, low in (("o", True), ("s", False)):
+    for marker, target in (("o", 0.1), ("s", 1.0)):
         xs, ys, es = [], [], []
         for r in rows:
-            limits = sorted(r["limits"], key=lambda x: x["pressure"])
-            point = limits[0] if low else limits[-1]
-            if not low and len(limits) < 2:
-                continue
-            xs.append(r["friction"])
-            ys.append(point["phi"])
-            es.append(point["phi_err"])
-        label = "lowest pressure" if low else "highest pressure"
-        ax_phi.errorbar(xs, ys, yerr=es, fmt=marker, capsize=3, label=label)
+            match = [x for x in r["limits"] if abs(x["pressure"] / target - 1) < 0.2]
+            if match:
+                xs.append(r["friction"])
+                ys.append(match[0]["phi"])
+                es.append(match[0]["phi_err"])
+        ax_phi.errorbar(xs, ys, yerr=es, fmt=marker, capsize=3, label=f"p = {target:g} $p_w$")
     ax_phi.axhline(0.585, color="0.5", ls="--", lw=1, label=r"paper's $\bar\phi$ = 0.585")
     ax_phi.set_xlabel(r"contact friction $\mu_p$")
     ax_phi.set_ylabel(r"$\phi_c$ ($I \to 0$)")

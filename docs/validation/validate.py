@@ -17,14 +17,15 @@ What is regenerated, into a scratch directory:
   ``.csv``, ``.md``) from the committed ``profile.csv`` and ``summary.json``, with the
   calibration its ``closure.toml`` names;
 * the tables of ``docs/validation.md`` between ``<!-- validate: NAME -->`` and
-  ``<!-- /validate -->`` (``NAME``: ``fits RUN`` or ``compare RUN``).
+  ``<!-- /validate -->`` (``NAME``: ``fits RUN``, ``compare summary`` or ``friction
+  sweep``, the critical state against contact friction of ``friction_sweep.py``).
 
 Numbers are compared to ``1e-6`` relative (and ``1e-12`` absolute), or, for a fitted
-parameter, within ``1e-3`` of its standard error (a parameter in a flat valley moves along
-it by far less than its error when a solve changes by roundoff); text must match once
-paths are made relative.  A Markdown table's printed numbers must round to the same digits
-or differ by one unit of the last printed digit.  One line per file; the exit status is 1 if
-anything differs or is missing.
+parameter, within ``1e-3`` of its standard error but never more than ``1e-4`` of its value
+(a parameter in a flat valley moves along it when a solve changes by roundoff); errors and
+correlations to ``1e-4``; text must match once paths are made relative.  A Markdown
+table's printed numbers must be equal or differ by one unit of the last printed digit.  One
+line per file; the exit status is 1 if anything differs or is missing.
 """
 
 from __future__ import annotations
@@ -77,7 +78,9 @@ def _close(a: float, b: float, error: float | None = None, where: str = "") -> b
         relative = RELATIVE_ERRORS
     tolerance = max(relative * max(abs(a), abs(b)), ABSOLUTE)
     if error is not None and math.isfinite(error):
-        tolerance = max(tolerance, OF_ERROR * error)
+        # A move along a flat valley, capped: never more than 1e-4 of the value itself.
+        capped = min(OF_ERROR * error, RELATIVE_ERRORS * max(abs(a), abs(b)))
+        tolerance = max(tolerance, capped)
     return abs(a - b) <= tolerance
 
 
@@ -327,6 +330,21 @@ def main(argv: list[str] | None = None) -> int:
                         print(f"updated {label}", flush=True)
                 elif key in blocks:  # (the tables validation.md shows)
                     report(label, text_differences(table, blocks[key], scratch))
+        key = "friction sweep"
+        if key in blocks:
+            import friction_sweep
+
+            runs_of = sorted(DATA.glob("calibration_friction/f*/calibration.toml"))
+            rows = [friction_sweep.measure(p.parent) for p in runs_of]
+            rows.append(friction_sweep.measure(DATA / "calibration_seeds"))
+            table = friction_sweep.table(rows)
+            if args.update:
+                new_doc = new_doc.replace(
+                    f"<!-- validate: {key} -->\n{blocks[key]}<!-- /validate -->",
+                    f"<!-- validate: {key} -->\n{table}<!-- /validate -->",
+                )
+            else:
+                report(f"docs/validation.md [{key}]", text_differences(table, blocks[key], scratch))
         if args.runs == "all":
             key = "compare summary"
             table = analyse.compare_summary(summary_rows)

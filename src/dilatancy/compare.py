@@ -282,7 +282,8 @@ def comparison_table(
     fits: Sequence[ModelFit], data: Mapping[str, Array], flow: str, bin_width: float | None
 ) -> list[dict[str, Any]]:
     """One record per model: parameters, scores (module docstring), rms residuals, ranked
-    by AIC among the acceptable fits, then by rms u (failed fits last)."""
+    by AIC among the acceptable fits (all fits, for a profile without errors), then by rms
+    u (failed fits last)."""
     coordinate = flow_options(flow).coordinate
     x = np.asarray(data[coordinate], dtype=float)
     residuals = x.size * (2 if "phi" in data else 1)
@@ -336,7 +337,7 @@ def comparison_table(
         # they were given in, not one set by roundoff (the sort is stable).
         if row["status"] != "ok":
             return (2, 0.0)
-        if row["acceptable"]:
+        if row["acceptable"] is not False:  # acceptable, or no errors to judge by
             return (0, float(f"{row['aic']:.10g}"))
         return (1, float(f"{row['rms_u']:.10g}"))
 
@@ -398,7 +399,7 @@ def comparison_markdown(rows: Sequence[Mapping[str, Any]]) -> str:
         rms_phi = number(row["rms_phi"], ".3g")
         if row["phi"] == "uniform" and rms_phi:
             rms_phi += " (uniform)"
-        note = " (errors not computed: no solution next to the optimum)"
+        note = " (errors not computed: see unreliable_errors)"
         note = note if row["unreliable_errors"] else ""
         acceptable = {True: "yes", False: "no", None: "-"}[row["acceptable"]]
         lines.append(

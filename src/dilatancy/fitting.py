@@ -64,9 +64,11 @@ BOUNDS: dict[str, tuple[float | None, float | None]] = {
 #: Smallest chi-square probability of a fit that describes its data.
 ACCEPTABLE_PROBABILITY = 0.01
 
-#: Starts of the family coordinate ``t`` besides the middle (and a given start): near
-#: each end of the family, where a second minimum can sit.
+#: Starts of the family coordinate ``t`` besides the middle: near each end of the family,
+#: where a second minimum can sit.
 FAMILY_STARTS = (0.1, 0.9)
+#: Trial solutions kept for reading the optimum back.
+SOLVED_KEPT = 64
 
 
 def read_profile(path: str | os.PathLike[str], coordinate: str = "y") -> dict[str, Array]:
@@ -381,9 +383,22 @@ def fit_profile(
         if not lo <= value <= hi:
             raise ParameterError(f"--{name} (start of the fit) must be in [{lo:g}, {hi:g}]")
     start = np.asarray(start, dtype=float)
-    state: dict[str, Any] = {"warm": None}
+    # The solutions of the last trial points, by their parameter values: the optimum is
+    # read back from here rather than solved again from another warm start (which can
+    # fail where the solve inside the fit did not).
+    state: dict[str, Any] = {"warm": None, "solved": {}}
 
     def model(theta: Array) -> ShearSolution:
+        key = np.asarray(theta, dtype=float).tobytes()
+        if key in state["solved"]:
+            return state["solved"][key]
+        solution = solve_trial(theta)
+        state["solved"][key] = solution
+        while len(state["solved"]) > SOLVED_KEPT:
+            state["solved"].pop(next(iter(state["solved"])))
+        return solution
+
+    def solve_trial(theta: Array) -> ShearSolution:
         changes = {n: float(v) for n, v in zip(free, theta, strict=True) if n != "mid-velocity"}
         case_options = {**base, **changes}
         if fitted_family:
@@ -448,10 +463,26 @@ def fit_profile(
     covariance = optimum.covariance.copy()
     weight = 1.0 if weighted else math.sqrt(chi2 / dof)
     covariance *= weight**2
+    unreliable = optimum.unreliable
     solution = model(theta)
     values = dict(zip(free, (float(v) for v in theta), strict=True))
     if fitted_family:
-        covariance, values = _to_mid_velocity(covariance, values, free, solution)
+        i = free.index("mid-velocity")
+        mid = np.array([solution.case.mid_point])
+
+        def mid_velocity(x: Array) -> float:
+            return float(model(x).velocity(mid)[0])
+
+        values["mid-velocity"] = mid_velocity(theta)
+        if optimum.unreliable is None:
+            # m = t m_A(theta) + (1 - t) m_B(theta): every parameter moves it, not t alone.
+            try:
+                error = propagate(mid_velocity, theta, optimum.jacobian, weight, bounds)[1]
+            except (ConvergenceError, ParameterError) as exc:
+                error = math.nan
+                unreliable = f"the mid-velocity's error was not computed: {exc}"
+            covariance = _replace_row(covariance, i, error)
+        solution = model(theta)
     fields = predictions(solution)
     result = FitResult(
         values=values,
@@ -465,7 +496,7 @@ def fit_profile(
         solution=solution,
         at_bound=optimum.at_bound,
         data=dict(data),
-        unreliable_errors=optimum.unreliable,
+        unreliable_errors=unreliable,
         undetermined=optimum.undetermined,
     )
     if optimum.unreliable is None and ("ell" in free or "friction-ratio" in free):
@@ -514,22 +545,14 @@ def _decay_length(
     return out
 
 
-def _to_mid_velocity(covariance, values, free, solution):
-    """Map the family coordinate t to the mid-plane velocity (value and covariance).
-
-    ``m = t m_A + (1 - t) m_B`` with ``m_A, m_B`` the extremes; other parameters move
-    ``m_A, m_B`` too, but the reported mid-plane velocity is that of the fitted member,
-    and its error is propagated through ``dm/dt = m_A - m_B`` (holding the others).
-    """
-    i = free.index("mid-velocity")
-    m = float(solution.velocity(np.array([solution.case.mid_point]))[0])
-    m_a, m_b = solution.extreme_mid_velocities
-    scale = np.ones(len(free))
-    scale[i] = m_a - m_b
-    values = dict(values)
-    values["mid-velocity"] = m
-    # A diagonal map: scaled elementwise, so an infinite variance stays infinite.
-    return covariance * np.outer(scale, scale), values
+def _replace_row(covariance: Array, i: int, error: float) -> Array:
+    """The covariance with parameter ``i`` replaced by a derived one of standard error
+    ``error`` whose covariances with the others are not computed (NaN)."""
+    out = covariance.copy()
+    out[i, :] = np.nan
+    out[:, i] = np.nan
+    out[i, i] = error**2
+    return out
 
 
 #: Rate-dependent model parameters that can be free, with their bounds: physical ranges

@@ -4,9 +4,13 @@ what the data do not determine.
 
 Every free parameter is mapped to an O(1) variable before the trust-region solver sees it:
 ``z = (theta - lower) / (upper - lower)`` on a finite range, ``z = theta / scale`` (``scale``
-the start's size, at least the parameter's ``unit``) on a half-infinite one.  Steps, the
-bound test and the Jacobian of the errors are then alike for a volume fraction (range
-~0.1), a slip coefficient (~1) and a friction ratio in ``[0, 1]``.
+the start's size, at least the parameter's ``unit``) on a half-infinite one, so that the
+solver's steps are alike for a volume fraction (range ~0.1), a slip coefficient (~1) and a
+friction ratio in ``[0, 1]``.  The steps of the error Jacobian and the distances to a bound
+are measured against each value's own size (at least a hundredth of its unit for the
+steps, its unit for the bounds), so that a parameter whose range spans decades (a squared
+length in ``[1e-3, 1e4]``) is neither stepped by its range nor called "at a bound" a decade
+away from it.
 
 A trial point where the model has no solution gets a residual well above that of every
 solved point, so the trust region rejects the step.  The standard errors come from a
@@ -43,11 +47,11 @@ Array = NDArray[np.float64]
 FAILED_TRIAL_FACTOR = 1e3
 #: Relative singular value below which a direction of the Jacobian is undetermined.
 SINGULAR_CUTOFF = 1e-8
-#: Step of the central differences of the error Jacobian, in scaled units.
+#: Step of the central differences of the error Jacobian, relative to each value's size.
 ERROR_STEP = 1e-5
-#: Distance to a bound, in scaled units, within which a value is at the bound.
+#: Distance to a bound, relative to the value's size, within which a value is at it.
 AT_BOUND = 1e-6
-#: Distance, in scaled units, within which a bound is tried as the optimum itself.
+#: Distance, relative to the value's size, within which a bound is tried as the optimum.
 NEAR_BOUND = 1e-3
 
 
@@ -93,9 +97,9 @@ class Optimum:
     jacobian : ndarray, shape (n, k)
         ``d fun / d x`` at ``x`` (central differences).
     at_bound : list of str
-        Parameters on a bound: active in the solver, within ``1e-6`` (scaled) of it, or
-        within ``1e-3`` of it with the bound itself fitting as well (chi-square no larger;
-        the value is then the bound's).
+        Parameters on a bound: pressed against it in the solver, within ``1e-6`` of it
+        (relative to the value's size), or within ``1e-3`` of it with the bound itself
+        fitting as well (chi-square no larger; the value is then the bound's).
     undetermined : list of str
         Parameters in a direction the data do not constrain.
     unreliable : str or None
@@ -124,6 +128,8 @@ def covariance(J: Array, normalise: bool = True) -> Array:
     """
     J = np.asarray(J, dtype=float)
     k = J.shape[1]
+    if J.shape[0] < k:  # fewer residuals than parameters: the missing directions are null
+        J = np.vstack([J, np.zeros((k - J.shape[0], k))])
     norms = np.linalg.norm(J, axis=0) if normalise else np.ones(k)
     zero = ~(norms > 0)
     norms = np.where(zero, 1.0, norms)
@@ -141,7 +147,11 @@ def covariance(J: Array, normalise: bool = True) -> Array:
 
 
 def propagate(
-    function: Callable[[Array], float], x: Array, J: Array, weight: float = 1.0
+    function: Callable[[Array], float],
+    x: Array,
+    J: Array,
+    weight: float = 1.0,
+    bounds: Array | None = None,
 ) -> tuple[float, float]:
     """Value and standard error of ``function(x)`` at a fit's optimum.
 
@@ -149,17 +159,25 @@ def propagate(
     ``function`` (central differences, steps 1e-6 relative) and the pseudo-inverse taken on
     the directions the data determine: finite for a combination orthogonal to every
     undetermined direction (the decay length of constant phi), infinite otherwise.
-    ``weight``: ``sqrt(chi2/dof)`` for data without errors of their own.
+    ``weight``: ``sqrt(chi2/dof)`` for data without errors of their own.  ``bounds``
+    (shape (k, 2)): the gradient's steps stay inside them (one-sided at a bound).
     """
     x = np.asarray(x, dtype=float)
     value = float(function(x))
+    if bounds is None:
+        bounds = np.column_stack([np.full(x.size, -np.inf), np.full(x.size, np.inf)])
     g = np.empty(x.size)
     for i in range(x.size):
-        h = 1e-6 * max(abs(x[i]), 1e-6)
+        h = 1e-5 * max(abs(x[i]), 1e-2)
         up, down = x.copy(), x.copy()
-        up[i] += h
-        down[i] -= h
-        g[i] = (function(up) - function(down)) / (2 * h)
+        up[i] = min(x[i] + h, bounds[i][1])
+        down[i] = max(x[i] - h, bounds[i][0])
+        f_up = function(up) if up[i] > x[i] else value
+        f_down = function(down) if down[i] < x[i] else value
+        g[i] = (f_up - f_down) / (up[i] - down[i])
+    J = np.asarray(J, dtype=float)
+    if J.shape[0] < x.size:
+        J = np.vstack([J, np.zeros((x.size - J.shape[0], x.size))])
     norms = np.linalg.norm(J, axis=0)
     norms = np.where(norms > 0, norms, 1.0)
     _, sv, Vt = np.linalg.svd(J / norms, full_matrices=False)
@@ -245,28 +263,49 @@ def minimise(
     chi2 = float(fun @ fun)
     names = [p.name for p in parameters]
     at_bound = []
+    exact: dict[int, float] = {}  # values snapped to a bound, exactly (not via z)
+
+    def point(z: Array) -> Array:
+        x = unscaled(z)
+        for j, b in exact.items():
+            x[j] = b
+        return x
+
     for i, name in enumerate(names):
-        span = z_upper[i] - z_lower[i]
-        for bound in (z_lower[i], z_upper[i]):
-            if not math.isfinite(bound):
-                continue
-            distance = abs(z[i] - bound)
-            size = span if math.isfinite(span) else max(1.0, abs(bound))
-            if distance <= NEAR_BOUND * size or best.active_mask[i] != 0:
+        theta = float(unscaled(z)[i])
+        floor = min(parameters[i].unit, scale[i])
+        # The nearer bound first (an upper bound pressed against is tried before the lower).
+        bounds = sorted(
+            (b for b in (lower[i], upper[i]) if math.isfinite(b)), key=lambda b: abs(theta - b)
+        )
+        for bound in bounds:
+            distance = abs(theta - bound)
+            size = max(abs(theta), abs(bound), floor)  # distances relative to the value
+            pressed = best.active_mask[i] != 0 and distance <= NEAR_BOUND * max(size, scale[i])
+            if distance <= NEAR_BOUND * size or pressed:
                 # The solver stops a little inside a bound it is pressed against: if the
                 # bound itself fits as well, it is the optimum.
                 pinned = z.copy()
-                pinned[i] = bound
-                value = evaluate(unscaled(pinned))
+                pinned[i] = (bound - offset[i]) / scale[i]
+                trial = point(pinned)
+                trial[i] = bound
+                value = evaluate(trial)
                 if value is not None and value @ value <= chi2 * (1 + 1e-9) + 1e-12:
                     at_bound.append(name)
                     z, fun, chi2 = pinned, value, float(value @ value)
+                    exact[i] = float(bound)
                     break
-                if best.active_mask[i] != 0 or distance <= AT_BOUND * size:
+                if pressed or distance <= AT_BOUND * size:
                     at_bound.append(name)  # pressed against the bound, kept just inside
                     break
-    x = unscaled(z)
-    J, unreliable = _error_jacobian(evaluate, z, fun, z_lower, z_upper, unscaled)
+    x = np.clip(point(z), lower, upper)  # the point evaluated (residuals see it clipped)
+    steps = np.array(
+        [
+            ERROR_STEP * max(abs(v), _size_floor(p, c)) / c
+            for p, v, c in zip(parameters, x, scale, strict=True)
+        ]
+    )
+    J, unreliable = _error_jacobian(evaluate, z, fun, z_lower, z_upper, unscaled, steps)
     if unreliable is None:
         cov_z = covariance(J)
         cov = cov_z * np.outer(scale, scale)
@@ -279,6 +318,12 @@ def minimise(
     return Optimum(x, fun, chi2, cov, J, at_bound, undetermined, unreliable, len(starts))
 
 
+def _size_floor(parameter: Parameter, scale: float) -> float:
+    """The smallest size a value of ``parameter`` is measured against (steps, bounds): a
+    hundredth of its unit (or of its range, if smaller)."""
+    return 1e-2 * min(scale, parameter.unit)
+
+
 def _error_jacobian(
     evaluate: Callable[[Array], Array | None],
     z: Array,
@@ -286,13 +331,16 @@ def _error_jacobian(
     z_lower: Array,
     z_upper: Array,
     unscaled: Callable[[Array], Array],
+    steps: Array,
 ) -> tuple[Array, str | None]:
-    """``d residuals / dz`` by central differences (one-sided within a step of a bound),
-    or the reason it could not be computed."""
+    """``d residuals / dz`` by central differences with ``steps`` (scaled units: 1e-5 of
+    each value's size, so a parameter with a range of decades is stepped by its own
+    size, not by its range), one-sided within a step of a bound, or the reason it could
+    not be computed."""
     J = np.empty((at.size, z.size))
     for i in range(z.size):
         column = None
-        for h in (ERROR_STEP, ERROR_STEP / 10):
+        for h in (steps[i], steps[i] / 10):
             up, down = z.copy(), z.copy()
             up[i] = min(z[i] + h, z_upper[i])
             down[i] = max(z[i] - h, z_lower[i])
