@@ -16,3 +16,15 @@ def figure2():
 def figure3():
     """Solutions of every figure-3 case."""
     return {k: solve_plane_shear(c) for k, c in figure3_cases().items()}
+
+
+def interruptible():
+    """``preexec_fn`` of a subprocess a test sends SIGINT to: its default handling back.
+
+    A shell running the suite in the background (``make test &``) starts it with SIGINT
+    ignored, which the child would inherit (Python then installs no KeyboardInterrupt
+    handler, and Ctrl-C would do nothing, as the shell intends for background jobs).
+    """
+    import signal
+
+    signal.signal(signal.SIGINT, signal.SIG_DFL)

@@ -9,6 +9,7 @@ import os
 import warnings
 
 import pytest
+from conftest import interruptible
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
@@ -330,7 +331,10 @@ def test_interrupted_sweep_stops_its_workers_and_writes_nothing(tmp_path):
         args = ["sweep", *CASE[:8], "--mean-phi", "0.585", "--slip", "0.5:2:200"]
         args += ["--friction-ratio", "0.1:0.9:200", "--workers", "2", "--output", str(out)]
         proc = subprocess.Popen(
-            [sys.executable, "-m", "dilatancy.cli", *args], stderr=subprocess.PIPE, text=True
+            [sys.executable, "-m", "dilatancy.cli", *args],
+            stderr=subprocess.PIPE,
+            text=True,
+            preexec_fn=interruptible,
         )
         deadline = time.time() + 30
         children: list[str] = []

@@ -12,6 +12,7 @@ import tomllib
 
 import numpy as np
 import pytest
+from conftest import interruptible
 
 from dilatancy.cli import main
 from dilatancy.closure_file import read_closure_file
@@ -119,6 +120,7 @@ def test_interrupt_keeps_finished_segments_and_resume_completes(tmp_path, smoke)
         stdout=subprocess.DEVNULL,
         stderr=subprocess.PIPE,
         text=True,
+        preexec_fn=interruptible,
     )
     manifest = out / "manifest.json"
     deadline = time.time() + 60
