@@ -23,7 +23,7 @@ test: lint
 	$(BIN)/python -m pytest -q
 
 # Regenerate every committed fit, comparison and closure from the committed data and check
-# them against the committed files (docs/validation/validate.py); about 15 min on 2 cores.
+# them against the committed files (docs/validation/validate.py); about 11 min on 2 cores.
 validate: $(STAMP)
 	MPLBACKEND=Agg $(BIN)/python docs/validation/validate.py
 
