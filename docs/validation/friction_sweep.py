@@ -69,7 +69,7 @@ def figure(rows: list[dict[str, Any]], path: Path) -> None:
     fig = Figure(figsize=(8, 3.4), layout="constrained")
     ax_phi, ax_mu = fig.subplots(1, 2)
     rows = sorted(rows, key=lambda r: r["friction"])
-    for marker, target in (("o", 0.1), ("s", 1.0)):
+    for marker, target in (("^", 0.01), ("o", 0.1), ("s", 1.0)):
         xs, ys, es = [], [], []
         for r in rows:
             match = [x for x in r["limits"] if abs(x["pressure"] / target - 1) < 0.2]
