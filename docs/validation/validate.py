@@ -251,6 +251,12 @@ CALIBRATION_FILES = ("closure.toml", "calibration.csv")
 FIGURES = ("comparison.png", "models/comparison.png")
 
 
+def _replace_block(doc: str, name: str, old: str, new: str) -> str:
+    """``doc`` with the body of its block ``name`` (``old``) replaced by ``new``."""
+    marker = f"<!-- validate: {name} -->\n"
+    return doc.replace(f"{marker}{old}<!-- /validate -->", f"{marker}{new}<!-- /validate -->")
+
+
 def committed_runs() -> list[str]:
     return sorted(p.parent.name for p in DATA.glob("*/fits.json"))
 
@@ -323,10 +329,7 @@ def main(argv: list[str] | None = None) -> int:
                 label = f"docs/validation.md [{key}]"
                 if args.update:
                     if key in blocks:
-                        new_doc = new_doc.replace(
-                            f"<!-- validate: {key} -->\n{blocks[key]}<!-- /validate -->",
-                            f"<!-- validate: {key} -->\n{_text(table, scratch)}<!-- /validate -->",
-                        )
+                        new_doc = _replace_block(new_doc, key, blocks[key], _text(table, scratch))
                         print(f"updated {label}", flush=True)
                 elif key in blocks:  # (the tables validation.md shows)
                     report(label, text_differences(table, blocks[key], scratch))
@@ -339,20 +342,14 @@ def main(argv: list[str] | None = None) -> int:
             rows.append(friction_sweep.measure(DATA / "calibration_seeds"))
             table = friction_sweep.table(rows)
             if args.update:
-                new_doc = new_doc.replace(
-                    f"<!-- validate: {key} -->\n{blocks[key]}<!-- /validate -->",
-                    f"<!-- validate: {key} -->\n{table}<!-- /validate -->",
-                )
+                new_doc = _replace_block(new_doc, key, blocks[key], table)
             else:
                 report(f"docs/validation.md [{key}]", text_differences(table, blocks[key], scratch))
         if args.runs == "all":
             key = "compare summary"
             table = analyse.compare_summary(summary_rows)
             if args.update and key in blocks:
-                new_doc = new_doc.replace(
-                    f"<!-- validate: {key} -->\n{blocks[key]}<!-- /validate -->",
-                    f"<!-- validate: {key} -->\n{table}<!-- /validate -->",
-                )
+                new_doc = _replace_block(new_doc, key, blocks[key], table)
             elif key in blocks:
                 report(f"docs/validation.md [{key}]", text_differences(table, blocks[key], scratch))
             else:

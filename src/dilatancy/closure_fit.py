@@ -32,6 +32,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from dilatancy.errors import ParameterError
+from dilatancy.least_squares import covariance
 from dilatancy.rheology.closures import CLOSURE_FORMS, CriticalStateClosure
 
 __all__ = [
@@ -344,27 +345,13 @@ def quasi_static_volume_fraction(closure: CriticalStateClosure, p: Array) -> Arr
 
 
 def _covariance(J: Array) -> Array:
-    """``(J^T J)^-1`` of a least-squares fit from the SVD of its Jacobian ``J`` (shape
-    (points, parameters)); a parameter the data do not determine gets an infinite variance,
-    not the zero a pseudo-inverse would give it.
-
-    A direction counts as undetermined when its singular value is below 1e-8 of the largest
-    (the fits' parameters are scaled alike, within a few decades: logarithms of the
-    pressure scales, volume fractions, exponents); every parameter with a component above
-    1e-6 in such a direction (more than the roundoff of the singular vectors) is
-    undetermined, whatever its units (a shift of ``phi_c`` by ``slope`` times one of
-    ``ln p_knee`` on a logarithmic line is, for example).
-    """
-    _, sv, Vt = np.linalg.svd(J, full_matrices=False)
-    resolved = sv > 1e-8 * sv[0] if sv.size and sv[0] > 0 else np.zeros(sv.shape, bool)
-    V = Vt[resolved].T
-    cov = (V / sv[resolved] ** 2) @ V.T
-    for direction in Vt[~resolved]:
-        undetermined = np.abs(direction) > 1e-6
-        cov[undetermined, :] = np.nan
-        cov[:, undetermined] = np.nan
-        cov[undetermined, undetermined] = np.inf
-    return cov
+    """``(J^T J)^-1`` of a least-squares fit (:func:`dilatancy.least_squares.covariance`):
+    a parameter the data do not determine gets an infinite variance, not the zero a
+    pseudo-inverse would give it.  The columns are not normalised: the fits' parameters are
+    scaled alike, within a few decades (logarithms of the pressure scales, volume fractions,
+    exponents), so a shift of ``phi_c`` by ``slope`` times one of ``ln p_knee`` on a
+    logarithmic line, for example, is undetermined whatever the units."""
+    return covariance(J, normalise=False)
 
 
 def fit_closure(

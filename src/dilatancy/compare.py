@@ -31,7 +31,13 @@ import numpy as np
 from numpy.typing import NDArray
 
 from dilatancy.errors import DilatancyError, ParameterError
-from dilatancy.fitting import FitResult, bin_average_points, fit_profile, fit_rate_profile
+from dilatancy.fitting import (
+    FitResult,
+    bin_average_points,
+    fit_profile,
+    fit_rate_profile,
+    weighted_mean_phi,
+)
 from dilatancy.io import atomic_write, write_json
 from dilatancy.models import (
     MODELS,
@@ -135,15 +141,6 @@ def information_criteria(chi2: float, k: int, n: int, weighted: bool) -> tuple[f
     return base + 2 * k, base + k * math.log(n)
 
 
-def _weighted_mean_phi(data: Mapping[str, Array]) -> float | None:
-    """The weighted mean of the profile's phi (over ``phi_err^2``): the best uniform phi."""
-    if "phi" not in data:
-        return None
-    phi = np.asarray(data["phi"], dtype=float)
-    weight = np.asarray(data.get("phi_err", np.ones_like(phi)), dtype=float) ** -2
-    return float(np.sum(phi * weight) / np.sum(weight))
-
-
 def _profile_mean_phi(data: Mapping[str, Array], flow: str) -> float | None:
     """The mean of the profile's phi over its points (weighted by ``r`` in annular shear)."""
     if "phi" not in data:
@@ -227,7 +224,7 @@ def compare_models(
         )
     gravity = bool(options.get("gravity", False))
     mean_phi = _profile_mean_phi(data, flow)
-    uniform = _weighted_mean_phi(data)
+    uniform = weighted_mean_phi(data)
     with_phi = "phi" in data
     fits = []
     for model in dict.fromkeys(models):

@@ -38,6 +38,7 @@ __all__ = [
     "fit_profile",
     "fit_rate_profile",
     "read_profile",
+    "weighted_mean_phi",
 ]
 
 Array = NDArray[np.float64]
@@ -95,6 +96,16 @@ def read_profile(path: str | os.PathLike[str], coordinate: str = "y") -> dict[st
         raise ParameterError(f"profile {path} has fewer than 2 rows")
     check_positions(data[coordinate], coordinate, f"profile {path}")
     return data
+
+
+def weighted_mean_phi(data: Mapping[str, Array]) -> float | None:
+    """The mean of a profile's phi weighted by ``phi_err^-2`` (plain without errors): the
+    best uniform phi for it.  None without a phi column."""
+    if "phi" not in data:
+        return None
+    phi = np.asarray(data["phi"], dtype=float)
+    weight = np.asarray(data.get("phi_err", np.ones_like(phi)), dtype=float) ** -2
+    return float(np.sum(phi * weight) / np.sum(weight))
 
 
 def check_positions(x: Array, coordinate: str = "y", where: str = "profile") -> None:
@@ -631,7 +642,7 @@ def fit_rate_profile(
     phi_err = np.asarray(data.get("phi_err", np.ones_like(u)), dtype=float)
     defaults = {**spec.parameters, "slip": 0.0, "outer-slip": 0.0}
     if use_phi:
-        defaults["uniform-phi"] = float(np.sum(phi / phi_err**2) / np.sum(phi_err**-2))
+        defaults["uniform-phi"] = weighted_mean_phi(data)
     start = np.array(
         [float(options.get("phi" if n == "uniform-phi" else n, defaults[n])) for n in free]
     )
