@@ -2,6 +2,7 @@
 format, resume after a kill, export for a cluster and collect."""
 
 import json
+import math
 import os
 import shutil
 import signal
@@ -47,6 +48,20 @@ def test_smoke_profile_format_and_metadata(smoke_run):
     assert summary["top_wall"]["normal_stress"] > 0
     assert 0 < summary["mean_phi_measured"] < 0.62
     assert summary["inertia_number_local_median"] > 0
+
+
+def test_local_inertia_number_is_the_shear_rate_over_the_root_of_the_pressure(smoke_run):
+    """The profile's inertia number by hand: I = u_w |du/dy| d_p sqrt(rho_p / p), with the
+    rate from the profile's own velocity and p the mean of the two walls' normal stresses
+    (the y-balance makes it uniform without gravity; d_p = rho_p = 1 in the DEM units)."""
+    out, summary = smoke_run
+    data = np.loadtxt(out / "profile.csv", delimiter=",", skiprows=1)
+    y, u, inertia = data[:, 0], data[:, 1], data[:, 5]
+    pressure = 0.5 * (
+        summary["top_wall"]["normal_stress"] + summary["bottom_wall"]["normal_stress"]
+    )
+    rate = np.abs(np.gradient(u * preset("smoke").wall_speed, y))
+    np.testing.assert_allclose(inertia, rate / math.sqrt(pressure), rtol=1e-12)
 
 
 def test_wall_forces_close_the_momentum_balance_of_the_layer(smoke_run):

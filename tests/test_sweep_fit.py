@@ -1,6 +1,7 @@
 """Sweeps and fits: known answers, synthetic data with known parameters, error paths."""
 
 import json
+import math
 
 import numpy as np
 import pytest
@@ -497,3 +498,23 @@ def test_a_profile_with_a_byte_order_mark_reads_like_one_without(tmp_path):
     profile = tmp_path / "excel.csv"
     profile.write_bytes("y,u\n1,0.9\n3,0.5\n".encode("utf-8-sig"))
     np.testing.assert_array_equal(read_profile(profile)["y"], [1.0, 3.0])
+
+
+def test_mid_velocity_error_is_the_width_of_the_profile_likelihood():
+    """The mid-velocity's error (propagated through every parameter of the member, not its
+    family coordinate alone) against an independent estimate: refit the other parameters
+    with the member fixed at m +- sigma and read sigma from the curvature of chi2(m)
+    (chi2 rises by 1 over one standard error for weighted data)."""
+    data = synthetic(1, mid=0.3)
+    options = {"gap": 40.0, "mean-phi": 0.585, "wall-phi": 0.56}
+    fit = fit_profile(data, options, ["slip", "friction-ratio", "mid-velocity"])
+    m, sigma = fit.values["mid-velocity"], fit.stderr["mid-velocity"]
+    rise = 0.0
+    for shifted in (m - sigma, m + sigma):
+        start = {k: fit.values[k] for k in ("slip", "friction-ratio")}
+        refit = fit_profile(
+            data, {**options, **start, "mid-velocity": shifted}, ["slip", "friction-ratio"]
+        )
+        rise += refit.chi2 - fit.chi2
+    profile_sigma = math.sqrt(2 * sigma**2 / rise)
+    assert sigma == pytest.approx(profile_sigma, rel=0.01)

@@ -28,6 +28,7 @@ from dilatancy.errors import ConvergenceError, ParameterError
 from dilatancy.io import read_profile_csv
 from dilatancy.least_squares import Parameter, minimise, propagate
 from dilatancy.options import case_from_options, closure_from_options, flow_options
+from dilatancy.rheology.walls import decay_length
 from dilatancy.simulation import solve_steady
 from dilatancy.solution import ShearSolution
 
@@ -544,7 +545,7 @@ def _decay_length(
         return {}  # fully rough: no decay
 
     def decay(x: Array) -> float:
-        return pick("ell", x) / math.sqrt(1.0 - min(pick("friction-ratio", x), 1 - 1e-15))
+        return decay_length(pick("ell", x), min(pick("friction-ratio", x), 1 - 1e-15))
 
     def zeta(x: Array) -> float:
         return 1.0 / decay(x)

@@ -49,6 +49,7 @@ from dilatancy.dem.config import (
 )
 from dilatancy.dem.deck import data_file, pair_style, segment_loop
 from dilatancy.errors import ParameterError
+from dilatancy.rheology.inertia import shear_rate_at_inertia_number
 
 __all__ = [
     "ANNULAR_OPTION_HELP",
@@ -262,7 +263,7 @@ class DemAnnularShear(SegmentedShearRun):
     @property
     def shear_rate(self) -> float:
         """Nominal ``gdot = u_w / (R_o - R_i) = I sqrt(p / rho_p) / d_p``."""
-        return self.inertia_number * math.sqrt(self.pressure)
+        return float(shear_rate_at_inertia_number(self.inertia_number, self.pressure))
 
     @property
     def wall_speed(self) -> float:

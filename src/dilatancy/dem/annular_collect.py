@@ -30,6 +30,7 @@ from dilatancy.dem.collect import (
 )
 from dilatancy.dem.lammps import DemError, read_time_averages
 from dilatancy.dem.steady import block_average, steady_start
+from dilatancy.rheology.inertia import inertia_number
 
 __all__ = [
     "PROFILE_COLUMNS",
@@ -200,7 +201,7 @@ def collect_annular(
     pressure = 0.5 * (normal[0] + normal[1])
     omega = u / centres
     rate = np.abs(centres * np.gradient(omega, centres)) * config.wall_speed
-    inertia = rate * math.sqrt(1.0 / pressure) if pressure > 0 else np.full_like(rate, np.nan)
+    inertia = inertia_number(rate, pressure) if pressure > 0 else np.full_like(rate, np.nan)
 
     def wall_summary(i: int) -> dict[str, float]:
         return {

@@ -29,6 +29,7 @@ from dilatancy.dem.lammps import DemError, read_time_averages
 from dilatancy.dem.steady import block_average, steady_start
 from dilatancy.errors import ParameterError
 from dilatancy.io import write_csv, write_json, write_netcdf
+from dilatancy.rheology.inertia import inertia_number
 
 __all__ = ["PROFILE_COLUMNS", "Samples", "collect", "combine", "load_config", "read_samples"]
 
@@ -263,7 +264,7 @@ def collect(
         )
     else:
         pressure = np.full_like(centres, 0.5 * (stress[1] + stress[3]))
-    inertia = shear_rate * np.sqrt(1.0 / pressure)
+    inertia = inertia_number(shear_rate, pressure)
     half = n // 2
     drift = np.nanmax(
         np.abs(

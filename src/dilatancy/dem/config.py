@@ -31,6 +31,7 @@ from dataclasses import asdict, dataclass, fields, replace
 from typing import Any, TypeVar
 
 from dilatancy.errors import ParameterError
+from dilatancy.rheology.inertia import shear_rate_at_inertia_number
 
 __all__ = ["OPTION_HELP", "PRESETS", "DemPlaneShear", "contact_parameters", "preset"]
 
@@ -320,7 +321,7 @@ class DemPlaneShear(SegmentedShearRun):
     @property
     def shear_rate(self) -> float:
         """Nominal ``gdot = I sqrt(p / rho_p) / d_p``."""
-        return self.inertia_number * math.sqrt(self.pressure)
+        return float(shear_rate_at_inertia_number(self.inertia_number, self.pressure))
 
     @property
     def wall_speed(self) -> float:

@@ -35,6 +35,7 @@ from dilatancy.flows.base import UNIFORM_PRESSURE, FlowCase, rheology_of
 from dilatancy.flows.geometry import CYLINDRICAL
 from dilatancy.rheology.closures import CriticalStateClosure
 from dilatancy.rheology.dsouza_nott import DsouzaNott
+from dilatancy.rheology.walls import check_friction_ratio, check_slip, wall_shear_stress_over_mu
 from dilatancy.solvers.collocation import CollocationSolution, FieldSolution
 from dilatancy.solvers.problem import Condition, EndValue, Integral, LocalValues
 from dilatancy.validation import finite, length
@@ -112,15 +113,15 @@ class AnnularShear(FlowCase):
         )
         set_(self, "inner_radius", length("inner_radius", inner_radius, "R_i in d_p from the axis"))
         set_(self, "outer_radius", length("outer_radius", outer_radius, "R_o in d_p from the axis"))
-        for name, value in (("slip", slip), ("friction_ratio", friction_ratio)):
-            set_(self, name, finite(name, value))
+        set_(self, "slip", check_slip(slip))
+        set_(self, "friction_ratio", check_friction_ratio(friction_ratio))
         if mean_phi is None:
             raise ParameterError("mean_phi is required (the area mean of phi)")
         set_(self, "mean_phi", finite("mean_phi", mean_phi))
         set_(
             self,
             "outer_slip",
-            self.slip if outer_slip is None else finite("outer_slip", outer_slip),
+            self.slip if outer_slip is None else check_slip(outer_slip, "outer_slip"),
         )
         for name, value in (("wall_phi", wall_phi), ("mid_velocity", mid_velocity)):
             set_(self, name, None if value is None else finite(name, value))
@@ -131,13 +132,6 @@ class AnnularShear(FlowCase):
             raise ParameterError(
                 f"outer_radius must be > inner_radius = {self.inner_radius:g} (R_o > R_i), "
                 f"got {self.outer_radius!r}"
-            )
-        for name in ("slip", "outer_slip"):
-            if getattr(self, name) < 0:
-                raise ParameterError(f"{name} must be >= 0 (K), got {getattr(self, name)!r}")
-        if not 0 < self.friction_ratio <= 1:
-            raise ParameterError(
-                f"friction_ratio must be in (0, 1] (mu_w/mu), got {self.friction_ratio!r}"
             )
         closure = self.closure
         closure.check_volume_fraction(self.mean_phi, "mean_phi")
@@ -276,7 +270,8 @@ class AnnularShear(FlowCase):
         """``sigma_rtheta/mu = -(T/mu)/r^2`` with ``T/mu = (mu_w/mu) P R_i^2`` (friction at
         the moving wall)."""
         R_i = self.inner_radius
-        torque = self.friction_ratio * float(p_c(np.array([R_i]))[0]) * R_i**2
+        wall_stress = wall_shear_stress_over_mu(self.friction_ratio, float(p_c(np.array([R_i]))[0]))
+        torque = -wall_stress * R_i**2
         return lambda r: -torque / np.asarray(r, dtype=float) ** 2
 
     @property

@@ -45,6 +45,7 @@ from dilatancy.flows.base import UNIFORM_PRESSURE, FlowCase, rheology_of
 from dilatancy.flows.geometry import PLANAR
 from dilatancy.rheology.closures import CriticalStateClosure
 from dilatancy.rheology.dsouza_nott import DsouzaNott
+from dilatancy.rheology.walls import check_friction_ratio, check_slip, wall_shear_stress_over_mu
 from dilatancy.solvers.collocation import CollocationSolution, FieldSolution
 from dilatancy.solvers.problem import Condition, EndValue, Integral, LocalValues
 from dilatancy.validation import finite, length
@@ -146,8 +147,8 @@ class PlaneShear(FlowCase):
             rheology_of(rheology, ell=ell, closure=closure, constant_phi=constant_phi),
         )
         set_(self, "gap", length("gap", gap, "W in d_p"))
-        for name, value in (("slip", slip), ("friction_ratio", friction_ratio)):
-            set_(self, name, finite(name, value))
+        set_(self, "slip", check_slip(slip))
+        set_(self, "friction_ratio", check_friction_ratio(friction_ratio))
         optional = {
             "wall_phi": wall_phi,
             "base_phi": base_phi,
@@ -159,12 +160,6 @@ class PlaneShear(FlowCase):
         for name, value in optional.items():
             set_(self, name, None if value is None else finite(name, value))
         set_(self, "gravity", bool(gravity))
-        if self.slip < 0:
-            raise ParameterError(f"slip must be >= 0 (K), got {self.slip!r}")
-        if not 0 < self.friction_ratio <= 1:
-            raise ParameterError(
-                f"friction_ratio must be in (0, 1] (mu_w/mu), got {self.friction_ratio!r}"
-            )
         if self.gravity:
             self._validate_gravity(self.closure)
         else:
@@ -415,7 +410,7 @@ class PlaneShear(FlowCase):
     def shear_stress_profile(self, p_c: Field) -> Field:
         """``sigma_yx/mu``: uniform by the x-balance (3.1a), ``-(mu_w/mu) p_c(0)`` by the
         friction condition (3.2b) at the moving wall."""
-        tau = -self.friction_ratio * float(p_c(np.array([0.0]))[0])
+        tau = wall_shear_stress_over_mu(self.friction_ratio, float(p_c(np.array([0.0]))[0]))
         return lambda y: np.full(np.shape(y), tau)
 
     @property

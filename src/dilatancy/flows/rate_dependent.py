@@ -42,6 +42,8 @@ from numpy.typing import ArrayLike, NDArray
 from dilatancy.errors import ConvergenceError, ParameterError
 from dilatancy.flows.geometry import CYLINDRICAL, PLANAR, Geometry
 from dilatancy.rheology.fluidity import BouzidGradientExpansion, MuOfI, NonlocalGranularFluidity
+from dilatancy.rheology.inertia import inertia_number, shear_rate_at_inertia_number
+from dilatancy.rheology.walls import check_slip
 from dilatancy.solvers.collocation import CollocationSolution, FieldSolution, solve
 from dilatancy.solvers.problem import Condition, EndValue, Integral, LocalValues, Problem
 from dilatancy.validation import finite, length
@@ -100,9 +102,7 @@ class ShearLoading:
         if gradient < 0:
             raise ParameterError(f"the hydrostatic gradient (phi) must be >= 0, got {gradient!r}")
         for name in ("slip", "outer_slip"):
-            value = finite(name, getattr(self, name))
-            if value < 0:
-                raise ParameterError(f"{name} must be >= 0 (K in d_p), got {value!r}")
+            check_slip(getattr(self, name), name)
 
     @classmethod
     def plane(
@@ -237,7 +237,7 @@ class RateDependentSolution:
             "shear_rate": rate,
             "friction": self.wall_friction * self.loading.friction_shape(x),
             "pressure": np.broadcast_to(pressure, x.shape).astype(float),
-            "inertia_number": rate / np.sqrt(pressure),
+            "inertia_number": inertia_number(rate, pressure),
         }
         if self.fluidity is not None:
             out["fluidity"] = self.fluidity(x)
@@ -259,7 +259,7 @@ class RateDependentSolution:
             "wall_friction": self.wall_friction,
             "yield_point": where if a < where < b else float("nan"),
             "mid_velocity": float(self.velocity(np.array([0.5 * (a + b)]))[0]),
-            "wall_inertia_number": rate / math.sqrt(self.loading.pressure_at(a)),
+            "wall_inertia_number": float(inertia_number(rate, self.loading.pressure_at(a))),
         }
 
     @property
@@ -356,7 +356,7 @@ def solve_local_mu_of_i(loading: ShearLoading, law: MuOfI) -> RateDependentSolut
         def gdot(x: Array) -> Array:
             x = np.asarray(x, dtype=float)
             mu = mu_w * loading.friction_shape(x)
-            return np.sqrt(loading.pressure_at(x)) * law.inertia_number(mu)
+            return shear_rate_at_inertia_number(law.inertia_number(mu), loading.pressure_at(x))
 
         return gdot
 
@@ -664,7 +664,7 @@ def solve_bouzid(
     floor = 1e-3 * loading.kinematic_target / (b - a)
 
     def guess(x: Array) -> Array:
-        return np.maximum(local.shear_rate(x) / np.sqrt(loading.pressure_at(x)), floor)
+        return np.maximum(inertia_number(local.shear_rate(x), loading.pressure_at(x)), floor)
 
     solution = solve(bouzid_problem(loading, model), {"I": guess}, [local.wall_friction], tol=tol)
     mu_w = float(solution.constants[0])
@@ -674,12 +674,13 @@ def solve_bouzid(
     y = inertia.grid.y
     integrand = FieldSolution(
         inertia.grid,
-        inertia.values * np.sqrt(loading.pressure_at(y)) * loading.velocity_weight(y),
+        shear_rate_at_inertia_number(inertia.values, loading.pressure_at(y))
+        * loading.velocity_weight(y),
     )
 
     def shear_rate(x: Array) -> Array:
         x = np.asarray(x, dtype=float)
-        return inertia(x) * np.sqrt(loading.pressure_at(x))
+        return shear_rate_at_inertia_number(inertia(x), loading.pressure_at(x))
 
     def rate_integral(x: Array) -> Array:
         return integrand.running_integral(np.asarray(x, dtype=float))

@@ -49,6 +49,8 @@ from dilatancy.rheology.dsouza_nott import (
     deviatoric_stress_over_mu,
     mean_pressure,
 )
+from dilatancy.rheology.inertia import inertia_number
+from dilatancy.rheology.walls import check_friction_ratio, check_slip
 from dilatancy.solvers.spectral import grid
 from dilatancy.solvers.time_stepping import (
     IntegrationReport,
@@ -191,18 +193,14 @@ class StartUp:
         set_(self, "strain", finite("strain", self.strain))
         if not self.strain > 0:
             raise ParameterError(f"strain must be > 0 (u_w t / W_0), got {self.strain!r}")
-        for name in ("slip", "friction_ratio", "friction", "friction_slope", "yield_exponent"):
+        set_(self, "slip", check_slip(self.slip))
+        set_(self, "friction_ratio", check_friction_ratio(self.friction_ratio))
+        for name in ("friction", "friction_slope", "yield_exponent"):
             set_(self, name, finite(name, getattr(self, name)))
         if self.friction_slope < 0:
             raise ParameterError(
                 f"friction_slope must be >= 0 (b_mu of mu = mu_s + b_mu I), got "
                 f"{self.friction_slope!r}"
-            )
-        if self.slip < 0:
-            raise ParameterError(f"slip must be >= 0 (K), got {self.slip!r}")
-        if not 0 < self.friction_ratio <= 1:
-            raise ParameterError(
-                f"friction_ratio must be in (0, 1] (mu_w/mu), got {self.friction_ratio!r}"
             )
         if not self.friction > 0:
             raise ParameterError(f"friction must be > 0 (mu), got {self.friction!r}")
@@ -416,7 +414,7 @@ class _System:
         v_y, v_yyy = dy(v, self.D, 1), dy(v, self.D3, 3)
         gdot = np.sqrt(u_y**2 + self.gdot_0**2)
         # mu(I) = mu_s + b_mu I, I = gdot d_p sqrt(rho_p/Pi) (self.inertia = rho_p u_w^2).
-        mu = case.friction + case.friction_slope * gdot * np.sqrt(self.inertia / Pi)
+        mu = case.friction + case.friction_slope * inertia_number(gdot, Pi, self.inertia)
         shear_stress = mu * deviatoric_stress_over_mu(u_y / 2, u_yyy / 2, p_c, Pi, gdot, case.ell)
         p = mean_pressure(p_c, Pi, gdot, v_y, v_yyy, self.mu_b, case.ell)
         normal_stress = -p + mu * deviatoric_stress_over_mu(
