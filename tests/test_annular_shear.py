@@ -397,7 +397,7 @@ def test_every_inadmissible_state_is_the_same_error_type():
     class Overloaded(AnnularShear):
         """A shear stress beyond what the rheology can carry: lambda < 0 inside."""
 
-        def shear_stress_profile(self, p_c):
+        def shear_stress_profile(self, p_c, phi=None):
             return lambda r: -5.0 * p_c(r)
 
     overloaded = Overloaded(inner_radius=20, outer_radius=60, **VARIABLE)

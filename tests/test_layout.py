@@ -31,3 +31,33 @@ def test_a_layer_does_not_import_what_builds_on_it(layer):
     for path in (PACKAGE / layer).glob("*.py"):
         bad = [m for m in imports(path) if m.startswith(FORBIDDEN[layer])]
         assert not bad, f"{path.name} imports {bad}"
+
+
+def test_the_library_imports_neither_the_command_line_nor_the_dem():
+    """The command line (``cli/``) sits on top: no module below it imports it; and the
+    model's code needs no DEM (``dem/`` is imported only by ``cli/`` and by itself)."""
+    for path in PACKAGE.rglob("*.py"):
+        part = path.relative_to(PACKAGE).parts[0]
+        if part == "cli":
+            continue
+        names = imports(path)
+        assert not [m for m in names if m.startswith("dilatancy.cli")], path.name
+        if part != "dem":
+            assert not [m for m in names if m.startswith("dilatancy.dem")], path.name
+
+
+def test_the_command_line_starts_without_numpy():
+    """``dilatancy --version`` and ``--help`` import no numpy: the subcommands' modules are
+    imported when one runs (the time is measured by ``make bench``)."""
+    import subprocess
+    import sys
+
+    code = (
+        "import sys\n"
+        "from dilatancy.cli import main\n"
+        "try:\n    main(['--version'])\nexcept SystemExit:\n    pass\n"
+        "print(sorted(m for m in sys.modules if m.split('.')[0] in "
+        "('numpy', 'scipy', 'xarray', 'matplotlib', 'lammps')))\n"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.strip().splitlines()[-1] == "[]"

@@ -131,9 +131,11 @@ def check_output_directory(path: str | os.PathLike[str], option: str = "--output
     _probe_directory(path, path, option)
 
 
-def write_csv(dataset: xr.Dataset, path: str | os.PathLike[str], columns: list[str]) -> Path:
-    """Write ``columns`` of a 1-D dataset as plain CSV: one header row, full precision;
-    integer variables (a status code) as integers."""
+def write_csv(
+    dataset: xr.Dataset | Mapping[str, Any], path: str | os.PathLike[str], columns: list[str]
+) -> Path:
+    """Write ``columns`` of a 1-D dataset (or a mapping of equal-length arrays) as plain
+    CSV: one header row, full precision; integer variables (a status code) as integers."""
     arrays = [np.asarray(dataset[c]) for c in columns]
     text = [
         [str(int(v)) for v in a] if a.dtype.kind in "biu" else [repr(float(v)) for v in a]

@@ -16,17 +16,12 @@ from __future__ import annotations
 import math
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from dilatancy.errors import ParameterError
-from dilatancy.flows.rate_dependent import (
-    RateDependentSolution,
-    ShearLoading,
-    solve_bouzid,
-    solve_local_mu_of_i,
-    solve_nonlocal_fluidity,
-)
-from dilatancy.rheology.fluidity import BouzidGradientExpansion, MuOfI, NonlocalGranularFluidity
+
+if TYPE_CHECKING:  # imported where a rate-dependent model is solved: a steady solve skips it
+    from dilatancy.flows.rate_dependent import RateDependentSolution, ShearLoading
 
 __all__ = [
     "MODELS",
@@ -77,6 +72,39 @@ class ModelSpec:
     solve: Callable[[ShearLoading, Any], RateDependentSolution] | None = None
 
 
+def _fluidity(name: str, *fields: str) -> Callable[[Mapping[str, float]], Any]:
+    """A builder of the model class ``name`` of :mod:`dilatancy.rheology.fluidity` from the
+    parameters ``fields`` (imported when a model is built)."""
+
+    def build(p: Mapping[str, float]) -> Any:
+        from dilatancy.rheology import fluidity
+
+        return getattr(fluidity, name)(*(p[k] for k in fields))
+
+    return build
+
+
+def _mu_of_i(p: Mapping[str, float]) -> Any:
+    return _fluidity("MuOfI", "static-friction", "limit-friction", "inertia-scale")(p)
+
+
+def _bouzid(p: Mapping[str, float]) -> Any:
+    from dilatancy.rheology.fluidity import BouzidGradientExpansion
+
+    return BouzidGradientExpansion(_mu_of_i(p), p["nonlocality"])
+
+
+def _solver(name: str) -> Callable[..., Any]:
+    """The solver ``name`` of :mod:`dilatancy.flows.rate_dependent` (imported when used)."""
+
+    def solve(loading: ShearLoading, model: Any) -> RateDependentSolution:
+        from dilatancy.flows import rate_dependent
+
+        return getattr(rate_dependent, name)(loading, model)
+
+    return solve
+
+
 MODELS: dict[str, ModelSpec] = {
     "dsouza-nott": ModelSpec(
         "dsouza-nott", "Dsouza & Nott, J. Fluid Mech. 888, R3 (2020)", False, {}
@@ -89,10 +117,8 @@ MODELS: dict[str, ModelSpec] = {
         "Henann & Kamrin, PNAS 110, 6730 (2013); glass beads",
         True,
         {"static-friction": 0.3819, "friction-slope": 0.9377, "cooperativity": 0.48},
-        lambda p: NonlocalGranularFluidity(
-            p["static-friction"], p["friction-slope"], p["cooperativity"]
-        ),
-        solve_nonlocal_fluidity,
+        _fluidity("NonlocalGranularFluidity", "static-friction", "friction-slope", "cooperativity"),
+        _solver("solve_nonlocal_fluidity"),
     ),
     "bouzid": ModelSpec(
         "bouzid",
@@ -104,19 +130,16 @@ MODELS: dict[str, ModelSpec] = {
             "inertia-scale": 0.279,
             "nonlocality": 1.0,
         },
-        lambda p: BouzidGradientExpansion(
-            MuOfI(p["static-friction"], p["limit-friction"], p["inertia-scale"]),
-            p["nonlocality"],
-        ),
-        solve_bouzid,
+        _bouzid,
+        _solver("solve_bouzid"),
     ),
     "local": ModelSpec(
         "local",
         "GDR MiDi, EPJE 14, 341 (2004); Jop, Forterre & Pouliquen, Nature 441, 727 (2006)",
         True,
         {"static-friction": _MU_S, "limit-friction": _MU_2, "inertia-scale": 0.279},
-        lambda p: MuOfI(p["static-friction"], p["limit-friction"], p["inertia-scale"]),
-        solve_local_mu_of_i,
+        _mu_of_i,
+        _solver("solve_local_mu_of_i"),
     ),
 }
 
@@ -146,6 +169,8 @@ RATE_WALL_OPTIONS = {
 
 def loading_from_options(options: Mapping[str, Any], flow: str) -> ShearLoading:
     """The :class:`ShearLoading` of a rate-dependent model from CLI-named options."""
+    from dilatancy.flows.rate_dependent import ShearLoading
+
     if "wall-speed" not in options:
         raise ParameterError(
             "missing required option --wall-speed (rate-dependent models need u_w)"
@@ -199,6 +224,10 @@ def rate_model_inputs(options: Mapping[str, Any], flow: str) -> tuple[ShearLoadi
     spec = model_spec(options["model"])
     if not spec.rate_dependent or spec.build is None or spec.solve is None:
         raise ParameterError(f"{spec.name} is not a rate-dependent model")
+    if flow not in RATE_GEOMETRY:
+        raise ParameterError(
+            f"the rate-dependent models are written for {', '.join(RATE_GEOMETRY)}, not {flow}"
+        )
     allowed = {*RATE_GEOMETRY[flow], *RATE_WALL_OPTIONS[flow]}
     allowed |= {"wall-speed", "pressure", "phi", "points", "model"}
     allowed |= set(spec.parameters)

@@ -130,7 +130,7 @@ def plot_fit(
         ax.plot(model[name], model[coordinate], "-", color="tab:blue", label="fit")
         ax.set_xlabel(labels[name])
         ax.grid(alpha=0.3)
-    axes[0][0].set_ylabel(COORDINATE_LABELS[coordinate])
+    axes[0][0].set_ylabel(COORDINATE_LABELS.get(coordinate, f"${coordinate}/d_p$"))
     if coordinate == "y":
         axes[0][0].invert_yaxis()
     axes[0][-1].legend(fontsize="small")

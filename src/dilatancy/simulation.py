@@ -7,6 +7,7 @@ from typing import Any
 from dilatancy.errors import ParameterError
 from dilatancy.flows.annular_shear import AnnularShear
 from dilatancy.flows.plane_shear import PlaneShear
+from dilatancy.flows.registry import flow_of_case
 from dilatancy.flows.steady_shear import solve_stages
 from dilatancy.solution import (
     AnnularShearSolution,
@@ -69,7 +70,7 @@ def solve_steady(
         VelocityMember(shape, u_a, c, curved)
         for shape, (u_a, c) in zip(stages.shapes, stages.velocities, strict=True)
     )
-    kind = AnnularShearSolution if isinstance(case, AnnularShear) else PlaneShearSolution
+    kind = flow_of_case(case).solution
     fraction = 1.0
     if case.has_family and select and case.mid_velocity is not None:
         # The family u = t u_A + (1 - t) u_B of the two extreme members.

@@ -204,6 +204,7 @@ class ShearSolution:
     #: Columns of the CSV format, the coordinate first.
     COLUMNS: ClassVar[list[str]] = CSV_COLUMNS
     DESCRIPTIONS: ClassVar[dict[str, str]] = DESCRIPTIONS
+    UNITS: ClassVar[dict[str, str]] = UNITS
     MODEL: ClassVar[str] = "Dsouza & Nott (2020) non-local critical-state model with dilatancy"
 
     @property
@@ -310,19 +311,27 @@ class ShearSolution:
         """The interval the profile files cover."""
         return self.case.span
 
+    def _profile(self, points: int) -> dict[str, Array]:
+        """The fields on ``points`` uniform points over the span (ends included)."""
+        if int(points) != points or points < 2:
+            raise ParameterError(f"points must be an integer >= 2, got {points!r}")
+        return self.fields(np.linspace(*self.span, int(points)))
+
     def to_dataset(self, points: int = 201) -> xr.Dataset:
         """The fields on ``points`` uniform points over the flow's span (ends included),
         as a Dataset with every input and the convergence data in its attributes."""
-        if int(points) != points or points < 2:
-            raise ParameterError(f"points must be an integer >= 2, got {points!r}")
         import xarray as xr
 
         name = self.COLUMNS[0]
-        x = np.linspace(*self.span, int(points))
-        values = self.fields(x)
+        values = self._profile(points)
+        x = values[name]
         text = self.DESCRIPTIONS
         data = {
-            column: (name, values[column], {"units": UNITS[column], "long_name": text[column]})
+            column: (
+                name,
+                values[column],
+                {"units": self.UNITS[column], "long_name": text[column]},
+            )
             for column in self.COLUMNS[1:]
         }
         ds = xr.Dataset(data, coords={name: (name, x, {"units": "d_p", "long_name": text[name]})})
@@ -355,10 +364,9 @@ class ShearSolution:
             format = check_output_file(path, PROFILE_FORMATS)
         if format not in PROFILE_FORMATS.values():
             raise ParameterError(f"format must be one of csv, netcdf, got {format!r}")
-        ds = self.to_dataset(points)
         if format == "netcdf":
-            return write_netcdf(ds, path)
-        return write_csv(ds, path, self.COLUMNS)
+            return write_netcdf(self.to_dataset(points), path)
+        return write_csv(self._profile(points), path, self.COLUMNS)
 
 
 @dataclass(frozen=True)

@@ -9,9 +9,10 @@ from typing import Any
 import numpy as np
 
 from dilatancy.errors import ParameterError
+from dilatancy.flows.plane_shear import PLANE_SHEAR_OPTIONS
 from dilatancy.flows.start_up import DEFAULT_FRICTION, DEFAULT_YIELD_EXPONENT, StartUp
 from dilatancy.io import read_toml
-from dilatancy.options import PLANE_SHEAR_OPTIONS, closure_from_options, field_name, option_name
+from dilatancy.options import closure_from_options, field_name, option_name
 
 __all__ = ["START_UP_OPTIONS", "read_initial_profile", "start_up_from_options"]
 

@@ -33,7 +33,7 @@ from dilatancy.models import RATE_MODEL_OPTIONS, model_spec, solve_rate_model
 from dilatancy.options import case_from_options, field_name, flow_options
 from dilatancy.progress import ProgressBar
 from dilatancy.simulation import solve_steady
-from dilatancy.solution import AnnularShearSolution, PlaneShearSolution, ShearSolution
+from dilatancy.solution import PlaneShearSolution, ShearSolution
 
 __all__ = [
     "SUMMARY",
@@ -53,7 +53,7 @@ def summary_names(flow: str, model: str = "dsouza-nott") -> tuple[str, ...]:
     """The summary quantities of ``flow`` solved with ``model``, in output order."""
     if model_spec(model).rate_dependent:
         return RateDependentSolution.SUMMARY
-    return {"plane-shear": SUMMARY, "annular-shear": AnnularShearSolution.SUMMARY}[flow]
+    return flow_options(flow).solution.SUMMARY
 
 
 STATUS = {0: "solved", 1: "did not converge", 2: "inadmissible parameters"}

@@ -33,9 +33,12 @@ from numpy.typing import NDArray
 from dilatancy.errors import ParameterError
 from dilatancy.flows.base import UNIFORM_PRESSURE, FlowCase, rheology_of
 from dilatancy.flows.geometry import CYLINDRICAL
+from dilatancy.flows.registry import Flow
+from dilatancy.parameters import RHEOLOGY_OPTIONS
 from dilatancy.rheology.closures import CriticalStateClosure
 from dilatancy.rheology.dsouza_nott import DsouzaNott
 from dilatancy.rheology.walls import check_friction_ratio, check_slip, wall_shear_stress_over_mu
+from dilatancy.solution import AnnularShearSolution
 from dilatancy.solvers.collocation import CollocationSolution, FieldSolution
 from dilatancy.solvers.problem import Condition, EndValue, Integral, LocalValues
 from dilatancy.validation import finite, length
@@ -266,7 +269,7 @@ class AnnularShear(FlowCase):
         return (lambda r: np.full(np.shape(r), phi_c)), (lambda r: np.full(np.shape(r), P))
 
     # ------------------------------------------------------------------ u(r)
-    def shear_stress_profile(self, p_c: Field) -> Field:
+    def shear_stress_profile(self, p_c: Field, phi: Field | None = None) -> Field:
         """``sigma_rtheta/mu = -(T/mu)/r^2`` with ``T/mu = (mu_w/mu) P R_i^2`` (friction at
         the moving wall)."""
         R_i = self.inner_radius
@@ -292,3 +295,31 @@ class AnnularShear(FlowCase):
         s_i, s_o = float(shape.w[0]), float(shape.w[-1])
         c = -1.0 / (R_i * J + self.slip * s_i + self.outer_slip * s_o * R_i / R_o)
         return 1.0 + self.slip * c * s_i, c
+
+
+#: The options of annular shear (MODEL.md section 6): public name -> (type, help).
+ANNULAR_SHEAR_OPTIONS: dict[str, tuple[type, str]] = {
+    "inner-radius": (float, "R_i in d_p from the axis (> 0); the inner wall moves at u_w"),
+    "outer-radius": (float, "R_o in d_p from the axis (> R_i); the outer wall is fixed"),
+    "slip": (float, "slip coefficient K at the inner wall (>= 0)"),
+    "outer-slip": (float, "slip coefficient K_o at the outer wall (>= 0; default --slip)"),
+    "friction-ratio": (float, "wall friction ratio mu_w/mu at the inner wall, in (0, 1]"),
+    "wall-phi": (float, "phi at the inner wall (also the default at the outer wall)"),
+    "outer-phi": (float, "phi at the outer wall (default --wall-phi)"),
+    "mean-phi": (float, "area mean of phi over the annulus"),
+    "mid-velocity": (
+        float,
+        "u((R_i+R_o)/2)/u_w: the member of the family (default: all the shear at the inner "
+        "wall, s(R_o) = 0)",
+    ),
+    **RHEOLOGY_OPTIONS,
+}
+
+FLOW = Flow(
+    name="annular-shear",
+    case=AnnularShear,
+    solution=AnnularShearSolution,
+    options=ANNULAR_SHEAR_OPTIONS,
+    required=("inner-radius", "outer-radius", "slip", "friction-ratio", "mean-phi"),
+    flags=("constant-phi",),
+)

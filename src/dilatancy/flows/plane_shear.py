@@ -43,9 +43,12 @@ from numpy.typing import NDArray
 from dilatancy.errors import DegenerateProblemError, ParameterError
 from dilatancy.flows.base import UNIFORM_PRESSURE, FlowCase, rheology_of
 from dilatancy.flows.geometry import PLANAR
+from dilatancy.flows.registry import Flow
+from dilatancy.parameters import RHEOLOGY_OPTIONS
 from dilatancy.rheology.closures import CriticalStateClosure
 from dilatancy.rheology.dsouza_nott import DsouzaNott
 from dilatancy.rheology.walls import check_friction_ratio, check_slip, wall_shear_stress_over_mu
+from dilatancy.solution import PlaneShearSolution
 from dilatancy.solvers.collocation import CollocationSolution, FieldSolution
 from dilatancy.solvers.problem import Condition, EndValue, Integral, LocalValues
 from dilatancy.validation import finite, length
@@ -407,7 +410,7 @@ class PlaneShear(FlowCase):
         return phi, p_c
 
     # ------------------------------------------------------------------ u(y)
-    def shear_stress_profile(self, p_c: Field) -> Field:
+    def shear_stress_profile(self, p_c: Field, phi: Field | None = None) -> Field:
         """``sigma_yx/mu``: uniform by the x-balance (3.1a), ``-(mu_w/mu) p_c(0)`` by the
         friction condition (3.2b) at the moving wall."""
         tau = wall_shear_stress_over_mu(self.friction_ratio, float(p_c(np.array([0.0]))[0]))
@@ -434,3 +437,33 @@ class PlaneShear(FlowCase):
         K = self.slip
         c = -1.0 / (shape.integral + K)
         return 1.0 + K * c * float(shape.w[0]), c
+
+
+#: The options of plane shear: public name -> (type, help).  ``bool`` marks a flag.
+PLANE_SHEAR_OPTIONS: dict[str, tuple[type, str]] = {
+    "gap": (float, "Couette gap W in d_p (> 0)"),
+    "ell": RHEOLOGY_OPTIONS["ell"],
+    "slip": (float, "slip coefficient K (>= 0)"),
+    "friction-ratio": (float, "wall friction ratio mu_w/mu, in (0, 1]"),
+    "wall-phi": (float, "phi at the moving wall (without gravity also the default at the other)"),
+    "base-phi": (float, "phi at the stationary wall (no-gravity case)"),
+    "mean-phi": (float, "mean phi over the gap (no-gravity case)"),
+    "mid-velocity": (float, "u(W/2)/u_w: the member of the no-gravity family (default 0.5)"),
+    "gravity": (bool, "gravity along +y, with --normal-stress on the moving wall"),
+    "normal-stress": (
+        float,
+        "normal stress N on the moving wall, rho_p g d_p (> 0); without gravity p_c = N "
+        "instead of --mean-phi (a stress-controlled cell)",
+    ),
+    "base-at": (float, "y_b in d_p where the non-shearing base sits, in (0, W] (default W)"),
+    **{k: v for k, v in RHEOLOGY_OPTIONS.items() if k != "ell"},
+}
+
+FLOW = Flow(
+    name="plane-shear",
+    case=PlaneShear,
+    solution=PlaneShearSolution,
+    options=PLANE_SHEAR_OPTIONS,
+    required=("gap", "slip", "friction-ratio"),
+    flags=("gravity", "constant-phi"),
+)

@@ -100,8 +100,10 @@ class ShearFlow(Protocol):
         """``phi(x)`` and ``p_c(x)`` of the constant-phi variant."""
         ...
 
-    def shear_stress_profile(self, p_c: Field) -> Field:
-        """``sigma/mu(x)`` (the shear component) from the balance and wall friction."""
+    def shear_stress_profile(self, p_c: Field, phi: Field) -> Field:
+        """``sigma/mu(x)`` (the shear component) from the balance and wall friction, given
+        the solved ``p_c`` and ``phi`` (a :class:`FieldSolution`, or a function of ``x``
+        for constant phi)."""
         ...
 
     @property
@@ -327,7 +329,7 @@ def solve_stages(
         points = vf.points
 
     rheology = flow.rheology
-    sigma = flow.shear_stress_profile(p_c)
+    sigma = flow.shear_stress_profile(p_c, phi)
 
     def coefficient(x: Array) -> Array:
         return rheology.shear_rate_coefficient(phi(x), p_c(x), sigma(x))

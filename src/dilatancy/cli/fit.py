@@ -1,0 +1,111 @@
+"""``dilatancy fit``: fit a flow's parameters (any model) to a measured profile."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from dilatancy.cli.arguments import (
+    add_options,
+    add_profile_arguments,
+    merged_options,
+    model_options,
+    require_matplotlib,
+)
+from dilatancy.errors import ParameterError
+from dilatancy.parameters import option_name
+
+__all__ = ["add_arguments", "run"]
+
+
+def add_arguments(parser: argparse.ArgumentParser, name: str) -> None:
+    """The profile, ``--flow``, every flow's and model's options, ``--free``, outputs."""
+    add_profile_arguments(parser)
+    add_options(parser, model_options())
+    parser.add_argument("--case", type=Path, metavar="FILE.toml", help="options from TOML")
+    parser.add_argument(
+        "--free",
+        required=True,
+        metavar="A,B,..",
+        help="options to fit, e.g. slip,friction-ratio[,wall-phi,mid-velocity] (required; "
+        "friction_ratio spelling accepted)",
+    )
+    parser.add_argument(
+        "--bin-width",
+        type=float,
+        default=None,
+        metavar="W",
+        help="compare with the model averaged over bins of width W (d_p) centred "
+        "on the data's y, as DEM profiles are (default: point values)",
+    )
+    parser.add_argument(
+        "--output",
+        type=Path,
+        required=True,
+        metavar="FIT.json",
+        help="fit report: values, errors, correlation, chi2 (JSON; required)",
+    )
+    parser.add_argument(
+        "--plot",
+        type=Path,
+        default=None,
+        metavar="FIT.png",
+        help="plot of data and fit (default: the output name with .png)",
+    )
+
+
+def run(args: argparse.Namespace) -> None:
+    """Fit, draw the fit, write the report."""
+    import numpy as np
+
+    from dilatancy.fitting import fit_profile, fit_rate_profile, read_profile
+    from dilatancy.flows.registry import flow
+    from dilatancy.io import check_output_file, write_json
+    from dilatancy.models import model_spec
+    from dilatancy.plotting import plot_fit, save_figure
+
+    options = merged_options(args, args.flow)
+    spec = model_spec(options.get("model", "dsouza-nott"))
+    check_output_file(args.output, {".json": "json"})
+    plot = args.plot or args.output.with_suffix(".png")
+    check_output_file(plot, {".png": "png"}, "--plot")
+    require_matplotlib("fit")
+    coordinate = flow(args.flow).coordinate
+    data = read_profile(args.profile, coordinate)
+    free = [option_name(name) for name in args.free.split(",") if name.strip()]
+    if not free:
+        raise ParameterError("--free names no parameter")
+    if spec.rate_dependent:
+        result = fit_rate_profile(data, options, free, bin_width=args.bin_width, flow=args.flow)
+    else:
+        options.pop("model", None)
+        if spec.name == "constant-phi":
+            options["constant-phi"] = True
+        result = fit_profile(data, options, free, bin_width=args.bin_width, flow=args.flow)
+    report = result.to_json()
+    report["model"] = spec.name
+    report["flow"] = args.flow
+    report["profile"] = str(args.profile)
+    report["bin_width"] = args.bin_width
+
+    def stated(name: str, value: float) -> str:
+        if name in result.at_bound:
+            return f"{name} = {value:.6g} (at its bound)"
+        text = f"{name} = {value:.6g} +- {result.stderr[name]:.2g}"
+        return text + (" (error exceeds the value)" if name in result.error_exceeds_value else "")
+
+    summary = ", ".join(stated(k, v) for k, v in result.values.items())
+    span = result.solution.loading.domain if spec.rate_dependent else result.solution.span
+    model = dict(result.solution.fields(np.linspace(*span, 401)))
+    if "phi" not in model and "mean-phi" in options:  # a model with phi uniform
+        model["phi"] = np.full(401, float(options["mean-phi"]))
+    # Plot first, then the report: if either cannot be written, neither is left behind.
+    title = f"{args.profile.name}: {summary}"
+    save_figure(plot_fit(result.data, model, title, coordinate), plot)
+    try:
+        write_json(report, args.output)
+    except BaseException:
+        plot.unlink(missing_ok=True)
+        raise
+    print(f"{summary}; chi2/dof = {result.chi2:.4g}/{result.dof}")
+    print(f"wrote {args.output} and {plot}")
