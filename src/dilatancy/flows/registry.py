@@ -65,6 +65,10 @@ FLOWS: dict[str, tuple[str, str]] = {
         "dilatancy.flows.annular_shear",
         "steady annular (cylindrical Couette) shear, the inner wall moving",
     ),
+    "vertical-chute": (
+        "dilatancy.flows.vertical_chute",
+        "fully developed flow under gravity down a vertical chute between fixed walls",
+    ),
 }
 
 

@@ -21,7 +21,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.special import ive, kve
 
-__all__ = ["annular_constant_phi"]
+__all__ = ["annular_constant_phi", "chute_constant_phi"]
 
 Array = NDArray[np.float64]
 
@@ -168,3 +168,48 @@ def annular_constant_phi(
         "ds": c_coef * dg,
         "nu": nu,
     }
+
+
+def chute_constant_phi(
+    gap: float, slip: float, friction_ratio: float, ell: float, x: ArrayLike
+) -> dict[str, Array]:
+    """Vertical chute flow at constant phi in closed form (Airy functions).
+
+    With phi uniform the shear stress is linear across the channel and
+    ``lambda = (1 - (mu_w/mu)(1 - 2x/W)) / ell^2 = alpha + beta x`` on the half
+    ``0 <= x <= W/2``, so ``s'' = (alpha + beta x) s`` is Airy's equation in
+    ``z = beta^(1/3) (x + alpha/beta)``: ``s = A Ai(z) + B Bi(z)`` with ``s(W/2) = 0``,
+    ``u = u(0) + integral_0^x s`` (by quadrature of the closed-form ``s``), slip
+    ``u(0) = K s(0)`` and the axis velocity ``u(W/2) = 1``.
+
+    Returns ``{"u", "shear_rate"}`` at ``x`` (points of the half channel), shape (m,).
+    """
+    from scipy.special import airy
+
+    x = np.asarray(x, dtype=float)
+    half = gap / 2
+    alpha = (1.0 - friction_ratio) / ell**2
+    beta = 2.0 * friction_ratio / (gap * ell**2)
+    scale = beta ** (1.0 / 3.0)
+
+    def z(points: Array) -> Array:
+        return scale * (points + alpha / beta)
+
+    ai_b, _, bi_b, _ = airy(z(np.array(half)))
+    A, B = bi_b, -ai_b  # s(W/2) = 0
+
+    def s(points: Array) -> Array:
+        ai, _, bi, _ = airy(z(points))
+        return A * ai + B * bi
+
+    def integral(points: Array) -> Array:
+        """``integral_0^x s`` by Gauss-Legendre on ``[0, x]`` (``s`` is entire: 60 nodes
+        are exact to roundoff here; :func:`scipy.special.itairy` is good to 1e-8 only)."""
+        nodes, weights = np.polynomial.legendre.leggauss(60)
+        ends = np.atleast_1d(points)[:, None]
+        values = s(0.5 * ends * (nodes + 1.0))
+        return (0.5 * ends[:, 0]) * (values @ weights)
+
+    s_wall = float(s(np.array(0.0)))
+    c = 1.0 / (float(integral(np.array(half))[0]) + slip * s_wall)
+    return {"u": c * (slip * s_wall + integral(x)), "shear_rate": c * s(x)}
