@@ -32,5 +32,6 @@ clean:
 
 bench: $(STAMP)
 	$(BIN)/python benchmarks/bench_steady_shear.py
+	$(BIN)/python benchmarks/bench_command_line.py
 	$(BIN)/python benchmarks/bench_dem.py
 	$(BIN)/python benchmarks/bench_start_up.py

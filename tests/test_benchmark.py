@@ -14,3 +14,16 @@ def test_benchmark_smoke(capsys):
     lines = capsys.readouterr().out.strip().splitlines()
     assert lines[-1].startswith("speedup_vs_solve_bvp: ")
     float(lines[-1].split(": ")[1])
+
+
+def test_command_line_benchmark_smoke(capsys):
+    """The start-up benchmark runs each command once and reports the two ratios."""
+    path = BENCH.parent / "bench_command_line.py"
+    spec = importlib.util.spec_from_file_location("bench_command_line", path)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    times = module.main(["--smoke"])
+    assert set(times) >= {"dilatancy --version", "dilatancy plane-shear", "solve_over_imports"}
+    assert all(t > 0 for t in times.values())
+    out = capsys.readouterr().out
+    assert "goal < 0.15 s" in out and "goal < 1.5" in out

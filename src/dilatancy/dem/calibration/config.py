@@ -20,6 +20,7 @@ from dilatancy.dem.config import (
     particle_set,
 )
 from dilatancy.errors import ParameterError
+from dilatancy.rheology.inertia import shear_rate_at_inertia_number
 
 
 @dataclass(frozen=True)
@@ -163,7 +164,7 @@ class DemCalibration:
     @staticmethod
     def shear_rate(pressure: float, inertia_number: float) -> float:
         """``gdot = I sqrt(p / rho_p) / d_p``."""
-        return inertia_number * math.sqrt(pressure)
+        return float(shear_rate_at_inertia_number(inertia_number, pressure))
 
     def steps_per_strain(self, pressure: float, inertia_number: float) -> int:
         return math.ceil(

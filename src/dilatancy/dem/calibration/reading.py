@@ -19,6 +19,7 @@ from dilatancy.dem.calibration.deck import PROFILE_BINS, particle_volume
 from dilatancy.dem.collect import inputs_as
 from dilatancy.dem.lammps import DemError, read_time_averages
 from dilatancy.dem.steady import block_average, steady_start
+from dilatancy.rheology import inertia
 
 Array = NDArray[np.float64]
 
@@ -160,7 +161,7 @@ def collect_case(
         pressure_mean_err=float(err[3]),
         coordination=float(mean[4]),
         coordination_err=float(err[4]),
-        inertia_number_measured=float(gdot / math.sqrt(mean[2])),
+        inertia_number_measured=float(inertia.inertia_number(gdot, mean[2])),
         shear_homogeneity=homogeneity,
         steady=steady,
         strain_total=float(s["strain"][-1]),
