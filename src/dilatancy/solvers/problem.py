@@ -29,6 +29,8 @@ from typing import Literal, NamedTuple
 import numpy as np
 from numpy.typing import NDArray
 
+from dilatancy.solvers.complex_step import COMPLEX_STEP
+
 __all__ = [
     "Condition",
     "EndValue",
@@ -171,11 +173,6 @@ class Problem:
             for _, functional in condition.terms:
                 if functional.field not in self.fields:
                     raise ValueError(f"condition on unknown field {functional.field!r}")
-
-
-#: Step of the complex-step derivative: far below any quantity's scale, and harmless,
-#: since the complex step has no subtractive cancellation.
-COMPLEX_STEP = 1e-100
 
 
 def complex_step_linearisation(

@@ -33,11 +33,11 @@ from dilatancy.errors import ConvergenceError
 
 __all__ = ["IntegrationReport", "StepFailure", "complex_step_jacobian", "integrate"]
 
+from dilatancy.solvers.complex_step import COMPLEX_STEP
+
 Array = NDArray[np.float64]
 System = Callable[[float, NDArray], NDArray]
 
-#: Complex step: exact to roundoff for analytic residuals at any small size.
-COMPLEX_STEP = 1e-30
 NEWTON_ITERATIONS = 8
 SAFETY = 0.9
 #: Largest step ratio: variable-step BDF2 is zero-stable for ratios below 1 + sqrt(2).
