@@ -518,3 +518,17 @@ def test_mid_velocity_error_is_the_width_of_the_profile_likelihood():
         rise += refit.chi2 - fit.chi2
     profile_sigma = math.sqrt(2 * sigma**2 / rise)
     assert sigma == pytest.approx(profile_sigma, rel=0.01)
+
+
+def test_fit_result_is_frozen_and_reports_one_line():
+    """A fit's result cannot be changed after the fit; report() states each value with its
+    error and chi2/dof, as the command line prints it."""
+    import dataclasses
+
+    data = synthetic(3)
+    fit = fit_profile(data, {"gap": 40.0, "mean-phi": 0.585, "wall-phi": 0.56}, ["slip"])
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        fit.chi2 = 0.0
+    text = fit.report()
+    assert text.startswith(f"slip = {fit.values['slip']:.6g} +- {fit.stderr['slip']:.2g}")
+    assert text.endswith(f"; chi2/dof = {fit.chi2:.4g}/{fit.dof}")

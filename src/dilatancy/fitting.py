@@ -127,7 +127,7 @@ def check_positions(x: Array, coordinate: str = "y", where: str = "profile") -> 
         )
 
 
-@dataclass
+@dataclass(frozen=True)
 class FitResult:
     """A fit of a flow's parameters to a profile.
 
@@ -208,6 +208,19 @@ class FitResult:
             if k not in self.at_bound
             and not (math.isfinite(self.stderr[k]) and self.stderr[k] < abs(v))
         ]
+
+    def report(self) -> str:
+        """One line: each fitted value with its standard error (or "at its bound", and
+        where the error exceeds the value), then ``chi2/dof``."""
+
+        def stated(name: str, value: float) -> str:
+            if name in self.at_bound:
+                return f"{name} = {value:.6g} (at its bound)"
+            text = f"{name} = {value:.6g} +- {self.stderr[name]:.2g}"
+            return text + (" (error exceeds the value)" if name in self.error_exceeds_value else "")
+
+        values = ", ".join(stated(k, v) for k, v in self.values.items())
+        return f"{values}; chi2/dof = {self.chi2:.4g}/{self.dof}"
 
     def to_json(self) -> dict[str, Any]:
         """The JSON form written by ``dilatancy fit``."""
@@ -496,7 +509,10 @@ def fit_profile(
             covariance = _replace_row(covariance, i, error)
         solution = model(theta)
     fields = predictions(solution)
-    result = FitResult(
+    derived = {}
+    if optimum.unreliable is None and ("ell" in free or "friction-ratio" in free):
+        derived = _decay_length(free, theta, options, optimum.jacobian, weight)
+    return FitResult(
         values=values,
         stderr=_stderr(covariance, free),
         correlation=_correlation(covariance),
@@ -510,10 +526,8 @@ def fit_profile(
         data=dict(data),
         unreliable_errors=unreliable,
         undetermined=optimum.undetermined,
+        derived=derived,
     )
-    if optimum.unreliable is None and ("ell" in free or "friction-ratio" in free):
-        result.derived.update(_decay_length(free, theta, options, optimum.jacobian, weight))
-    return result
 
 
 def _stderr(covariance: Array, free: Sequence[str]) -> dict[str, float]:

@@ -88,13 +88,7 @@ def run(args: argparse.Namespace) -> None:
     report["profile"] = str(args.profile)
     report["bin_width"] = args.bin_width
 
-    def stated(name: str, value: float) -> str:
-        if name in result.at_bound:
-            return f"{name} = {value:.6g} (at its bound)"
-        text = f"{name} = {value:.6g} +- {result.stderr[name]:.2g}"
-        return text + (" (error exceeds the value)" if name in result.error_exceeds_value else "")
-
-    summary = ", ".join(stated(k, v) for k, v in result.values.items())
+    summary = result.report().rpartition("; chi2/dof")[0]
     span = result.solution.loading.domain if spec.rate_dependent else result.solution.span
     model = dict(result.solution.fields(np.linspace(*span, 401)))
     if "phi" not in model and "mean-phi" in options:  # a model with phi uniform
@@ -107,5 +101,5 @@ def run(args: argparse.Namespace) -> None:
     except BaseException:
         plot.unlink(missing_ok=True)
         raise
-    print(f"{summary}; chi2/dof = {result.chi2:.4g}/{result.dof}")
+    print(result.report())
     print(f"wrote {args.output} and {plot}")
