@@ -526,7 +526,8 @@ def test_fit_result_is_frozen_and_reports_one_line():
     import dataclasses
 
     data = synthetic(3)
-    fit = fit_profile(data, {"gap": 40.0, "mean-phi": 0.585, "wall-phi": 0.56}, ["slip"])
+    options = {"gap": 40.0, "mean-phi": 0.585, "wall-phi": 0.56, "friction-ratio": 0.33}
+    fit = fit_profile(data, options, ["slip"])
     with pytest.raises(dataclasses.FrozenInstanceError):
         fit.chi2 = 0.0
     text = fit.report()
