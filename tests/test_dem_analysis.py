@@ -175,13 +175,18 @@ def test_a_directory_of_another_kind_of_run_is_named_not_a_traceback(tmp_path):
     calibration = tmp_path / "cal"
     calibration.mkdir()
     (calibration / "config.json").write_text(json.dumps({"inputs": {"pressures": [1.0]}}))
-    with pytest.raises(DemError, match="holds no inputs of a DemPlaneShear run"):
+    with pytest.raises(DemError, match=r"holds a calibration \(dem calibrate\), not a DEM pl"):
         load_config(calibration)
     shear = tmp_path / "ps"
     shear.mkdir()
     (shear / "config.json").write_text(json.dumps({"inputs": {"gravity": True}}))
-    with pytest.raises(DemError, match="holds no inputs of a DemCalibration run"):
+    with pytest.raises(DemError, match="does not hold the inputs of a calibration run") as info:
         load_calibration(shear)
+    assert "__init__" not in str(info.value)  # no Python signature in the message
+    # A damaged config.json or manifest.json is one line naming the file.
+    (shear / "config.json").write_text('{"inputs": {"gravity": tru')
+    with pytest.raises(ParameterError, match=r"config.json is damaged: not valid JSON \("):
+        load_config(shear)
     walls = tmp_path / "walls.1.txt"
     walls.write_text("# header\n100 1 2 3\n200 1 x 3\n")
     with pytest.raises(DemError, match=r"walls.1.txt: line 3 is not numeric"):

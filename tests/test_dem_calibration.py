@@ -388,3 +388,16 @@ def test_two_dimensional_discs(tmp_path, smoke, capsys):
     capsys.readouterr()
     code = main(["dem", "fit-closure", str(smoke), str(out), "--output", str(tmp_path / "x")])
     assert code == 1 and "another contact law" in capsys.readouterr().err
+
+
+def test_resume_of_a_calibration_with_a_damaged_manifest_is_one_line(smoke, tmp_path, capsys):
+    """--resume where the calibration's manifest.json is damaged names the file."""
+    import shutil
+
+    copy = tmp_path / "copy"
+    shutil.copytree(smoke, copy)
+    (copy / "manifest.json").write_text((copy / "manifest.json").read_text()[:-5])
+    code = main(["dem", "calibrate", "--preset", "smoke", "--output", str(copy), "--resume"])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert code == 1 and len(err) == 1
+    assert "manifest.json is damaged: not valid JSON" in err[0]

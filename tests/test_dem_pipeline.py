@@ -107,6 +107,20 @@ def test_resume_after_losing_the_last_segment_reproduces_the_run(smoke_run, tmp_
     )
 
 
+@pytest.mark.parametrize("damaged", ["manifest.json", "config.json"])
+def test_resume_with_a_damaged_run_file_is_one_line(smoke_run, tmp_path, capsys, damaged):
+    """--resume of a run whose manifest.json or config.json is damaged (a truncated write
+    by another program, an edit) names the file; nothing runs, no traceback."""
+    out, _ = smoke_run
+    copy = tmp_path / "copy"
+    shutil.copytree(out, copy)
+    (copy / damaged).write_text((copy / damaged).read_text()[:-7])
+    code = main(["dem", "plane-shear", "--preset", "smoke", "--output", str(copy), "--resume"])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert code == 1 and len(err) == 1
+    assert f"{damaged} is damaged: not valid JSON" in err[0]
+
+
 def _processes_in(directory):
     """PIDs of processes whose working directory is ``directory``."""
     found = []

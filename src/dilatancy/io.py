@@ -20,6 +20,7 @@ __all__ = [
     "atomic_write",
     "check_output_directory",
     "check_output_file",
+    "read_json",
     "read_profile_csv",
     "read_toml",
     "write_csv",
@@ -237,3 +238,25 @@ def read_toml(path: str | os.PathLike[str], option: str) -> dict[str, Any]:
         raise ParameterError(f"{option}: {path} is not valid TOML: {exc}") from None
     except UnicodeDecodeError:
         raise ParameterError(f"{option}: {path} is not a text (UTF-8) file") from None
+
+
+def read_json(path: str | os.PathLike[str]) -> Any:
+    """Parse a JSON file the package wrote (a run's ``config.json``, ``manifest.json``).
+
+    Raises
+    ------
+    ParameterError
+        If the file cannot be read or is damaged (not JSON, not UTF-8): one line naming
+        the file and what is wrong, never a traceback.
+    """
+    try:
+        return json.loads(Path(path).read_text(encoding="utf-8"))
+    except OSError as exc:
+        raise ParameterError(f"cannot read {path}: {_reason(exc)}") from None
+    except json.JSONDecodeError as exc:
+        raise ParameterError(
+            f"{path} is damaged: not valid JSON ({exc.msg} at line {exc.lineno}, column "
+            f"{exc.colno})"
+        ) from None
+    except UnicodeDecodeError:
+        raise ParameterError(f"{path} is damaged: not a text (UTF-8) file") from None

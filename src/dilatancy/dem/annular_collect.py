@@ -10,7 +10,6 @@ the wall shear stress); averages and block standard errors over the steady sampl
 
 from __future__ import annotations
 
-import json
 import math
 import re
 from dataclasses import dataclass
@@ -30,6 +29,7 @@ from dilatancy.dem.collect import (
 )
 from dilatancy.dem.lammps import DemError, read_time_averages
 from dilatancy.dem.steady import block_average, steady_start
+from dilatancy.io import read_json
 from dilatancy.rheology.inertia import inertia_number
 
 __all__ = [
@@ -240,7 +240,7 @@ def collect_annular(
         "inertia_number_local_max": float(np.nanmax(inertia)),
         "overlap_estimate": config.overlap * (max(normal) / config.pressure) ** (2 / 3),
     }
-    meta = json.loads((directory / "config.json").read_text())
+    meta = read_json(directory / "config.json")
     summary["lammps_version"] = meta.get("lammps_version", "unknown")
     summary["inputs"] = meta["inputs"]
     columns = {

@@ -11,7 +11,6 @@ over the steady samples.
 
 from __future__ import annotations
 
-import json
 import math
 import re
 import tempfile
@@ -28,7 +27,7 @@ from dilatancy.dem.config import DemPlaneShear
 from dilatancy.dem.lammps import DemError, read_time_averages
 from dilatancy.dem.steady import block_average, steady_start
 from dilatancy.errors import ParameterError
-from dilatancy.io import write_csv, write_json, write_netcdf
+from dilatancy.io import read_json, write_csv, write_json, write_netcdf
 from dilatancy.rheology.inertia import inertia_number
 
 __all__ = ["PROFILE_COLUMNS", "Samples", "collect", "combine", "load_config", "read_samples"]
@@ -51,17 +50,33 @@ def load_config(directory: Path, kind: type[T] = DemPlaneShear) -> T:
     return inputs_as(path, kind)
 
 
+#: What each kind of run directory is called in messages.
+RUN_KINDS = {
+    "DemPlaneShear": "DEM plane-shear",
+    "DemAnnularShear": "DEM annular-shear",
+    "DemCalibration": "calibration",
+}
+
+
 def inputs_as(path: Path, kind: type[T]) -> T:
     """The ``inputs`` of a ``config.json`` as a ``kind``, or a :class:`DemError` saying
     the file holds another kind of run (a calibration's inputs given to a shear run, say)."""
+    record = read_json(path)
     try:
-        return kind(**json.loads(path.read_text())["inputs"])
+        return kind(**record["inputs"])
     except ParameterError as exc:  # the right kind, an input out of today's range
         raise DemError(f"{path}: {exc}") from None
-    except (TypeError, KeyError, ValueError) as exc:
+    except (TypeError, KeyError, ValueError):
+        inputs = record.get("inputs") if isinstance(record, dict) else None
+        label = RUN_KINDS.get(kind.__name__, kind.__name__)
+        if isinstance(inputs, dict) and "pressures" in inputs and label != "calibration":
+            raise DemError(
+                f"{path.parent} holds a calibration (dem calibrate), not a {label} run: "
+                "its cases are read by dem fit-closure"
+            ) from None
         raise DemError(
-            f"{path.parent}: its config.json holds no inputs of a {kind.__name__} run "
-            f"(another kind of run, or a damaged file: {exc})"
+            f"{path.parent}: its config.json does not hold the inputs of a {label} run "
+            "(another kind of run, or a damaged file)"
         ) from None
 
 
@@ -192,7 +207,7 @@ def run_flow(directory: Path) -> str:
     path = directory / "config.json"
     if not path.exists():
         raise DemError(f"{directory} is not a DEM run directory (no config.json)")
-    return json.loads(path.read_text()).get("flow", "plane-shear")
+    return read_json(path).get("flow", "plane-shear")
 
 
 def smallest_gap(directory: Path) -> float:
@@ -291,7 +306,7 @@ def collect(
         * (max(stress[1], stress[3]) / config.pressure) ** (2 / 3),
     }
     meta_path = directory / "config.json"
-    meta = json.loads(meta_path.read_text())
+    meta = read_json(meta_path)
     summary["lammps_version"] = meta.get("lammps_version", "unknown")
     summary["inputs"] = meta["inputs"]
     _write_profile(target, centres, u, phi, u_err, phi_err, inertia, summary)
@@ -355,7 +370,7 @@ def combine(directories: list[Path], output: Path) -> dict[str, Any]:
     # The inputs and seeds first, from the runs' records: a pooling refused touches nothing.
     for d in directories:
         run_flow(Path(d))  # a DEM run directory, or a one-line error
-    records = [json.loads((Path(d) / "config.json").read_text()) for d in directories]
+    records = [read_json(Path(d) / "config.json") for d in directories]
     reference = {k: v for k, v in records[0]["inputs"].items() if k != "seed"}
     for d, record in zip(directories, records, strict=True):
         inputs = {k: v for k, v in record["inputs"].items() if k != "seed"}

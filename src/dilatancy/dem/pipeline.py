@@ -13,7 +13,6 @@ writes the profiles.
 
 from __future__ import annotations
 
-import json
 import math
 import re
 from collections.abc import Callable
@@ -30,7 +29,7 @@ from dilatancy.dem.annular_collect import (
 from dilatancy.dem.collect import collect, load_config, read_samples, steady_sample
 from dilatancy.dem.config import DemPlaneShear
 from dilatancy.dem.lammps import DemError, check_resumable, lammps_version, run_lammps
-from dilatancy.io import atomic_write, write_json
+from dilatancy.io import atomic_write, read_json, write_json
 from dilatancy.progress import ProgressBar
 
 __all__ = ["DemProgress", "export_run", "run_annular_shear", "run_plane_shear", "run_shear"]
@@ -134,11 +133,11 @@ def _prepare_directory(config: DemShear, out: Path, resume: bool) -> dict[str, A
     if resume:
         if not manifest_path.exists():
             raise DemError(f"--resume: {out} holds no run to resume (no manifest.json)")
-        saved = json.loads((out / "config.json").read_text()).get("flow", PLANE.name)
+        saved = read_json(out / "config.json").get("flow", PLANE.name)
         if saved != flow.name:
             raise DemError(f"--resume: {out} holds a run of {saved}, not of {flow.name}")
         check_resumable(flow.load_config(out), config, out)
-        return json.loads(manifest_path.read_text())
+        return read_json(manifest_path)
     if manifest_path.exists():
         raise DemError(f"{out} already holds a run: use --resume, or another --output")
     for sub in ("raw", "restart"):

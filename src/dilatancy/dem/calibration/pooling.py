@@ -8,7 +8,6 @@ report and files it writes (:func:`fit_and_write_closure`: ``calibration.csv``,
 
 from __future__ import annotations
 
-import json
 import math
 from pathlib import Path
 from typing import Any
@@ -19,7 +18,7 @@ from dilatancy.dem.calibration.config import DemCalibration, case_name, packing_
 from dilatancy.dem.calibration.reading import CaseResult
 from dilatancy.dem.lammps import DemError
 from dilatancy.errors import ParameterError
-from dilatancy.io import atomic_write, read_toml
+from dilatancy.io import atomic_write, read_json, read_toml
 
 #: Closure forms a calibration fits, in the order of preference: the paper's (3.5), then the
 #: power law (three parameters each), then the threshold form (four).
@@ -77,7 +76,7 @@ def write_calibration(
     ``calibration.csv``, ``closure.toml`` and ``calibration.png`` in ``directory``.
     Returns the report (see :func:`fit_and_write_closure`)."""
     out = Path(directory)
-    meta = json.loads((out / "config.json").read_text()) if (out / "config.json").exists() else {}
+    meta = read_json(out / "config.json") if (out / "config.json").exists() else {}
     calibration = {
         "lammps_version": meta.get("lammps_version", "unknown"),
         **config.inputs(),

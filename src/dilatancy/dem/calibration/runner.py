@@ -6,7 +6,6 @@ finished, discards what a killed segment left, and collects each case's ``result
 
 from __future__ import annotations
 
-import json
 import re
 from collections.abc import Callable
 from pathlib import Path
@@ -27,7 +26,7 @@ from dilatancy.dem.calibration.reading import (
     read_case,
 )
 from dilatancy.dem.lammps import DemError, check_resumable, lammps_version, run_lammps
-from dilatancy.io import atomic_write, write_json
+from dilatancy.io import atomic_write, read_json, write_json
 
 #: ``progress(done, total, started_at)`` in strain units (as
 #: :class:`dilatancy.dem.pipeline.DemProgress`).
@@ -69,7 +68,7 @@ def run_calibration(
         if not manifest_path.exists():
             raise DemError(f"--resume: {out} holds no calibration to resume (no manifest.json)")
         check_resumable(load_calibration(out), config, out)
-        manifest = json.loads(manifest_path.read_text())
+        manifest = read_json(manifest_path)
     else:
         if manifest_path.exists():
             raise DemError(f"{out} already holds a calibration: use --resume, or another --output")
