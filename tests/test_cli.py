@@ -257,7 +257,7 @@ def test_figures_override_of_wall_phi(tmp_path, capsys):
     data = np.loadtxt(tmp_path / "figure3_base_at_W.csv", delimiter=",", skiprows=1)
     assert data[0, 2] == pytest.approx(0.6)
     code, _, err = run(["figures", "--output", str(tmp_path), "--figure3-wall-phi", "0.65"], capsys)
-    assert code != 0 and "figure3_wall_phi must be in" in err
+    assert code != 0 and "--figure3-wall-phi must be in" in err
 
 
 def test_importing_the_library_does_not_import_matplotlib():

@@ -178,6 +178,48 @@ def test_bad_input_is_one_line_and_writes_nothing(workdir, capsys, args, reason)
     assert _tree(workdir) == before
 
 
+NAMED = [
+    # (arguments, exit status, what the one line must say)
+    (["dem"], 2, "required: {plane-shear,annular-shear,calibrate,fit-closure,collect}"),
+    ([], 2, "required: {plane-shear,annular-shear,"),
+    (["plane-shear", "--slip", "1", "--friction-ratio", "0.5", "--mean-phi", "0.585",
+      "--wall-phi", "0.56", "--output", "x.csv"], 2, "missing required option --gap"),
+    (["sweep", "--gap", "40", "--slip", "0.5:2:0", "--friction-ratio", "0.5", "--output",
+      "s.csv"], 1, "--slip: the count of start:stop:count must be >= 1, got '0'"),
+    (["dem", "plane-shear", "--preset", "smoke", "--gap", "0.5", "--output", "d"], 1,
+     "--bin-width must be at most half the gap (0.25 d_p), got 2.0"),
+    (["figures", "--figure2-wall-phi", "0.7", "--output", "f"], 1,
+     "--figure2-wall-phi must be in (0.5, 0.63)"),
+    (["plane-shear", "--output", "x.csv", "--gap", "40", "--sli", "1"], 2,
+     "unrecognized arguments: --sli 1"),  # no prefix matching: --sli is not --slip
+]  # fmt: skip
+
+
+@pytest.mark.parametrize(
+    ("args", "code", "reason"), NAMED, ids=[" ".join(a)[:50] for a, _, _ in NAMED]
+)
+def test_messages_name_the_option_its_value_and_the_exit_status_says_whose_fault(
+    workdir, capsys, args, code, reason
+):
+    """Usage errors (a missing option, an unknown one, no subcommand) exit 2, failures of
+    valid work 1; each line names the option as typed and, where a range is violated,
+    the range and the value."""
+    status = main(args)
+    line = _one_line_error(capsys, args, status)
+    assert status == code, (args, status, line)
+    assert reason in line, line
+    assert "_" not in line.split(":")[2].split()[0]  # the option, never its Python name
+
+
+def test_the_api_names_its_own_argument():
+    """A Python call's error names the Python argument, not the command line's option."""
+    from dilatancy import ParameterError, PlaneShear, solve_plane_shear
+
+    case = PlaneShear(gap=40, slip=1, friction_ratio=0.5, wall_phi=0.56, mean_phi=0.585)
+    with pytest.raises(ParameterError, match=r"^path x.txt: unknown format"):
+        solve_plane_shear(case).write("x.txt")
+
+
 def test_overflow_is_one_line_without_numpy_warnings(workdir, capsys):
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")

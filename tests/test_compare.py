@@ -121,7 +121,7 @@ def test_a_local_profile_prefers_the_local_law_and_failures_are_reported(tmp_pat
     # Without --wall-speed the rate-dependent models cannot be fitted: an input error
     # before any fit (not "fit failed" rows and exit status 0).
     no_speed = [*args[:7], *args[9:-2], "--output", str(tmp_path / "z")]
-    assert main(no_speed) == 1
+    assert main(no_speed) == 2  # a missing option: a malformed command line
     err = capsys.readouterr().err
     assert "missing required option --wall-speed" in err and "local, ngf" in err
     assert not (tmp_path / "z" / "comparison.json").exists()

@@ -30,7 +30,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from dilatancy.errors import DilatancyError, ParameterError
+from dilatancy.errors import DilatancyError, MissingParameterError, ParameterError
 from dilatancy.fitting import (
     FitResult,
     bin_average_points,
@@ -218,7 +218,7 @@ def compare_models(
     rate = [name for name in dict.fromkeys(models) if model_spec(name).rate_dependent]
     if rate and "wall-speed" not in options:
         # A missing input, not a failed fit: refused before any model is fitted.
-        raise ParameterError(
+        raise MissingParameterError(
             f"missing required option --wall-speed: the rate-dependent models "
             f"{', '.join(rate)} need the wall speed u_w (or leave them out of --models)"
         )

@@ -12,6 +12,7 @@ __all__ = [
     "DegenerateProblemError",
     "DilatancyError",
     "InadmissibleError",
+    "MissingParameterError",
     "OutputError",
     "ParameterError",
 ]
@@ -23,6 +24,11 @@ class DilatancyError(Exception):
 
 class ParameterError(DilatancyError, ValueError):
     """An input outside its allowed range; the message names it and the range."""
+
+
+class MissingParameterError(ParameterError):
+    """A parameter without which there is no case was not given (on the command line:
+    a malformed command, exit status 2)."""
 
 
 class OutputError(DilatancyError, OSError):

@@ -18,7 +18,7 @@ from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
-from dilatancy.errors import ParameterError
+from dilatancy.errors import MissingParameterError, ParameterError
 
 if TYPE_CHECKING:  # imported where a rate-dependent model is solved: a steady solve skips it
     from dilatancy.flows.rate_dependent import RateDependentSolution, ShearLoading
@@ -172,14 +172,14 @@ def loading_from_options(options: Mapping[str, Any], flow: str) -> ShearLoading:
     from dilatancy.flows.rate_dependent import ShearLoading
 
     if "wall-speed" not in options:
-        raise ParameterError(
+        raise MissingParameterError(
             "missing required option --wall-speed (rate-dependent models need u_w)"
         )
     speed = options["wall-speed"]
     if flow == "annular-shear":
         for name in ("inner-radius", "outer-radius"):
             if name not in options:
-                raise ParameterError(f"missing required option --{name}")
+                raise MissingParameterError(f"missing required option --{name}")
         return ShearLoading.annular(
             options["inner-radius"],
             options["outer-radius"],
@@ -189,7 +189,7 @@ def loading_from_options(options: Mapping[str, Any], flow: str) -> ShearLoading:
             options.get("outer-slip", 0.0),
         )
     if "gap" not in options:
-        raise ParameterError("missing required option --gap")
+        raise MissingParameterError("missing required option --gap")
     if options.get("gravity"):
         if "pressure" in options:
             raise ParameterError(

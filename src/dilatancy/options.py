@@ -9,7 +9,7 @@ from pathlib import Path
 from typing import Any
 
 from dilatancy.closure_file import read_closure_file
-from dilatancy.errors import ParameterError
+from dilatancy.errors import MissingParameterError, ParameterError
 from dilatancy.flows.registry import Flow, flow
 from dilatancy.io import read_toml
 from dilatancy.parameters import CLOSURE_PARAMETERS, OUTPUT_OPTIONS, field_name, option_name
@@ -92,7 +92,7 @@ def case_from_options(options: dict[str, Any], flow: str = "plane-shear") -> Any
             raise ParameterError(f"--{name} is not an option of {flow}")
     for name in spec.required:
         if name not in options:
-            raise ParameterError(f"missing required option --{name}")
+            raise MissingParameterError(f"missing required option --{name}")
     closure = closure_from_options(options)
     fields = {
         field_name(k): v

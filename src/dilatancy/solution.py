@@ -361,7 +361,7 @@ class ShearSolution:
             For another suffix (without ``format``) or format.
         """
         if format is None:
-            format = check_output_file(path, PROFILE_FORMATS)
+            format = check_output_file(path, PROFILE_FORMATS, "path")
         if format not in PROFILE_FORMATS.values():
             raise ParameterError(f"format must be one of csv, netcdf, got {format!r}")
         if format == "netcdf":

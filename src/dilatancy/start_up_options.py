@@ -8,7 +8,7 @@ from typing import Any
 
 import numpy as np
 
-from dilatancy.errors import ParameterError
+from dilatancy.errors import MissingParameterError, ParameterError
 from dilatancy.flows.plane_shear import PLANE_SHEAR_OPTIONS
 from dilatancy.flows.start_up import DEFAULT_FRICTION, DEFAULT_YIELD_EXPONENT, StartUp
 from dilatancy.io import read_toml
@@ -164,7 +164,7 @@ def start_up_from_options(options: dict[str, Any]) -> StartUp:
     not part of it)."""
     for name in REQUIRED:
         if name not in options:
-            raise ParameterError(f"missing required option --{name}")
+            raise MissingParameterError(f"missing required option --{name}")
     kwargs: dict[str, Any] = {}
     closure_names = ("alpha", "phi-min", "phi-max", "closure")
     closure_options = {k: options[k] for k in closure_names if k in options}

@@ -69,16 +69,18 @@ def parse_values(option: str, text: str) -> np.ndarray:
     try:
         if ":" in text:
             start, stop, count = text.split(":")
-            n = int(count)
-            if n < 1:
-                raise ValueError
             first, last = float(start), float(stop)
+            n = int(count)
         else:
             return np.array([float(v) for v in text.split(",")])
     except ValueError:
         raise ParameterError(
             f"--{option} must be a number, a list a,b,c or a range start:stop:count, got {text!r}"
         ) from None
+    if n < 1:
+        raise ParameterError(
+            f"--{option}: the count of start:stop:count must be >= 1, got {count!r} in {text!r}"
+        )
     if n > MAX_CASES:
         raise ParameterError(f"--{option}: count {n} is above the {MAX_CASES} cases a sweep takes")
     return np.linspace(first, last, n)

@@ -22,7 +22,12 @@ def add_arguments(parser: argparse.ArgumentParser, name: str) -> None:
     from dilatancy.dem.calibration import CALIBRATION_HELP, DemCalibration
     from dilatancy.dem.config import OPTION_HELP, DemPlaneShear
 
-    dem_sub = parser.add_subparsers(dest="dem_command", required=True, parser_class=OneLineParser)
+    dem_sub = parser.add_subparsers(
+        dest="dem_command",
+        required=True,
+        parser_class=OneLineParser,
+        metavar="{plane-shear,annular-shear,calibrate,fit-closure,collect}",
+    )
     dps = dem_sub.add_parser("plane-shear", help="DEM plane shear: run, resume or export")
     dps.add_argument(
         "--preset",

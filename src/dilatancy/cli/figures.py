@@ -6,6 +6,7 @@ import argparse
 from pathlib import Path
 
 from dilatancy.cli.arguments import MAX_POINTS, check_points, require_matplotlib
+from dilatancy.errors import ParameterError
 
 __all__ = ["add_arguments", "run"]
 
@@ -58,8 +59,14 @@ def run(args: argparse.Namespace) -> None:
     from dilatancy.io import check_output_directory
     from dilatancy.rheology.closures import NottJackson1992
 
+    closure = NottJackson1992()
     for name in ("figure2_wall_phi", "figure2_half_wall_phi", "figure3_wall_phi"):
-        NottJackson1992().check_volume_fraction(getattr(args, name), name)
+        value = getattr(args, name)
+        if not closure.phi_min < value < closure.phi_max:
+            raise ParameterError(
+                f"--{name.replace('_', '-')} must be in ({closure.phi_min:g}, "
+                f"{closure.phi_max:g}) (inside the closure (3.5) of the paper), got {value!r}"
+            )
     check_points(args.points)
     check_output_directory(args.output)
     require_matplotlib("figures")

@@ -15,7 +15,7 @@ from collections.abc import Sequence
 from importlib import import_module
 from typing import NoReturn
 
-from dilatancy.errors import DilatancyError
+from dilatancy.errors import DilatancyError, MissingParameterError
 from dilatancy.flows.registry import FLOWS
 
 __all__ = ["COMMANDS", "EXIT_FAILURE", "EXIT_INTERRUPTED", "EXIT_USAGE", "build_parser", "main"]
@@ -75,7 +75,12 @@ def build_parser(command: str | None = None) -> argparse.ArgumentParser:
     parser.add_argument(
         "--version", action="version", version=f"dilatancy {__version__}", help="print the version"
     )
-    sub = parser.add_subparsers(dest="command", required=True, parser_class=OneLineParser)
+    sub = parser.add_subparsers(
+        dest="command",
+        required=True,
+        parser_class=OneLineParser,
+        metavar="{" + ",".join(COMMANDS) + "}",
+    )
     for name, (module, text) in COMMANDS.items():
         subparser = sub.add_parser(name, help=text, allow_abbrev=False)
         if command is None or name == command:
@@ -119,6 +124,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         # stderr): the solvers check that what they return is finite and say so.
         with np.errstate(all="ignore"):
             import_module(COMMANDS[args.command][0]).run(args)
+    except MissingParameterError as exc:  # a malformed command line, as argparse's own
+        _error(str(exc))
+        return EXIT_USAGE
     except DilatancyError as exc:
         _error(str(exc))
         return EXIT_FAILURE

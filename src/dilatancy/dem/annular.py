@@ -174,7 +174,10 @@ class DemAnnularShear(SegmentedShearRun):
                 f"{self.outer_radius - self.inner_radius!r}"
             )
         if self.bin_width > self.gap / 2:
-            raise ParameterError("bin_width must be at most half the gap R_o - R_i")
+            raise ParameterError(
+                f"bin_width must be at most half the gap R_o - R_i ({self.gap / 2:g} d_p), "
+                f"got {self.bin_width!r}"
+            )
         low, high = MEAN_PHI_RANGE[self.dimension]
         if not low < self.phi < high:
             raise ParameterError(

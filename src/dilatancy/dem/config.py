@@ -289,7 +289,10 @@ class DemPlaneShear(SegmentedShearRun):
                     f"{name} must be a multiple of wall_diameter (the wall lattice is periodic)"
                 )
         if self.bin_width > self.gap / 2:
-            raise ParameterError("bin_width must be at most half the gap")
+            raise ParameterError(
+                f"bin_width must be at most half the gap ({self.gap / 2:g} d_p), got "
+                f"{self.bin_width!r}"
+            )
 
     # ------------------------------------------------------------ derived values
     @property
