@@ -177,8 +177,9 @@ def test_family_members_and_their_range():
 @pytest.mark.parametrize(
     "changes, message",
     [
-        ({"outer_radius": 20}, r"outer_radius must be > inner_radius"),
-        ({"outer_radius": 10}, r"outer_radius must be > inner_radius"),
+        ({"outer_radius": 20}, r"outer_radius must be >= inner_radius \+ 1 = 21"),
+        ({"outer_radius": 20.5}, r"R_o - R_i at least one particle"),
+        ({"outer_radius": 10}, r"outer_radius must be >= inner_radius"),
         ({"inner_radius": 0}, r"inner_radius must be > 0"),
         ({"inner_radius": 2e6, "outer_radius": 3e6}, r"inner_radius must be <= 1e\+06"),
         ({"slip": -1}, r"slip must be >= 0"),
@@ -294,7 +295,7 @@ def test_annular_shear_command_writes_csv_and_netcdf(tmp_path, capsys):
 @pytest.mark.parametrize(
     "changes, message",
     [
-        (["--outer-radius", "10"], "--outer-radius must be > --inner-radius = 20 (R_o > R_i)"),
+        (["--outer-radius", "10"], "--outer-radius must be >= --inner-radius + 1 = 21"),
         (["--mid-velocity", "5"], "--mid-velocity must be in [0.0241477, 1.94297]"),
         (["--gap", "4"], "unrecognized arguments: --gap 4"),
     ],

@@ -93,8 +93,8 @@ BAD = [
     ),
     # 9. solver messages that name the inputs
     (
-        ["plane-shear", *CASE[2:-2], "--mean-phi", "0.62", "--gap", "1e-3", "--output", "x.csv"],
-        "no volume-fraction profile found for gap=0.001, ell=10",
+        ["plane-shear", *CASE[2:-2], "--mean-phi", "0.62", "--gap", "1.5", "--output", "x.csv"],
+        "no volume-fraction profile found for gap=1.5, ell=10",
     ),
     # 10. overflow: a closure scale beyond floating point is an error, not warnings
     (
@@ -190,6 +190,8 @@ NAMED = [
      "--bin-width must be at most half the gap (0.25 d_p), got 2.0"),
     (["figures", "--figure2-wall-phi", "0.7", "--output", "f"], 1,
      "--figure2-wall-phi must be in (0.5, 0.63)"),
+    (["plane-shear", *CASE[2:], "--gap", "1e-3", "--output", "x.csv"], 1,
+     "--gap must be >= 1 (W in d_p: at least one particle across), got 0.001"),
     (["plane-shear", "--output", "x.csv", "--gap", "40", "--sli", "1"], 2,
      "unrecognized arguments: --sli 1"),  # no prefix matching: --sli is not --slip
 ]  # fmt: skip
@@ -209,6 +211,18 @@ def test_messages_name_the_option_its_value_and_the_exit_status_says_whose_fault
     assert status == code, (args, status, line)
     assert reason in line, line
     assert "_" not in line.split(":")[2].split()[0]  # the option, never its Python name
+
+
+def test_a_layer_narrower_than_ell_is_solved_with_a_one_line_warning(workdir, capsys):
+    args = ["plane-shear", "--gap", "5", "--slip", "1", "--friction-ratio", "0.5"]
+    args += ["--wall-phi", "0.56", "--mean-phi", "0.585", "--output", "narrow.csv"]
+    assert main(args) == 0
+    err = capsys.readouterr().err.splitlines()
+    assert err == [
+        "dilatancy: warning: ell = 10 exceeds the width 5 of the layer: the model assumes "
+        "ell well below the flow's size"
+    ]
+    assert (workdir / "narrow.csv").exists()
 
 
 def test_the_api_names_its_own_argument():

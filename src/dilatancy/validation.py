@@ -6,11 +6,14 @@ import math
 
 from dilatancy.errors import ParameterError
 
-__all__ = ["MAX_LENGTH", "finite", "length"]
+__all__ = ["MAX_LENGTH", "MIN_WIDTH", "finite", "length", "width"]
 
 #: Largest length (gap, radius, ell) in d_p: far beyond any granular cell, and small enough
 #: that squares and exponentials of lengths over ell stay finite.
 MAX_LENGTH = 1e6
+#: Smallest width of a layer (gap, annulus, channel) in d_p: a continuum needs at least a
+#: particle across it (below, (2.9) solves, but describes nothing).
+MIN_WIDTH = 1.0
 
 
 def finite(name: str, value: object) -> float:
@@ -31,4 +34,15 @@ def length(name: str, value: object, meaning: str = "in d_p") -> float:
         raise ParameterError(f"{name} must be > 0 ({meaning}), got {value!r}")
     if number > MAX_LENGTH:
         raise ParameterError(f"{name} must be <= {MAX_LENGTH:g} ({meaning}), got {value!r}")
+    return number
+
+
+def width(name: str, value: object, meaning: str = "in d_p") -> float:
+    """A layer's width as :func:`length`, and at least :data:`MIN_WIDTH` (one particle)."""
+    number = length(name, value, meaning)
+    if number < MIN_WIDTH:
+        raise ParameterError(
+            f"{name} must be >= {MIN_WIDTH:g} ({meaning}: at least one particle across), "
+            f"got {value!r}"
+        )
     return number

@@ -4,6 +4,7 @@ one steady case (any model) and write its profile."""
 from __future__ import annotations
 
 import argparse
+import sys
 from pathlib import Path
 
 from dilatancy.cli.arguments import add_options, check_points, merged_options, model_options
@@ -47,3 +48,12 @@ def run(args: argparse.Namespace) -> None:
     solution = solve_model(options, args.command)
     path = solution.write(args.output, points=points, format=form)
     print(f"wrote {path}")
+    case = getattr(solution, "case", None)  # the rate-dependent models have no ell
+    if case is not None:
+        a, b = case.span
+        if case.ell > b - a:
+            print(
+                f"dilatancy: warning: ell = {case.ell:g} exceeds the width {b - a:g} of the "
+                "layer: the model assumes ell well below the flow's size",
+                file=sys.stderr,
+            )

@@ -41,7 +41,7 @@ from dilatancy.rheology.walls import check_friction_ratio, check_slip, wall_shea
 from dilatancy.solution import AnnularShearSolution
 from dilatancy.solvers.collocation import CollocationSolution, FieldSolution
 from dilatancy.solvers.problem import Condition, EndValue, Integral, LocalValues
-from dilatancy.validation import finite, length
+from dilatancy.validation import MIN_WIDTH, finite, length
 
 __all__ = ["AnnularShear"]
 
@@ -131,9 +131,10 @@ class AnnularShear(FlowCase):
         if outer_phi is None:
             outer_phi = self.wall_phi
         set_(self, "outer_phi", None if outer_phi is None else finite("outer_phi", outer_phi))
-        if not self.outer_radius > self.inner_radius:
+        if not self.outer_radius >= self.inner_radius + MIN_WIDTH:
             raise ParameterError(
-                f"outer_radius must be > inner_radius = {self.inner_radius:g} (R_o > R_i), "
+                f"outer_radius must be >= inner_radius + {MIN_WIDTH:g} = "
+                f"{self.inner_radius + MIN_WIDTH:g} (R_o - R_i at least one particle), "
                 f"got {self.outer_radius!r}"
             )
         closure = self.closure

@@ -51,7 +51,7 @@ from dilatancy.rheology.walls import check_friction_ratio, check_slip, wall_shea
 from dilatancy.solution import PlaneShearSolution
 from dilatancy.solvers.collocation import CollocationSolution, FieldSolution
 from dilatancy.solvers.problem import Condition, EndValue, Integral, LocalValues
-from dilatancy.validation import finite, length
+from dilatancy.validation import finite, width
 
 __all__ = ["PlaneShear"]
 
@@ -149,7 +149,7 @@ class PlaneShear(FlowCase):
             "rheology",
             rheology_of(rheology, ell=ell, closure=closure, constant_phi=constant_phi),
         )
-        set_(self, "gap", length("gap", gap, "W in d_p"))
+        set_(self, "gap", width("gap", gap, "W in d_p"))
         set_(self, "slip", check_slip(slip))
         set_(self, "friction_ratio", check_friction_ratio(friction_ratio))
         optional = {
