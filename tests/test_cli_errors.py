@@ -225,6 +225,26 @@ def test_a_layer_narrower_than_ell_is_solved_with_a_one_line_warning(workdir, ca
     assert (workdir / "narrow.csv").exists()
 
 
+@pytest.mark.parametrize(
+    ("args", "blocked"),
+    [
+        (["figures", "--output", "out"], "figure3.png"),
+        (["compare", "good.csv", "--gap", "40", "--models", "constant-phi", "--output", "out"],
+         "comparison.png"),
+    ],
+)  # fmt: skip
+def test_a_command_writing_several_files_checks_them_all_before_the_first(
+    workdir, capsys, args, blocked
+):
+    """A directory in the way of the last file refuses the command before any work, so
+    no partial set (figure2.png and CSVs without figure3.png) is left behind."""
+    (workdir / "out" / blocked).mkdir(parents=True)
+    before = _tree(workdir)
+    line = _one_line_error(capsys, args, main(args))
+    assert f"{blocked} is a directory, not a file" in line
+    assert _tree(workdir) == before
+
+
 def test_the_api_names_its_own_argument():
     """A Python call's error names the Python argument, not the command line's option."""
     from dilatancy import ParameterError, PlaneShear, solve_plane_shear

@@ -49,6 +49,7 @@ from dilatancy.models import (
 from dilatancy.options import closure_from_options, flow_options
 
 __all__ = [
+    "COMPARISON_FILES",
     "ModelFit",
     "compare_models",
     "comparison_markdown",
@@ -449,6 +450,10 @@ def _csv(rows: Sequence[Mapping[str, Any]]) -> str:
     lines = [",".join(CSV_COLUMNS)]
     lines += [",".join(cell(row, k) for k in CSV_COLUMNS) for row in rows]
     return "\n".join(lines) + "\n"
+
+
+#: The files :func:`write_comparison` writes.
+COMPARISON_FILES = ("comparison.json", "comparison.csv", "comparison.md", "comparison.png")
 
 
 def write_comparison(

@@ -16,7 +16,7 @@ from dilatancy.presets import (
 )
 from dilatancy.simulation import solve_steady
 
-__all__ = ["write_figures"]
+__all__ = ["figure_files", "write_figures"]
 
 LABELS = {
     "dw_dp": r"$d_w=d_p$: $K=1.65$, $\mu_w/\mu=0.33$",
@@ -28,6 +28,30 @@ LABELS = {
     "annulus": r"annulus: $K=1.65$, $\mu_w/\mu=0.33$",
     "annulus_constant_phi": r"annulus, constant $\phi$",
 }
+
+
+def _figure_cases(
+    figure2_wall_phi: float, figure2_half_wall_phi: float, figure3_wall_phi: float
+) -> dict[str, dict]:
+    """The cases of each figure, by figure name."""
+    return {
+        "figure2": figure2_cases(figure2_wall_phi, figure2_half_wall_phi),
+        "figure3": figure3_cases(figure3_wall_phi),
+        "annular": annular_cases(figure2_wall_phi),
+    }
+
+
+def figure_files(
+    figure2_wall_phi: float = FIGURE2_WALL_PHI,
+    figure2_half_wall_phi: float = FIGURE2_HALF_WALL_PHI,
+    figure3_wall_phi: float = FIGURE3_WALL_PHI,
+) -> list[str]:
+    """The names of the files :func:`write_figures` writes (nothing solved)."""
+    cases = _figure_cases(figure2_wall_phi, figure2_half_wall_phi, figure3_wall_phi)
+    return [
+        name for figure, keys in cases.items() for name in
+        (*(f"{figure}_{key}.csv" for key in keys), f"{figure}.png")
+    ]  # fmt: skip
 
 
 def write_figures(
@@ -49,18 +73,19 @@ def write_figures(
 
     out = Path(output)
     written: list[Path] = []
+    cases = _figure_cases(figure2_wall_phi, figure2_half_wall_phi, figure3_wall_phi)
     figures = {
         "figure2": (
-            figure2_cases(figure2_wall_phi, figure2_half_wall_phi),
+            cases["figure2"],
             rf"Plane shear without gravity: $W=40$, $\bar\phi=0.585$, $\ell=10$; "
             rf"$\phi_0={figure2_wall_phi:g}$ ($d_w=d_p$), ${figure2_half_wall_phi:g}$ ($d_p/2$)",
         ),
         "figure3": (
-            figure3_cases(figure3_wall_phi),
+            cases["figure3"],
             rf"Plane shear with gravity: $W=23$, $N=23\rho_p g d_p$, $\phi_0={figure3_wall_phi:g}$",
         ),
         "annular": (
-            annular_cases(figure2_wall_phi),
+            cases["annular"],
             rf"Annular shear: $R_i=20$, $R_o=60$, $\bar\phi=0.585$ (area mean), $\ell=10$, "
             rf"$\phi_0={figure2_wall_phi:g}$; band at the inner wall",
         ),

@@ -5,7 +5,7 @@ from __future__ import annotations
 import json
 import os
 import tempfile
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -124,12 +124,19 @@ def check_output_file(
     return formats[suffix]
 
 
-def check_output_directory(path: str | os.PathLike[str], option: str = "--output") -> None:
-    """Check, before any work, that ``path`` is (or can become) a writable directory."""
+def check_output_directory(
+    path: str | os.PathLike[str], option: str = "--output", files: Sequence[str] = ()
+) -> None:
+    """Check, before any work, that ``path`` is (or can become) a writable directory, and
+    that none of the ``files`` the work will write there is in the way (a directory of that
+    name): a command that writes several files fails before the first, not after it."""
     path = Path(path)
     if path.exists() and not path.is_dir():
         raise OutputError(f"{option} {path} is a file, not a directory")
     _probe_directory(path, path, option)
+    for name in files:
+        if (path / name).is_dir():
+            raise OutputError(f"{option} {path}: {name} is a directory, not a file")
 
 
 def write_csv(

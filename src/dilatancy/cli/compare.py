@@ -53,14 +53,14 @@ def add_arguments(parser: argparse.ArgumentParser, name: str) -> None:
 
 def run(args: argparse.Namespace) -> None:
     """Fit every model, write the table and the figure, print the verdict."""
-    from dilatancy.compare import compare_models, verdict, write_comparison
+    from dilatancy.compare import COMPARISON_FILES, compare_models, verdict, write_comparison
     from dilatancy.fitting import read_profile
     from dilatancy.flows.registry import flow
     from dilatancy.io import check_output_directory
 
     options = merged_options(args, args.flow)
     options.pop("model", None)
-    check_output_directory(args.output)
+    check_output_directory(args.output, files=COMPARISON_FILES)
     require_matplotlib("compare")
     data = read_profile(args.profile, flow(args.flow).coordinate)
     models = [name.strip() for name in args.models.split(",") if name.strip()]

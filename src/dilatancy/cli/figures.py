@@ -55,7 +55,7 @@ def add_arguments(parser: argparse.ArgumentParser, name: str) -> None:
 
 def run(args: argparse.Namespace) -> None:
     """Solve the paper's cases and write the figures and their curves."""
-    from dilatancy.figures import write_figures
+    from dilatancy.figures import figure_files, write_figures
     from dilatancy.io import check_output_directory
     from dilatancy.rheology.closures import NottJackson1992
 
@@ -68,7 +68,8 @@ def run(args: argparse.Namespace) -> None:
                 f"{closure.phi_max:g}) (inside the closure (3.5) of the paper), got {value!r}"
             )
     check_points(args.points)
-    check_output_directory(args.output)
+    files = figure_files(args.figure2_wall_phi, args.figure2_half_wall_phi, args.figure3_wall_phi)
+    check_output_directory(args.output, files=files)
     require_matplotlib("figures")
     for path in write_figures(
         args.output,
