@@ -250,8 +250,12 @@ def test_the_api_names_its_own_argument():
     from dilatancy import ParameterError, PlaneShear, solve_plane_shear
 
     case = PlaneShear(gap=40, slip=1, friction_ratio=0.5, wall_phi=0.56, mean_phi=0.585)
+    solution = solve_plane_shear(case)
     with pytest.raises(ParameterError, match=r"^path x.txt: unknown format"):
-        solve_plane_shear(case).write("x.txt")
+        solution.write("x.txt")
+    # Sizes are bounded in the library as on the command line (no 8 GB dataset).
+    with pytest.raises(ParameterError, match=r"points must be an integer in \[2, 100000\]"):
+        solution.to_dataset(points=10**9)
 
 
 def test_overflow_is_one_line_without_numpy_warnings(workdir, capsys):

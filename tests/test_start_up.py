@@ -540,3 +540,32 @@ def test_a_weak_rate_dependence_selects_the_member_with_equal_wall_inertia_numbe
     # far from that member.
     plain = [_mid_velocity(g, 0.0) for g in (0.05, 0.025)]
     assert all(abs(selected - m) > 0.2 for m in plain) and plain[0] - plain[1] > 0.03
+
+
+def test_sizes_are_checked_before_the_work_in_the_api_and_the_command_line(tmp_path, capsys):
+    """outputs x points beyond the stated cap is refused before any integration, in the
+    API and on the command line alike (both read dilatancy.parameters)."""
+    from dilatancy.parameters import MAX_PROFILE_VALUES
+
+    case = StartUp(**FIGURE2, strain=1.0, nodes=16)
+    with pytest.raises(ParameterError, match=r"outputs x points must be at most 4e\+06"):
+        solve_start_up(case, outputs=20_000, points=2_000)
+    assert 20_000 * 2_000 > MAX_PROFILE_VALUES
+    args = ["start-up", "--gap", "40", "--slip", "1.65", "--friction-ratio", "0.33"]
+    args += ["--initial-phi", "0.585", "--wall-phi", "0.56", "--strain", "1"]
+    args += ["--outputs", "1000000", "--output", str(tmp_path / "s.nc")]
+    assert main(args) == 1
+    assert "got 1000000 x 201" in capsys.readouterr().err
+    assert not (tmp_path / "s.nc").exists()
+
+
+def test_an_integration_limit_is_reported_in_the_users_strain(monkeypatch):
+    """When the step limit stops the integration, the message gives the strain reached and
+    the strain asked for (not the integrator's time)."""
+    import functools
+
+    import dilatancy.flows.start_up as start_up
+
+    monkeypatch.setattr(start_up, "integrate", functools.partial(integrate, max_steps=30))
+    with pytest.raises(ConvergenceError, match=r"more than 30 steps \(at strain [0-9.e-]+ of 2\)"):
+        solve_start_up(StartUp(**FIGURE2, strain=2.0, nodes=16), outputs=[1.0, 2.0])

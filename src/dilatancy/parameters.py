@@ -11,6 +11,8 @@ from __future__ import annotations
 
 __all__ = [
     "CLOSURE_PARAMETERS",
+    "MAX_POINTS",
+    "MAX_PROFILE_VALUES",
     "OUTPUT_OPTIONS",
     "RHEOLOGY_OPTIONS",
     "field_name",
@@ -35,11 +37,18 @@ RHEOLOGY_OPTIONS: dict[str, tuple[type, str]] = {
 }
 #: The options that set the closure's parameters directly.
 CLOSURE_PARAMETERS = ("alpha", "phi-min", "phi-max")
+#: Most points of a profile (a profile of 10^5 points is 10 MB of CSV), in the library and
+#: on the command line alike.
+MAX_POINTS = 100_000
+#: Most values per field of an unsteady output (outputs x points): about 30 MB per field,
+#: 0.4 GB for a start-up's dataset.
+MAX_PROFILE_VALUES = 4_000_000
+
 #: Options of the profile written, not of the case.
 OUTPUT_OPTIONS: dict[str, tuple[type, str]] = {
     "points": (
         int,
-        "output points, uniform over the gap, walls included (2 to 100000; default 201)",
+        f"output points, uniform over the gap, walls included (2 to {MAX_POINTS}; default 201)",
     ),
 }
 

@@ -23,6 +23,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from dilatancy.errors import InadmissibleError, ParameterError
 from dilatancy.io import check_output_file, write_csv, write_netcdf
+from dilatancy.parameters import MAX_POINTS
 from dilatancy.solvers.collocation import CollocationSolution, FieldSolution
 
 if TYPE_CHECKING:  # imported where used: a solve needs neither
@@ -313,8 +314,8 @@ class ShearSolution:
 
     def _profile(self, points: int) -> dict[str, Array]:
         """The fields on ``points`` uniform points over the span (ends included)."""
-        if int(points) != points or points < 2:
-            raise ParameterError(f"points must be an integer >= 2, got {points!r}")
+        if int(points) != points or not 2 <= points <= MAX_POINTS:
+            raise ParameterError(f"points must be an integer in [2, {MAX_POINTS}], got {points!r}")
         return self.fields(np.linspace(*self.span, int(points)))
 
     def to_dataset(self, points: int = 201) -> xr.Dataset:

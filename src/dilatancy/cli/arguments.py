@@ -10,7 +10,7 @@ from typing import Any
 
 from dilatancy.errors import ParameterError
 from dilatancy.flows.registry import flow, flow_names
-from dilatancy.parameters import OUTPUT_OPTIONS, field_name
+from dilatancy.parameters import MAX_POINTS, OUTPUT_OPTIONS, field_name
 
 __all__ = [
     "MAX_POINTS",
@@ -26,9 +26,6 @@ __all__ = [
     "model_options",
     "require_matplotlib",
 ]
-
-#: Most output points a profile command accepts (a profile of 10^5 points is 10 MB of CSV).
-MAX_POINTS = 100_000
 
 
 def add_options(

@@ -41,6 +41,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from dilatancy.errors import ConvergenceError, ParameterError
 from dilatancy.flows.geometry import CYLINDRICAL, PLANAR, Geometry
+from dilatancy.parameters import MAX_POINTS
 from dilatancy.rheology.fluidity import BouzidGradientExpansion, MuOfI, NonlocalGranularFluidity
 from dilatancy.rheology.inertia import inertia_number, shear_rate_at_inertia_number
 from dilatancy.rheology.walls import check_slip
@@ -273,8 +274,8 @@ class RateDependentSolution:
         model, its parameters, the loading and the convergence in the attributes."""
         import xarray as xr
 
-        if int(points) != points or points < 2:
-            raise ParameterError(f"points must be an integer >= 2, got {points!r}")
+        if int(points) != points or not 2 <= points <= MAX_POINTS:
+            raise ParameterError(f"points must be an integer in [2, {MAX_POINTS}], got {points!r}")
         x = np.linspace(*self.loading.domain, int(points))
         fields = self.fields(x)
         c = self.coordinate

@@ -42,6 +42,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from dilatancy.errors import ConvergenceError, ParameterError
 from dilatancy.io import write_netcdf
+from dilatancy.parameters import MAX_POINTS, MAX_PROFILE_VALUES
 from dilatancy.rheology.closures import CriticalStateClosure, NottJackson1992
 from dilatancy.rheology.dsouza_nott import (
     bulk_plastic_modulus,
@@ -607,10 +608,15 @@ def solve_start_up(
         When the integration stalls (Newton fails at every step size, or ``phi`` leaves
         the closure's domain at every step size); the message gives the strain reached.
     """
-    if not isinstance(points, (int, np.integer)) or points < 2:
-        raise ParameterError(f"points must be an integer >= 2, got {points!r}")
-    system = _System(case)
+    if not isinstance(points, (int, np.integer)) or not 2 <= points <= MAX_POINTS:
+        raise ParameterError(f"points must be an integer in [2, {MAX_POINTS}], got {points!r}")
     strains = _output_strains(case, outputs)
+    if strains.size * points > MAX_PROFILE_VALUES:
+        raise ParameterError(
+            f"outputs x points must be at most {MAX_PROFILE_VALUES:.0e} (about 30 MB per "
+            f"field), got {strains.size} x {points}: fewer outputs or points"
+        )
+    system = _System(case)
     T = case.gap  # strain unit in d_p / u_w
     z0 = system.initial_state()
     # Absolute tolerances a tenth of rtol times each block's scale: velocities in u_w,
@@ -636,8 +642,11 @@ def solve_start_up(
         )
     except ConvergenceError as exc:
         hint = ""
+        reached = getattr(exc, "reached", None)
+        if reached is not None:  # the time of the stop, in the user's strain
+            hint = f" (at strain {reached / T:.6g} of {strains[-1]:g})"
         if case.gravity:
-            hint = (
+            hint += (
                 " (under gravity only a start in hydrostatic balance can be integrated: "
                 "--initial-phi hydrostatic, docs/unsteady.md section 8)"
             )

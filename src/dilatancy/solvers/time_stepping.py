@@ -199,10 +199,11 @@ def _integrate(
 
     while next_output < output_times.size:
         if steps + rejected >= max_steps:
-            raise ConvergenceError(
-                f"time integration took more than {max_steps} steps (t = {t:.6g} of {t_end:.6g})",
-                last_residual,
+            error = ConvergenceError(
+                f"time integration took more than {max_steps} steps", last_residual
             )
+            error.reached = t  # where it stopped, for the caller to state in its own unit
+            raise error
         target = output_times[next_output]
         # Hit the output time exactly, stretching the step by up to 10 % rather than
         # leaving a sliver step after it.
