@@ -192,6 +192,9 @@ NAMED = [
      "--figure2-wall-phi must be in (0.5, 0.63)"),
     (["plane-shear", *CASE[2:], "--gap", "1e-3", "--output", "x.csv"], 1,
      "--gap must be >= 1 (W in d_p: at least one particle across), got 0.001"),
+    (["fit", "good.csv", "--gap", "23", "--gravity", "--normal-stress", "23", "--wall-phi",
+      "0.58", "--free", "mean-phi,slip", "--output", "f.json"], 1,
+     "--free mean-phi applies only without gravity"),  # not "give a starting value"
     (["plane-shear", "--output", "x.csv", "--gap", "40", "--sli", "1"], 2,
      "unrecognized arguments: --sli 1"),  # no prefix matching: --sli is not --slip
 ]  # fmt: skip

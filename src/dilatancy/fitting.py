@@ -349,8 +349,13 @@ def fit_profile(
             "--free outer-slip: the default member (all the shear at the inner wall) has "
             "s(R_o) = 0, so the outer slip has no effect; give or free --mid-velocity"
         )
-    if "mid-velocity" in free and gravity:
-        raise ParameterError("--free mid-velocity applies only without gravity")
+    for name in ("mid-velocity", "mean-phi", "base-phi"):
+        if name in free and gravity:
+            raise ParameterError(
+                f"--free {name} applies only without gravity (with gravity the load "
+                "--normal-stress and --wall-phi set the volume fraction, and the velocity "
+                "is unique)"
+            )
     coordinate = spec.coordinate
     y = np.asarray(data[coordinate], dtype=float)
     check_positions(y, coordinate)
