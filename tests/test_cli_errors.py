@@ -195,6 +195,8 @@ NAMED = [
     (["fit", "good.csv", "--gap", "23", "--gravity", "--normal-stress", "23", "--wall-phi",
       "0.58", "--free", "mean-phi,slip", "--output", "f.json"], 1,
      "--free mean-phi applies only without gravity"),  # not "give a starting value"
+    (["plane-shear", *CASE[2:], "--gap", "100000", "--output", "x.csv"], 1,
+     "a gap above 1000 ell: wall layers"),  # why a residual of 1e-15 did not converge
     (["plane-shear", "--output", "x.csv", "--gap", "40", "--sli", "1"], 2,
      "unrecognized arguments: --sli 1"),  # no prefix matching: --sli is not --slip
 ]  # fmt: skip

@@ -58,6 +58,9 @@ __all__ = ["PlaneShear"]
 Array = NDArray[np.float64]
 Field = Callable[[Array], Array]
 
+#: Gap over ell beyond which the volume fraction's wall layers may not be resolved (the
+#: message of a failed solve says so).
+WIDE_GAP = 1000.0
 #: 101 uniform points on [0, 1]: the trapezoidal rule of the starting pressure.
 _UNIT_POINTS = np.linspace(0.0, 1.0, 101)
 
@@ -381,6 +384,12 @@ class PlaneShear(FlowCase):
                 " (with a gap much below ell a mean far from the wall values needs a "
                 "strongly curved phi and a large p_c: a badly conditioned problem, "
                 "outside the scale separation of the model)"
+            )
+        if self.gap > WIDE_GAP * self.ell:
+            text += (
+                f" (a gap above {WIDE_GAP:g} ell: wall layers a fraction of ell thick across "
+                "the whole gap need more Chebyshev points than the solver's limit; the "
+                "layers do not interact at this width, so a narrower gap gives them)"
             )
         return text
 
