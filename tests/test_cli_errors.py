@@ -7,6 +7,7 @@ Each case asserts: a non-zero exit status, exactly one line on stderr starting
 
 import os
 import warnings
+from pathlib import Path
 
 import pytest
 from conftest import interruptible
@@ -440,6 +441,34 @@ def test_interrupted_sweep_stops_its_workers_and_writes_nothing(tmp_path):
         time.sleep(0.5)
         assert [c for c in children if os.path.exists(f"/proc/{c}")] == []
         assert not out.exists()
+
+
+@pytest.mark.parametrize("delay", [0.15, 0.3, 0.8])
+def test_ctrl_c_while_a_command_starts_is_exit_130_without_a_traceback(tmp_path, delay):
+    """SIGINT at any moment of a command's start (its modules, numpy, matplotlib being
+    imported; or the work begun): exit status 130 and one line, never a traceback.  (The
+    interpreter's own start, the first ~0.05 s, is before any Python code can listen.)"""
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    script = Path(sys.executable).parent / "dilatancy"
+    proc = subprocess.Popen(
+        [str(script), "figures", "--output", str(tmp_path / "figures")],
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.PIPE,
+        text=True,
+        preexec_fn=interruptible,
+    )
+    time.sleep(delay)
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=30)
+    if proc.returncode == 0:  # finished before the signal came: nothing to check
+        return
+    assert proc.returncode == 130, (proc.returncode, err)
+    assert "Traceback" not in err
+    assert err.strip().splitlines()[-1] == "dilatancy: error: interrupted"
 
 
 def test_the_python_api_validates_its_domain():
