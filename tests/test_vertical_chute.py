@@ -149,3 +149,17 @@ def test_the_command_line_sweep_and_fit_reach_the_chute_by_name(tmp_path, capsys
         == 1
     )
     assert "rate-dependent models are written for" in capsys.readouterr().err
+
+
+def test_a_fit_frees_the_material_friction_the_flow_declares():
+    """The chute declares the bounds of its own fittable option (friction) in its FLOW:
+    the fit engine takes them from the registry, and recovers mu from a profile."""
+    case = VerticalChute(**WALLS, friction=0.36)
+    x = np.arange(1.0, 40.0, 2.0)
+    f = solve_steady(case).fields(x)
+    profile = {"x": x, "u": f["u"], "phi": f["phi"]}
+    options = {"gap": 40.0, "slip": 1.0, "friction-ratio": 0.5, "wall-phi": 0.58}
+    fit = fit_profile(profile, {**options, "friction": 0.3}, ["friction"], flow="vertical-chute")
+    assert fit.values["friction"] == pytest.approx(0.36, rel=1e-6)
+    with pytest.raises(ParameterError, match=r"must be in \[0.01, 5\]"):
+        fit_profile(profile, {**options, "friction": 9.0}, ["friction"], flow="vertical-chute")

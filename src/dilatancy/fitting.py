@@ -245,12 +245,15 @@ class FitResult:
 
 
 def _bounds(
-    name: str, options: Mapping[str, Any], data_range: tuple[float, float]
+    name: str,
+    options: Mapping[str, Any],
+    data_range: tuple[float, float],
+    flow_bounds: Mapping[str, tuple[float, float]] | None = None,
 ) -> tuple[float, float]:
     """Bounds of a free option; volume fractions stay strictly inside the closure's domain,
     and the walls outside the data (``data_range``: the smallest and largest coordinate of
     the profile), so that no trial point leaves a data point outside the layer."""
-    lo, hi = BOUNDS[name]
+    lo, hi = {**BOUNDS, **(flow_bounds or {})}[name]
     first, last = data_range
     if name.endswith("phi"):
         closure = closure_from_options(options)
@@ -330,7 +333,8 @@ def fit_profile(
     if not free:
         raise ParameterError("--free names no parameter")
     spec = flow_options(flow)
-    fittable = [name for name in BOUNDS if name in spec.options]
+    bounds_of = {**BOUNDS, **spec.fit_bounds}
+    fittable = [name for name in bounds_of if name in spec.options]
     for name in free:
         if name not in fittable:
             known = ", ".join(fittable)
@@ -408,7 +412,7 @@ def fit_profile(
     base = {k: v for k, v in options.items() if k != "mid-velocity" or not fitted_family}
     data_range = (float(y.min()), float(y.max()))
     trial = {**base, **dict(zip(free, start, strict=True))}
-    bounds = np.array([_bounds(n, trial, data_range) for n in free])
+    bounds = np.array([_bounds(n, trial, data_range, spec.fit_bounds) for n in free])
     for name, value, (lo, hi) in zip(free, start, bounds, strict=True):
         if not lo <= value <= hi:
             raise ParameterError(f"--{name} (start of the fit) must be in [{lo:g}, {hi:g}]")

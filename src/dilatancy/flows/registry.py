@@ -10,7 +10,7 @@ command line lists the flows at once.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from importlib import import_module
 from typing import Any
 
@@ -40,6 +40,9 @@ class Flow:
         Options without which no case exists.
     flags : tuple of str
         The boolean options (False when not given).
+    fit_bounds : dict
+        Bounds ``(lo, hi)`` of the flow's own options that a fit may free, beyond those
+        every flow shares (:data:`dilatancy.fitting.BOUNDS`).
     """
 
     name: str
@@ -48,6 +51,7 @@ class Flow:
     options: dict[str, tuple[type, str]]
     required: tuple[str, ...]
     flags: tuple[str, ...] = ()
+    fit_bounds: dict[str, tuple[float, float]] = field(default_factory=dict)
 
     @property
     def coordinate(self) -> str:

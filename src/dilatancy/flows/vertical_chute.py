@@ -442,4 +442,5 @@ FLOW = Flow(
     options=VERTICAL_CHUTE_OPTIONS,
     required=("gap", "slip", "friction-ratio"),
     flags=("constant-phi",),
+    fit_bounds={"friction": (0.01, 5.0)},
 )
