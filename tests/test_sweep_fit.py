@@ -463,7 +463,7 @@ def test_a_value_valid_with_some_swept_values_is_a_case_in_either_order(tmp_path
     rows = [line.split(",") for line in out.read_text().splitlines()[1:]]
     status = {(float(r[0]), float(r[1])): int(r[-1]) for r in rows}
     assert status == {(20, 40): 0, (20, 70): 0, (50, 40): 2, (50, 70): 0}
-    with pytest.raises(ParameterError, match="must be > inner_radius = 80"):
+    with pytest.raises(ParameterError, match="must be >= inner_radius \\+ 1 = 81"):
         check_swept_values(
             {"slip": 1.0, "friction-ratio": 0.3, "wall-phi": 0.56, "mean-phi": 0.585},
             {"inner-radius": np.array([20.0, 80.0]), "outer-radius": np.array([40.0, 70.0])},
