@@ -206,7 +206,9 @@ def test_command_line_solves_each_model_and_refuses_foreign_options(tmp_path, ca
         ),
         (["--model", "local", "--gap", "20", "--wall-speed", "1", "--phi", "0.6"], "--phi"),
     ):  # fmt: skip
-        assert main(["plane-shear", *args, "--output", str(tmp_path / "x.csv")]) == 1
+        # A missing option is a malformed command line (2); a refused one, 1.
+        status = 2 if message == "--wall-speed" else 1
+        assert main(["plane-shear", *args, "--output", str(tmp_path / "x.csv")]) == status
         err = capsys.readouterr().err
         assert message in err and len(err.strip().splitlines()) == 1
 
