@@ -347,7 +347,7 @@ VALUES = st.one_of(
 @given(
     options=st.lists(st.tuples(st.sampled_from(OPTION_NAMES), VALUES), max_size=5),
     flags=st.lists(st.sampled_from(["--gravity", "--constant-phi"]), max_size=2, unique=True),
-    command=st.sampled_from(["plane-shear", "sweep"]),
+    command=st.sampled_from(["plane-shear", "sweep", "vertical-chute"]),
 )
 def test_random_options_never_give_a_traceback(workdir, capsys, options, flags, command):
     """Random values for random options (and the required ones): either a result or one
@@ -356,12 +356,18 @@ def test_random_options_never_give_a_traceback(workdir, capsys, options, flags, 
     for name, value in options:
         args += [name, value] if not value.startswith("-") else [f"{name}={value}"]
     args += [*flags, "--output", "out.csv"]
+    (workdir / "out.csv").unlink(missing_ok=True)
     code = main(args)
     captured = capsys.readouterr()
     assert "Traceback" not in captured.err
+    assert code in (0, 1, 2)
+    lines = captured.err.splitlines()
     if code != 0:
-        lines = captured.err.splitlines()
         assert len(lines) == 1 and lines[0].startswith("dilatancy: error: "), captured.err
+        assert not (workdir / "out.csv").exists()  # nothing written by a failed command
+    else:
+        assert all(line.startswith("dilatancy: warning: ") for line in lines), captured.err
+        assert (workdir / "out.csv").exists()
 
 
 @settings(
@@ -395,10 +401,15 @@ def test_random_files_never_give_a_traceback(workdir, capsys, text, toml):
             "r.json",
         ],
         ["plane-shear", "--case", "random.toml", "--output", "r.csv"],
+        ["dem", "collect", "run", "--output", "collected"],
     ):
+        run = workdir / "run"  # a run directory whose config.json is the random text
+        run.mkdir(exist_ok=True)
+        (run / "config.json").write_text(text)
         code = main(args)
         captured = capsys.readouterr()
         assert "Traceback" not in captured.err
+        assert code in (0, 1, 2)
         if code != 0:
             lines = captured.err.splitlines()
             assert len(lines) == 1 and lines[0].startswith("dilatancy: error: "), captured.err

@@ -247,8 +247,8 @@ def read_toml(path: str | os.PathLike[str], option: str) -> dict[str, Any]:
         raise ParameterError(f"{option}: {path} is not a text (UTF-8) file") from None
 
 
-def read_json(path: str | os.PathLike[str]) -> Any:
-    """Parse a JSON file the package wrote (a run's ``config.json``, ``manifest.json``).
+def read_json(path: str | os.PathLike[str]) -> dict[str, Any]:
+    """Parse a JSON object the package wrote (a run's ``config.json``, ``manifest.json``).
 
     Raises
     ------
@@ -257,7 +257,7 @@ def read_json(path: str | os.PathLike[str]) -> Any:
         the file and what is wrong, never a traceback.
     """
     try:
-        return json.loads(Path(path).read_text(encoding="utf-8"))
+        data = json.loads(Path(path).read_text(encoding="utf-8"))
     except OSError as exc:
         raise ParameterError(f"cannot read {path}: {_reason(exc)}") from None
     except json.JSONDecodeError as exc:
@@ -267,3 +267,8 @@ def read_json(path: str | os.PathLike[str]) -> Any:
         ) from None
     except UnicodeDecodeError:
         raise ParameterError(f"{path} is damaged: not a text (UTF-8) file") from None
+    if not isinstance(data, dict):
+        raise ParameterError(
+            f"{path} is damaged: a JSON object expected, got a {type(data).__name__}"
+        )
+    return data
