@@ -61,3 +61,16 @@ def test_the_command_line_starts_without_numpy():
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip().splitlines()[-1] == "[]"
+
+
+def test_the_console_script_entry_stays_the_function_after_a_command_ran():
+    """``dilatancy.cli.main`` is the entry point: no submodule of that name may shadow it
+    once a command has imported the command line's modules."""
+    import dilatancy.cli
+    from dilatancy.cli import main
+
+    assert main(["figures", "--points", "1", "--output", "x"]) == 1  # loads cli.program
+    assert callable(dilatancy.cli.main) and dilatancy.cli.main is main
+    from dilatancy.cli import main as again
+
+    assert callable(again)

@@ -2,6 +2,6 @@
 
 import sys
 
-from dilatancy.cli.main import main
+from dilatancy.cli import main
 
 sys.exit(main())

@@ -9,7 +9,7 @@ from pathlib import Path
 from typing import Any
 
 from dilatancy.cli.arguments import add_input_options, add_run_options, input_overrides
-from dilatancy.cli.main import OneLineParser
+from dilatancy.cli.program import OneLineParser
 from dilatancy.errors import ParameterError
 
 __all__ = ["add_arguments", "run"]
