@@ -217,15 +217,23 @@ def regenerate_calibration(name: str, scratch: Path) -> Path:
     return out
 
 
-def regenerate_run(name: str, scratch: Path) -> tuple[Path, dict[str, str]]:
-    """The fits and comparison of a committed run, into ``scratch/<run>``; returns it and
-    the Markdown tables (``fits RUN``, ``compare RUN``)."""
-    committed = DATA / name
-    calibration = scratch / calibration_of(committed)
+def stage_calibration(name: str, scratch: Path) -> Path:
+    """The committed calibration a run is fitted with, copied once into ``scratch`` (in the
+    main process, before the runs are regenerated in parallel: two workers creating it at
+    once raced)."""
+    calibration = scratch / calibration_of(DATA / name)
     if not calibration.exists():
         calibration.mkdir(parents=True)
         for item in ("closure.toml", "calibration.csv"):
             shutil.copy2(DATA / calibration.name / item, calibration / item)
+    return calibration
+
+
+def regenerate_run(name: str, scratch: Path) -> tuple[Path, dict[str, str]]:
+    """The fits and comparison of a committed run, into ``scratch/<run>``; returns it and
+    the Markdown tables (``fits RUN``, ``compare RUN``)."""
+    committed = DATA / name
+    calibration = stage_calibration(name, scratch)
     run = scratch / name
     run.mkdir(parents=True)
     for item in ("profile.csv", "summary.json"):
@@ -308,6 +316,8 @@ def main(argv: list[str] | None = None) -> int:
                     print(f"updated {label}", flush=True)
                 else:
                     report(label, compare_file(out / item, DATA / name / item, out))
+        for name in runs:
+            stage_calibration(name, scratch)
         with ProcessPoolExecutor(max(1, args.jobs)) as pool:
             results = list(pool.map(regenerate_run, runs, [scratch] * len(runs)))
         summary_rows = {}
