@@ -4,8 +4,9 @@ PYTHON ?= python3
 VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
+MUTANTS_STAMP := $(VENV)/.installed-mutants
 
-.PHONY: demo test lint bench clean validate
+.PHONY: demo test lint bench clean validate mutants
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -27,8 +28,17 @@ test: lint
 validate: $(STAMP)
 	MPLBACKEND=Agg $(BIN)/python docs/validation/validate.py
 
+# Mutation testing of the model's equations against the tests that exercise them
+# (docs/mutants.md; [tool.mutmut] in pyproject.toml); about 20 min on 2 cores.
+$(MUTANTS_STAMP): $(STAMP)
+	$(BIN)/python -m pip install --quiet -e '.[test,mutants]'
+	touch $(MUTANTS_STAMP)
+
+mutants: $(MUTANTS_STAMP)
+	$(BIN)/python tools/mutants.py
+
 clean:
-	rm -rf $(VENV) results build src/*.egg-info .pytest_cache
+	rm -rf $(VENV) results build src/*.egg-info .pytest_cache mutants
 
 bench: $(STAMP)
 	$(BIN)/python benchmarks/bench_steady_shear.py
