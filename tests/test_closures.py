@@ -1,9 +1,17 @@
-"""The closure Pi(phi) of (3.5): values, derivatives, inverse and its domain."""
+"""The closures Pi(phi): values, derivatives, inverse and their domains."""
+
+import re
+import warnings
 
 import numpy as np
 import pytest
 
 from dilatancy import CriticalStateClosure, NottJackson1992, ParameterError
+from dilatancy.rheology.closures import PowerLawClosure, ThresholdClosure
+
+SOFT = PowerLawClosure(alpha=1200.0, phi_c=0.587, beta=1.4)
+KNEE = ThresholdClosure(phi_c=0.5903, p_knee=1.8, slope=0.0177, k=3.0)
+CLOSURES = [NottJackson1992(), SOFT, KNEE]
 
 
 def test_paper_calibration_point():
@@ -39,6 +47,41 @@ def test_inverse_round_trip_over_decades():
         np.testing.assert_allclose(other.volume_fraction(other.pressure(phi)), phi, atol=1e-14)
 
 
+@pytest.mark.parametrize(
+    "constants, decades",
+    [
+        ((4e-7, 0.50, 0.63), (-30, 30)),
+        ((1e-9, 0.3, 0.31), (-30, 30)),
+        ((1.0, 0.0, 0.99), (-20, 60)),
+    ],
+)
+def test_inverse_is_the_root_to_rounding_over_every_pressure(constants, decades):
+    """``Pi^-1(p)`` computes ``phi = phi_max - b``, so it can be right to a few ulp of
+    ``phi_max``: ``p`` must lie between ``Pi`` of the points that far either side, from
+    pressures that put ``phi`` within rounding of ``phi_min`` to ones within 1e-8 of
+    ``phi_max``."""
+    Pi = NottJackson1992(*constants)
+    p = np.logspace(*decades, 1201)
+    phi = Pi.volume_fraction(p)
+    h = 4 * np.spacing(Pi.phi_max)
+    below = np.maximum(phi - h, np.nextafter(Pi.phi_min, 1))
+    above = np.minimum(phi + h, np.nextafter(Pi.phi_max, 0))
+    assert np.all(Pi.pressure(below) <= p)
+    assert np.all(p <= Pi.pressure(above))
+
+
+@pytest.mark.parametrize("closure", CLOSURES, ids=lambda c: type(c).__name__)
+def test_the_ends_of_the_domain_are_excluded(closure):
+    for end in (closure.phi_min, closure.phi_max):
+        with pytest.raises(ParameterError, match="must be in"):
+            closure.check_volume_fraction(end)
+    if not isinstance(closure, NottJackson1992):  # (3.5) diverges at phi_max
+        # the formula at phi_max inverts to phi_max exactly: not a volume fraction inside
+        p_max = closure.pressure_and_derivatives(closure.phi_max)[0]
+        with pytest.raises(ParameterError, match="gives phi outside"):
+            closure.volume_fraction(p_max)
+
+
 def test_domain_is_checked_not_clipped():
     Pi = NottJackson1992()
     for bad in (0.5, 0.63, 0.7, 0.3, np.nan):
@@ -60,11 +103,91 @@ def test_domain_is_checked_not_clipped():
         ({"phi_min": 0.6, "phi_max": 0.6}, "phi_min and phi_max"),
         ({"alpha": 0.0}, "alpha must be > 0"),
         ({"alpha": np.inf}, "alpha must be a finite"),
+        ({"phi_max": 1.0}, "phi_min and phi_max"),
+        ({"phi_max": 1.5}, "phi_min and phi_max"),
     ],
 )
 def test_bad_parameters(kwargs, match):
     with pytest.raises(ParameterError, match=match):
         NottJackson1992(**kwargs)
+
+
+@pytest.mark.parametrize("form", [PowerLawClosure, ThresholdClosure])
+@pytest.mark.parametrize(
+    "changes, match",
+    [
+        ({"phi_c": 0.0}, "phi_c and phi_max must satisfy 0 < phi_c < phi_max < 1"),
+        ({"phi_c": 0.7, "phi_max": 0.7}, "phi_c and phi_max must satisfy"),
+        ({"phi_max": 1.0}, "phi_c and phi_max must satisfy"),
+        ({"phi_max": 1.5}, "phi_c and phi_max must satisfy"),
+        ({"phi_c": np.nan}, "phi_c must be a finite number"),
+    ],
+)
+def test_the_domain_of_the_stiff_grain_closures_lies_in_the_unit_interval(form, changes, match):
+    """``0 < phi_c < phi_max < 1``, each end excluded, for the power law and the threshold."""
+    base = SOFT if form is PowerLawClosure else KNEE
+    with pytest.raises(ParameterError, match=match):
+        form(**{**{f: getattr(base, f) for f in base.FITTED}, "phi_max": 0.74, **changes})
+
+
+@pytest.mark.parametrize("closure", CLOSURES, ids=lambda c: type(c).__name__)
+@pytest.mark.parametrize("p_c", [0.0, -1.0, np.inf, np.nan])
+def test_the_inverse_refuses_pressures_that_are_not_finite_and_positive(closure, p_c):
+    with pytest.raises(ParameterError, match="p_c must be finite and > 0"):
+        closure.volume_fraction(p_c)
+    with pytest.raises(ParameterError, match="p_c must be finite and > 0"):
+        closure.volume_fraction([1.0, p_c])
+
+
+@pytest.mark.parametrize("closure", CLOSURES, ids=lambda c: type(c).__name__)
+def test_domain_errors_name_the_offending_value(closure):
+    """The first value outside the domain is the one quoted, for scalars and arrays."""
+    for phi in (0.3, [0.6, 0.3, 0.8]):
+        with pytest.raises(ParameterError, match=r"got 0\.3$"):
+            closure.check_volume_fraction(phi)
+    too_large = 1e100 if isinstance(closure, NottJackson1992) else 1e30
+    for p_c in (too_large, [1.0, too_large], [1.0, too_large, 2 * too_large]):
+        with pytest.raises(ParameterError, match=re.escape(f"p_c = {too_large:g} ")):
+            closure.volume_fraction(p_c)
+
+
+@pytest.mark.parametrize("closure", [SOFT, KNEE], ids=lambda c: type(c).__name__)
+def test_below_phi_c_the_unchecked_formula_is_nan_without_a_warning(closure):
+    """Newton's method may try a volume fraction below ``phi_c``: Pi is NaN there (which
+    the solver rejects), and nothing is warned."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        values = closure.pressure_and_derivatives(np.array([closure.phi_c - 0.01, 0.6]))
+    for value in values:
+        assert np.isnan(value[0]) and np.isfinite(value[1])
+
+
+@pytest.mark.parametrize("closure", CLOSURES, ids=lambda c: type(c).__name__)
+def test_single_precision_input_is_evaluated_in_double_precision(closure):
+    """A float32 volume fraction or pressure gives the double-precision result of the same
+    (exactly converted) value."""
+    phi32 = np.array([0.595, 0.605, 0.615], dtype=np.float32)
+    phi = phi32.astype(float)
+    for method in (
+        closure.pressure,
+        closure.pressure_derivative,
+        closure.pressure_second_derivative,
+    ):
+        np.testing.assert_allclose(method(phi32), method(phi), rtol=1e-15)
+    for value32, value in zip(
+        closure.pressure_and_derivatives(phi32), closure.pressure_and_derivatives(phi), strict=True
+    ):
+        np.testing.assert_allclose(value32, value, rtol=1e-15)
+    p32 = np.array([0.5, 3.0, 15.0], dtype=np.float32)
+    np.testing.assert_allclose(
+        closure.volume_fraction(p32), closure.volume_fraction(p32.astype(float)), rtol=1e-15
+    )
+    if hasattr(closure, "unchecked_volume_fraction"):
+        np.testing.assert_allclose(
+            closure.unchecked_volume_fraction(p32),
+            closure.unchecked_volume_fraction(p32.astype(float)),
+            rtol=1e-15,
+        )
 
 
 def test_satisfies_the_protocol():
