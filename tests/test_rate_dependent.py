@@ -1,6 +1,8 @@
 """Rate-dependent competitors (local mu(I), nonlocal granular fluidity) in plane and
 annular shear: closed forms, an independent formulation, limits and bad input."""
 
+import warnings
+
 import numpy as np
 import pytest
 
@@ -53,6 +55,51 @@ def test_mu_of_i_inverts_and_names_its_limits():
     # Any speed has a steady state: mu -> mu_2 as I -> infinity.
     fast = solve_local_mu_of_i(ShearLoading.plane(10.0, wall_speed=50.0, pressure=1.0), law)
     assert law.static_friction < fast.wall_friction < law.limit_friction
+
+
+def test_the_linear_law_is_the_tangent_of_the_full_law_at_yield():
+    """``mu = mu_s + b I`` with ``b = (mu_2 - mu_s)/I_0``, the slope of the full law at
+    ``I = 0`` (a one-sided difference); both laws invert."""
+    full = MuOfI()
+    linear = MuOfI(linear=True)
+    i = np.array([0.0, 0.01, 0.1, 0.5])
+    b = (full.limit_friction - full.static_friction) / full.inertia_scale
+    np.testing.assert_allclose(linear.friction(i), full.static_friction + b * i, rtol=1e-15)
+    h = 1e-7
+    assert (full.friction(h) - full.static_friction) / h == pytest.approx(b, rel=1e-5)
+    for law in (full, linear):
+        np.testing.assert_allclose(law.inertia_number(law.friction(i)), i, atol=1e-15)
+    # mu_2 itself is out of reach of the full law (I -> infinity), not of the linear one
+    with pytest.raises(ParameterError, match="reaches mu_2"):
+        full.inertia_number(full.limit_friction)
+    assert linear.inertia_number(linear.limit_friction) == pytest.approx(full.inertia_scale)
+
+
+@pytest.mark.parametrize(
+    "law, changes, match",
+    [
+        (MuOfI, {"static_friction": 0.0}, "static_friction must be > 0, got 0.0"),
+        (MuOfI, {"inertia_scale": 0.0}, "inertia_scale must be > 0, got 0.0"),
+        (MuOfI, {"inertia_scale": np.nan}, "inertia_scale"),
+        (MuOfI, {"limit_friction": MuOfI().static_friction}, "must exceed static_friction"),
+        (BouzidGradientExpansion, {"nonlocality": 0.0}, r"nonlocality \(nu\) must be > 0"),
+        (BouzidGradientExpansion, {"nonlocality": np.inf}, "nonlocality"),
+        (NonlocalGranularFluidity, {"amplitude": 0.0}, "amplitude must be > 0"),
+    ],
+)
+def test_rate_dependent_parameters_are_refused_at_their_limits(law, changes, match):
+    with pytest.raises(ParameterError, match=match):
+        law(**changes)
+
+
+def test_the_cooperativity_length_diverges_at_yield_without_a_warning():
+    """``xi = A / sqrt(|mu - mu_s|)``: infinite at ``mu = mu_s``, symmetric about it."""
+    mu_s, A = GLASS_BEADS.static_friction, GLASS_BEADS.amplitude
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        xi = GLASS_BEADS.cooperativity_length(np.array([mu_s, mu_s + 0.04, mu_s - 0.04]))
+    assert xi[0] == np.inf
+    np.testing.assert_allclose(xi[1:], A / 0.2, rtol=1e-12)
 
 
 def test_ngf_in_plane_shear_without_gravity_is_the_local_law():
