@@ -59,15 +59,16 @@ def test_inverse_is_the_root_to_rounding_over_every_pressure(constants, decades)
     """``Pi^-1(p)`` computes ``phi = phi_max - b``, so it can be right to a few ulp of
     ``phi_max``: ``p`` must lie between ``Pi`` of the points that far either side, from
     pressures that put ``phi`` within rounding of ``phi_min`` to ones within 1e-8 of
-    ``phi_max``."""
+    ``phi_max``; for an array and for each value alone (Newton's method stops when every
+    point has converged, so the two take different numbers of steps)."""
     Pi = NottJackson1992(*constants)
     p = np.logspace(*decades, 1201)
-    phi = Pi.volume_fraction(p)
     h = 4 * np.spacing(Pi.phi_max)
-    below = np.maximum(phi - h, np.nextafter(Pi.phi_min, 1))
-    above = np.minimum(phi + h, np.nextafter(Pi.phi_max, 0))
-    assert np.all(Pi.pressure(below) <= p)
-    assert np.all(p <= Pi.pressure(above))
+    for phi in (Pi.volume_fraction(p), np.array([Pi.volume_fraction(q) for q in p])):
+        below = np.maximum(phi - h, np.nextafter(Pi.phi_min, 1))
+        above = np.minimum(phi + h, np.nextafter(Pi.phi_max, 0))
+        assert np.all(Pi.pressure(below) <= p)
+        assert np.all(p <= Pi.pressure(above))
 
 
 @pytest.mark.parametrize("closure", CLOSURES, ids=lambda c: type(c).__name__)
