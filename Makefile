@@ -29,7 +29,7 @@ validate: $(STAMP)
 	MPLBACKEND=Agg $(BIN)/python docs/validation/validate.py
 
 # Mutation testing of the model's equations against the tests that exercise them
-# (docs/mutants.md; [tool.mutmut] in pyproject.toml); about 20 min on 2 cores.
+# (docs/mutants.md; [tool.mutmut] in pyproject.toml); about 11 min on 2 cores.
 $(MUTANTS_STAMP): $(STAMP)
 	$(BIN)/python -m pip install --quiet -e '.[test,mutants]'
 	touch $(MUTANTS_STAMP)
