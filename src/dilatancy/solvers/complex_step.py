@@ -12,4 +12,6 @@ __all__ = ["COMPLEX_STEP"]
 
 #: The step ``h``: ``h^2`` (the truncation error, relative) is far below double precision
 #: at any scale of the model's quantities, and ``h`` times them stays a normal number.
-COMPLEX_STEP = 1e-30
+#: (The collocation's value since it existed: the committed fits of the rate models, whose
+#: linearisation is the complex step, are reproduced with it.)
+COMPLEX_STEP = 1e-100
