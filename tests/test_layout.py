@@ -57,7 +57,17 @@ def test_the_command_line_starts_without_numpy():
         "from dilatancy.cli import main\n"
         "try:\n    main(['--version'])\nexcept SystemExit:\n    pass\n"
         "print(sorted(m for m in sys.modules if m.split('.')[0] in "
-        "('numpy', 'scipy', 'xarray', 'matplotlib', 'lammps')))\n"
+        "('numpy', 'scipy', 'xarray', 'matplotlib', 'lammps', 'ngsolve', 'netgen')))\n"
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip().splitlines()[-1] == "[]"
+
+
+def test_only_the_finite_element_package_imports_ngsolve():
+    """NGSolve is an optional extra (``dilatancy[fem]``): only ``fem/`` imports it (inside
+    the functions that solve, so that a case is built without it)."""
+    for path in PACKAGE.rglob("*.py"):
+        if path.relative_to(PACKAGE).parts[0] == "fem":
+            continue
+        names = imports(path)
+        assert not [m for m in names if m.split(".")[0] in ("ngsolve", "netgen")], path.name
