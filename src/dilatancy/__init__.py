@@ -21,6 +21,9 @@ __version__ = "0.1.0"
 #: Public name -> the module that defines it.
 _LAZY = {
     "AnnularShear": "dilatancy.flows.annular_shear",
+    "CouetteCell": "dilatancy.fem.cell",
+    "CouetteCellSolution": "dilatancy.fem.solution",
+    "solve_couette_cell": "dilatancy.fem.swirl",
     "PlaneShear": "dilatancy.flows.plane_shear",
     "CriticalStateClosure": "dilatancy.rheology.closures",
     "NottJackson1992": "dilatancy.rheology.closures",

@@ -1,0 +1,235 @@
+"""The cylindrical Couette cell (MODEL.md section 10): geometry, walls, load and rheology.
+
+Geometry: the meridional half-plane ``R_i < r < R_o``, ``0 < z < H`` (fill height), ``r``
+from the axis and ``z`` up from the base, both in ``d_p``.  The inner cylinder turns at
+``u_w`` (along ``e_theta``), the outer cylinder and the base are fixed; gravity, when on,
+is ``-e_z`` (body force ``-phi e_z``, stresses in ``rho_p g d_p``).  The top is a lid that
+carries the normal stress ``N``.  Velocities are in the unit of ``wall_velocity``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, fields
+
+from dilatancy.errors import ParameterError
+from dilatancy.flows.base import FlowCase, rheology_of
+from dilatancy.rheology.closures import CriticalStateClosure
+from dilatancy.rheology.dsouza_nott import DsouzaNott
+from dilatancy.rheology.walls import check_friction_ratio, check_slip
+from dilatancy.validation import finite, length
+
+__all__ = ["BASES", "TOPS", "CouetteCell"]
+
+#: The base conditions: ``"rigid"`` (3.3): ``u = 0`` and ``d_n u = 0``; ``"frictionless"``:
+#: ``u_z = 0``, no shear traction, natural higher-order fluxes.
+BASES = ("rigid", "frictionless")
+#: The top conditions: ``"lid"``: ``u_z = 0``, frictionless, ``sigma_zz = -N``.
+TOPS = ("lid",)
+
+#: Why a secondary flow is refused (the solver computes the swirl only).
+SECONDARY_FLOW = (
+    "gravity with variable phi drives a meridional secondary flow (the wall value phi_0 "
+    "makes phi vary with r, and the curl of the weight phi,r e_theta then forces u_r, u_z; "
+    "MODEL.md 10.1) that this solver does not compute yet; use constant_phi (phi uniform) "
+    "or gravity=False"
+)
+
+
+@dataclass(frozen=True, init=False)
+class CouetteCell(FlowCase):
+    """A cylindrical Couette cell: geometry, walls, load and rheology, validated.
+
+    Parameters
+    ----------
+    inner_radius, outer_radius : float
+        ``R_i < R_o`` in ``d_p`` from the axis; the inner cylinder turns.
+    height : float
+        Fill height ``H`` in ``d_p`` (base at ``z = 0``, lid at ``z = H``).
+    slip : float
+        Slip coefficient ``K`` of (3.2a) at the inner cylinder, >= 0.
+    friction_ratio : float
+        ``mu_w/mu`` of (3.2b) at the inner cylinder, in (0, 1].
+    wall_phi : float or None
+        ``phi_0``: phi at the inner cylinder (3.4) without gravity; the uniform phi with
+        gravity and ``constant_phi``.
+    outer_phi : float or None
+        ``phi_1`` at the outer cylinder (default ``wall_phi``); no gravity, variable phi.
+    mean_phi : float or None
+        Volume mean of phi (``(2 / (R_o^2 - R_i^2)) integral phi r dr``, phi being
+        independent of z): fixes the uniform ``p_c = P`` without gravity (required there).
+    normal_stress : float or None
+        ``N``, the normal stress on the lid in ``rho_p g d_p`` (> 0): required with gravity
+        (mass then follows from the load, (3.4b)); not used without.
+    outer_slip : float or None
+        ``K_o`` at the outer cylinder (default ``slip``).  With the member ``S_rt = 0`` at
+        the outer wall it does not enter: ``u_theta(R_o) = -2 K_o S_rt = 0``.
+    base : {"rigid", "frictionless"}
+        The base: rigid (3.3), ``u = 0`` and ``d_n u = 0``; or frictionless.
+    top : {"lid"}
+        A lid carrying ``N`` (frictionless).  The free surface is not implemented.
+    gravity : bool
+        Gravity along ``-z`` (default True).
+    wall_velocity : float
+        ``u_w`` of the inner cylinder, > 0 (default 1: velocities in ``u_w``).
+    ell, closure, constant_phi, rheology
+        The rheology, as for :class:`~dilatancy.AnnularShear`.
+
+    Raises
+    ------
+    ParameterError
+        For an input outside its range (the message names it), a combination the model
+        does not define, and gravity with variable phi (it forces a secondary flow that the
+        swirl solver does not compute, see :data:`SECONDARY_FLOW`).
+    """
+
+    inner_radius: float
+    outer_radius: float
+    height: float
+    slip: float
+    friction_ratio: float
+    wall_phi: float | None
+    outer_phi: float | None
+    mean_phi: float | None
+    normal_stress: float | None
+    outer_slip: float
+    base: str
+    top: str
+    gravity: bool
+    wall_velocity: float
+    rheology: DsouzaNott
+
+    def __init__(
+        self,
+        inner_radius: float,
+        outer_radius: float,
+        height: float,
+        slip: float,
+        friction_ratio: float,
+        wall_phi: float | None = None,
+        outer_phi: float | None = None,
+        mean_phi: float | None = None,
+        normal_stress: float | None = None,
+        outer_slip: float | None = None,
+        base: str = "rigid",
+        top: str = "lid",
+        gravity: bool = True,
+        wall_velocity: float = 1.0,
+        ell: float | None = None,
+        closure: CriticalStateClosure | None = None,
+        constant_phi: bool | None = None,
+        rheology: DsouzaNott | None = None,
+    ) -> None:
+        set_ = object.__setattr__
+        set_(
+            self,
+            "rheology",
+            rheology_of(rheology, ell=ell, closure=closure, constant_phi=constant_phi),
+        )
+        set_(self, "inner_radius", length("inner_radius", inner_radius, "R_i in d_p"))
+        set_(self, "outer_radius", length("outer_radius", outer_radius, "R_o in d_p"))
+        set_(self, "height", length("height", height, "fill height H in d_p"))
+        if not self.outer_radius > self.inner_radius:
+            raise ParameterError(
+                f"outer_radius must be > inner_radius = {self.inner_radius:g} (R_o > R_i), "
+                f"got {self.outer_radius!r}"
+            )
+        set_(self, "slip", check_slip(slip))
+        set_(self, "friction_ratio", check_friction_ratio(friction_ratio))
+        set_(
+            self,
+            "outer_slip",
+            self.slip if outer_slip is None else check_slip(outer_slip, "outer_slip"),
+        )
+        for name, value, allowed in (("base", base, BASES), ("top", top, TOPS)):
+            if value not in allowed:
+                extra = (
+                    " (the free surface is not implemented: as p -> 0 the model degenerates, "
+                    "MODEL.md 10.9)"
+                    if value == "free-surface"
+                    else ""
+                )
+                raise ParameterError(
+                    f"{name} must be one of {', '.join(allowed)}, got {value!r}{extra}"
+                )
+            set_(self, name, value)
+        set_(self, "gravity", bool(gravity))
+        speed = finite("wall_velocity", wall_velocity)
+        if not speed > 0:
+            raise ParameterError(f"wall_velocity must be > 0 (u_w), got {wall_velocity!r}")
+        set_(self, "wall_velocity", speed)
+        for name, value in (
+            ("wall_phi", wall_phi),
+            ("mean_phi", mean_phi),
+            ("normal_stress", normal_stress),
+        ):
+            set_(self, name, None if value is None else finite(name, value))
+        set_(
+            self,
+            "outer_phi",
+            self.wall_phi if outer_phi is None else finite("outer_phi", outer_phi),
+        )
+        if self.gravity:
+            self._validate_gravity()
+        else:
+            self._validate_no_gravity()
+
+    def _validate_gravity(self) -> None:
+        if self.normal_stress is None or not self.normal_stress > 0:
+            raise ParameterError(
+                "normal_stress must be > 0 with gravity (N on the lid, rho_p g d_p), "
+                f"got {self.normal_stress!r}"
+            )
+        if self.mean_phi is not None:
+            raise ParameterError(
+                "mean_phi applies only without gravity (with gravity the lid load N fixes the mass)"
+            )
+        if not self.constant_phi:
+            raise ParameterError(SECONDARY_FLOW)
+        if self.wall_phi is None:
+            raise ParameterError("wall_phi is required with gravity (the uniform phi)")
+        if self.outer_phi != self.wall_phi:
+            raise ParameterError("outer_phi applies only without gravity (phi is uniform)")
+        self.closure.check_volume_fraction(self.wall_phi, "wall_phi")
+
+    def _validate_no_gravity(self) -> None:
+        if self.normal_stress is not None:
+            raise ParameterError(
+                "normal_stress applies only with gravity (without it mean_phi fixes p_c)"
+            )
+        if self.mean_phi is None:
+            raise ParameterError("mean_phi is required without gravity (the volume mean of phi)")
+        self.closure.check_volume_fraction(self.mean_phi, "mean_phi")
+        if not self.constant_phi:
+            if self.wall_phi is None:
+                raise ParameterError("wall_phi is required (unless constant_phi)")
+            self.closure.check_volume_fraction(self.wall_phi, "wall_phi")
+            self.closure.check_volume_fraction(self.outer_phi, "outer_phi")
+
+    # ------------------------------------------------------------------ derived
+    @property
+    def gap(self) -> float:
+        """``R_o - R_i`` in ``d_p``."""
+        return self.outer_radius - self.inner_radius
+
+    @property
+    def uniform_phi(self) -> float | None:
+        """The uniform phi of a constant-phi cell (``mean_phi`` without gravity,
+        ``wall_phi`` with it), None for variable phi."""
+        if not self.constant_phi:
+            return None
+        return self.wall_phi if self.gravity else self.mean_phi
+
+    def replace(self, **changes: object) -> CouetteCell:
+        """A copy with some parameters changed (validated again)."""
+        current = {f.name: getattr(self, f.name) for f in fields(self)}
+        current.update(changes)
+        return CouetteCell(**current)  # type: ignore[arg-type]
+
+    def inputs(self) -> dict[str, object]:
+        """Every input as plain values (closure parameters flattened), for metadata."""
+        out: dict[str, object] = {"flow": "couette-cell"}
+        for f in fields(self):
+            if f.name != "rheology":
+                out[f.name] = getattr(self, f.name)
+        out.update(self.rheology.inputs())
+        return out

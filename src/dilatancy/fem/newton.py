@@ -1,0 +1,143 @@
+"""Newton's method on an NGSolve nonlinear form, with a history and a step guard."""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from typing import Any
+
+import numpy as np
+
+from dilatancy.errors import ConvergenceError
+
+__all__ = ["newton"]
+
+#: Relative increment ``|du| / |U|`` at which Newton's method has converged.
+RELATIVE_TOLERANCE = 1e-10
+#: Below this relative increment, an increment that no longer falls (by 0.3 or more per
+#: step) is the round-off floor of the ill-conditioned system (``gdot -> 0`` at a wall,
+#: MODEL.md 10.2): converged as well.
+FLOOR = 1e-7
+
+
+def _norm(vector: Any, mask: np.ndarray) -> float:
+    return float(np.linalg.norm(vector.FV().NumPy()[mask]))
+
+
+def _solve_linearised(matrix: Any, rhs: np.ndarray, mask: np.ndarray, label: str) -> np.ndarray:
+    """Solve the Jacobian system on the free dofs by SuperLU (scipy): on these small, dense
+    element blocks it factors ~10x faster than NGSolve's UMFPACK binding here."""
+    import scipy.sparse as sp
+    from scipy.sparse.linalg import splu
+
+    values, columns, rows = matrix.CSR()
+    n = mask.size
+    A = sp.csr_matrix((np.asarray(values), np.asarray(columns), np.asarray(rows)), shape=(n, n))
+    free = np.flatnonzero(mask)
+    try:
+        lu = splu(A[free][:, free].tocsc())
+    except RuntimeError as exc:  # "Factor is exactly singular"
+        raise ConvergenceError(f"{label}: the Jacobian is singular ({exc})", np.inf) from None
+    out = np.zeros(n)
+    out[free] = lu.solve(rhs[free])
+    return out
+
+
+def newton(
+    form: Any,
+    state: Any,
+    label: str,
+    history: list[dict[str, Any]],
+    progress: Callable[[str], None] | None = None,
+    admissible: Callable[[Any], bool] | None = None,
+    max_iterations: int = 30,
+    extra: dict[str, Any] | None = None,
+) -> int:
+    """Solve ``form(state) = 0`` by Newton's method from ``state`` (updated in place).
+
+    Parameters
+    ----------
+    form : ngsolve.BilinearForm
+        The nonlinear residual form; its linearisation is assembled by NGSolve.
+    state : ngsolve.GridFunction
+        The start, overwritten by the solution.
+    label : str
+        Name of the stage, for the history, the progress lines and error messages.
+    history : list of dict
+        Appended one record per step: stage, iteration, increment, residual, step, seconds.
+    progress : callable, optional
+        Called with one line per step.
+    admissible : callable, optional
+        ``admissible(vector) -> bool`` for a trial state; the step is halved (down to
+        1/64) until it holds (phi kept inside the closure's domain).
+    max_iterations : int
+        Newton steps allowed.
+    extra : dict, optional
+        Entries added to each history record (the regularisation ``eps``).
+
+    Returns
+    -------
+    int
+        Newton steps taken.
+
+    Raises
+    ------
+    ConvergenceError
+        When the increments do not fall to the tolerance in ``max_iterations`` steps or
+        a step cannot be made admissible, with the last residual norm.
+    """
+    space = form.space
+    free = space.FreeDofs()
+    mask = np.array([free[i] for i in range(len(free))], dtype=bool)
+    res = state.vec.CreateVector()
+    du = state.vec.CreateVector()
+    trial = state.vec.CreateVector()
+    previous = np.inf
+    residual = np.inf
+    for iteration in range(1, max_iterations + 1):
+        start = time.perf_counter()
+        form.Apply(state.vec, res)
+        residual = _norm(res, mask)
+        if not np.isfinite(residual):
+            raise ConvergenceError(f"{label}: the residual is not finite", residual)
+        form.AssembleLinearization(state.vec)
+        du.FV().NumPy()[:] = _solve_linearised(form.mat, res.FV().NumPy(), mask, label)
+        step = 1.0
+        while True:
+            trial.data = state.vec - step * du
+            if admissible is None or admissible(trial):
+                break
+            step *= 0.5
+            if step < 1.0 / 64:
+                raise ConvergenceError(
+                    f"{label}: no admissible Newton step (phi leaves the closure's domain)",
+                    residual,
+                )
+        state.vec.data = trial
+        increment = step * _norm(du, mask)
+        size = max(_norm(state.vec, mask), 1e-300)
+        relative = increment / size
+        record = {
+            "stage": label,
+            "iteration": iteration,
+            "increment": relative,
+            "residual": residual,
+            "step": step,
+            "seconds": round(time.perf_counter() - start, 3),
+            **(extra or {}),
+        }
+        history.append(record)
+        if progress is not None:
+            note = "".join(f" {k} {v:.3g}" for k, v in (extra or {}).items())
+            progress(
+                f"{label}{note}: Newton {iteration}: |du|/|U| {relative:.2e}, "
+                f"residual {residual:.2e}, step {step:g}"
+            )
+        if relative < RELATIVE_TOLERANCE or (relative < FLOOR and relative > 0.3 * previous):
+            return iteration
+        previous = relative
+    raise ConvergenceError(
+        f"{label}: Newton's method did not converge in {max_iterations} steps "
+        f"(last relative increment {previous:.2e})",
+        residual,
+    )
