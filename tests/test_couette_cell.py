@@ -346,3 +346,48 @@ def test_points_outside_the_cell_and_bad_grids_are_refused(gravity_solution, tmp
         gravity_solution.to_dataset(points=(1, 5))
     with pytest.raises(ParameterError, match="unknown format"):
         gravity_solution.write(tmp_path / "cell.csv")
+
+
+# ---------------------------------------------------------------- the command
+CELL = ["couette-cell", "--inner-radius", "20", "--outer-radius", "60", "--height", "20"]
+CELL += ["--slip", "1.65", "--friction-ratio", "0.33", "--outer-slip", "0"]
+
+
+def test_the_command_writes_the_grid_and_the_figure(tmp_path, capsys):
+    import xarray as xr
+
+    from dilatancy.cli import main
+
+    out, fig = tmp_path / "cell.nc", tmp_path / "cell.png"
+    args = [*CELL, "--wall-phi", "0.6", "--normal-stress", "23", "--constant-phi"]
+    args += ["--base", "frictionless", "--resolution", "6", "--points", "9,5"]
+    assert main([*args, "--output", str(out), "--figure", str(fig)]) == 0
+    captured = capsys.readouterr()
+    assert "couette-cell: swirl eps 1e-08: Newton 1:" in captured.err
+    assert f"wrote {out}" in captured.out and f"wrote {fig}" in captured.out
+    ds = xr.load_dataset(out)
+    assert ds["u_theta"].shape == (5, 9) and ds.attrs["mesh_resolution"] == 6
+    np.testing.assert_allclose(ds["p"].sel(z=0.0).values, 23 + 0.6 * 20)
+    assert fig.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+@pytest.mark.parametrize(
+    ("extra", "reason"),
+    [
+        (["--wall-phi", "0.6", "--normal-stress", "23"], "secondary flow"),
+        (["--wall-phi", "0.6", "--constant-phi"], "--normal-stress must be > 0"),
+        (["--no-gravity", "--wall-phi", "0.6"], "--mean-phi is required without gravity"),
+        (["--no-gravity", "--mean-phi", "0.6", "--constant-phi", "--order", "9"], "--order"),
+        (["--no-gravity", "--mean-phi", "0.6", "--constant-phi", "--points", "9"], "--points"),
+        (["--no-gravity", "--mean-phi", "0.7", "--constant-phi"], "--mean-phi must be in"),
+        (["--no-gravity", "--mean-phi", "0.6", "--constant-phi", "--alpha", "-1"], "alpha"),
+    ],
+)
+def test_command_errors_are_one_line(tmp_path, capsys, extra, reason):
+    from dilatancy.cli import main
+
+    out = tmp_path / "cell.nc"
+    assert main([*CELL, *extra, "--output", str(out)]) == 1
+    err = capsys.readouterr().err.splitlines()
+    assert len(err) == 1 and err[0].startswith("dilatancy: error: ") and reason in err[0]
+    assert not out.exists()

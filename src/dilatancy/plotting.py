@@ -20,6 +20,7 @@ if TYPE_CHECKING:
 __all__ = [
     "plot_calibration",
     "plot_comparison",
+    "plot_couette_cell",
     "plot_fit",
     "plot_profiles",
     "plot_start_up",
@@ -371,4 +372,35 @@ def plot_dem_profiles(profiles: Mapping[str, Any], inertia_bound: float = 1e-3) 
     ax_phi.set(xlabel=r"$\phi$")
     ax_i.set(xlabel="local $I$")
     ax_u.legend(fontsize=8)
+    return fig
+
+
+def plot_couette_cell(dataset: xr.Dataset) -> Any:
+    """phi and u_theta over the meridional half-plane (colour maps; streamlines of the
+    meridional flow where it is not zero), and the torque per unit height against depth,
+    of a Couette-cell dataset (:meth:`dilatancy.fem.CouetteCellSolution.to_dataset`)."""
+    import numpy as np
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(12, 4.2), layout="constrained")
+    ax_phi, ax_u, ax_t = fig.subplots(1, 3)
+    r, z = np.asarray(dataset.r), np.asarray(dataset.z)
+    u_r, u_z = np.asarray(dataset.u_r), np.asarray(dataset.u_z)
+    meridional = bool(np.any(u_r) or np.any(u_z))
+    for ax, name, label in ((ax_phi, "phi", r"$\phi$"), (ax_u, "u_theta", r"$u_\theta/u_w$")):
+        mesh = ax.pcolormesh(r, z, np.asarray(dataset[name]), shading="gouraud")
+        fig.colorbar(mesh, ax=ax, label=label)
+        if meridional:
+            ax.streamplot(r, z, u_r, u_z, color="w", linewidth=0.7, density=0.8)
+        ax.set(xlabel=r"$r/d_p$", ylabel=r"$z/d_p$", aspect="equal")
+    title = "meridional flow: streamlines" if meridional else "no meridional flow (exact)"
+    ax_phi.set_title(title, fontsize="small")
+    depth = float(z[-1]) - z
+    ax_t.plot(dataset.torque_over_mu, depth, color="k", label="inner cylinder (friction)")
+    outer = np.asarray(dataset.outer_torque_over_mu)
+    if np.all(np.isfinite(outer)):
+        ax_t.plot(outer, depth, color="tab:red", ls="--", label="outer cylinder")
+    ax_t.invert_yaxis()
+    ax_t.set(xlabel=r"torque per height $T/(2\pi\mu)$", ylabel=r"depth $(H - z)/d_p$")
+    ax_t.legend(fontsize="small")
     return fig

@@ -40,6 +40,10 @@ COMMANDS: dict[str, tuple[str, str]] = {
     ),
     "dem": ("dilatancy.cli.dem", "DEM simulations with LAMMPS (pip install 'dilatancy[dem]')"),
     "figures": ("dilatancy.cli.figures", "the model curves of figures 2 and 3 of the paper"),
+    "couette-cell": (
+        "dilatancy.cli.couette_cell",
+        "the 2-D axisymmetric Couette cell under gravity (pip install 'dilatancy[fem]')",
+    ),
 }
 
 

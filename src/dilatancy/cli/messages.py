@@ -38,6 +38,7 @@ def _option_names() -> dict[str, str]:
     from dilatancy.dem.annular import DemAnnularShear
     from dilatancy.dem.calibration import DemCalibration
     from dilatancy.dem.config import DemPlaneShear
+    from dilatancy.fem.cell import COUETTE_CELL_OPTIONS
     from dilatancy.models import RATE_MODEL_OPTIONS
 
     names: dict[str, str] = {}
@@ -50,6 +51,8 @@ def _option_names() -> dict[str, str]:
     names["amplitude"] = "--cooperativity"  # NGF's A: the option's name says what it does
     names |= {name: "--" + name.replace("_", "-") for name in _START_UP_NAMES}
     names["oscillation"] = "--oscillate"
+    names |= {field_name(k): f"--{k}" for k in COUETTE_CELL_OPTIONS}
+    names |= {"resolution": "--resolution", "order": "--order"}
     return names
 
 

@@ -13,12 +13,13 @@ from dataclasses import dataclass, fields
 
 from dilatancy.errors import ParameterError
 from dilatancy.flows.base import FlowCase, rheology_of
+from dilatancy.parameters import RHEOLOGY_OPTIONS
 from dilatancy.rheology.closures import CriticalStateClosure
 from dilatancy.rheology.dsouza_nott import DsouzaNott
 from dilatancy.rheology.walls import check_friction_ratio, check_slip
 from dilatancy.validation import finite, length
 
-__all__ = ["BASES", "TOPS", "CouetteCell"]
+__all__ = ["BASES", "COUETTE_CELL_OPTIONS", "TOPS", "CouetteCell"]
 
 #: The base conditions: ``"rigid"`` (3.3): ``u = 0`` and ``d_n u = 0``; ``"frictionless"``:
 #: ``u_z = 0``, no shear traction, natural higher-order fluxes.
@@ -233,3 +234,27 @@ class CouetteCell(FlowCase):
                 out[f.name] = getattr(self, f.name)
         out.update(self.rheology.inputs())
         return out
+
+
+#: The options of the Couette cell: public name -> (type, help); ``bool`` is a flag.
+COUETTE_CELL_OPTIONS: dict[str, tuple[type, str]] = {
+    "inner-radius": (float, "R_i in d_p from the axis (> 0); the inner cylinder turns at u_w"),
+    "outer-radius": (float, "R_o in d_p from the axis (> R_i); the outer cylinder is fixed"),
+    "height": (float, "fill height H in d_p (> 0): base at z = 0, lid at z = H"),
+    "slip": (float, "slip coefficient K at the inner cylinder (>= 0), (3.2a) as a strain rate"),
+    "outer-slip": (
+        float,
+        "K_o at the outer cylinder (>= 0; default --slip; inert with S_rt = 0 there)",
+    ),
+    "friction-ratio": (float, "wall friction ratio mu_w/mu at the inner cylinder, in (0, 1]"),
+    "wall-phi": (
+        float,
+        "phi at the inner cylinder (no gravity); the uniform phi with gravity and --constant-phi",
+    ),
+    "outer-phi": (float, "phi at the outer cylinder (no gravity; default --wall-phi)"),
+    "mean-phi": (float, "volume mean of phi (no gravity: fixes the uniform p_c)"),
+    "normal-stress": (float, "N on the lid in rho_p g d_p (> 0; with gravity)"),
+    "base": (str, "rigid (u = 0, d_n u = 0; default) or frictionless"),
+    "top": (str, "lid (carries N, frictionless; the only top so far)"),
+    **RHEOLOGY_OPTIONS,
+}
