@@ -391,3 +391,27 @@ def test_command_errors_are_one_line(tmp_path, capsys, extra, reason):
     err = capsys.readouterr().err.splitlines()
     assert len(err) == 1 and err[0].startswith("dilatancy: error: ") and reason in err[0]
     assert not out.exists()
+
+
+def test_the_slip_direction_is_checked(gravity_solution):
+    """The check applied to a solved swirl (u_theta(R_i) = 0.7757) against a wall taken to
+    move at 0.7 or 0.8: refused at 0.7, accepted at 0.8."""
+    from dilatancy import InadmissibleError
+    from dilatancy.fem.swirl import _check_slip_direction
+
+    mesh, state = gravity_solution.mesh, gravity_solution.state
+    _check_slip_direction(gravity_cell(wall_velocity=0.8), mesh, state)
+    with pytest.raises(InadmissibleError, match=r"u_theta\(R_i\) = 0.77"):
+        _check_slip_direction(gravity_cell(wall_velocity=0.7), mesh, state)
+
+
+@pytest.mark.slow
+def test_a_swirl_that_slides_ahead_of_the_wall_is_refused():
+    """No gravity, a rigid base below a shallow cell (H = 10 < ell): the staged solve
+    converges to u_theta(R_i) = 1.147 u_w under the lid, ahead of the wall, against the
+    direction friction (3.2b) assumes: refused, not returned."""
+    from dilatancy import InadmissibleError
+
+    cell = CouetteCell(R_I, R_O, 10.0, 0.5, 0.8, mean_phi=0.6, wall_phi=0.58, gravity=False)
+    with pytest.raises(InadmissibleError, match="exceeds the wall's speed"):
+        solve_couette_cell(cell, resolution=8, order=3)

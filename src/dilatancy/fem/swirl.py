@@ -37,7 +37,7 @@ from typing import Any
 
 import numpy as np
 
-from dilatancy.errors import ConvergenceError, ParameterError
+from dilatancy.errors import ConvergenceError, InadmissibleError, ParameterError
 from dilatancy.fem._ngsolve import ngsolve
 from dilatancy.fem.cell import CouetteCell
 from dilatancy.fem.closure_forms import closure_expressions
@@ -79,8 +79,9 @@ def _mesh(ng: Any, case: CouetteCell, resolution: int) -> tuple[Any, int]:
     """Quadrilaterals: ``resolution`` across the gap, Chebyshev-graded at both cylinders for
     variable phi (its wall layers at phi-Dirichlet walls, MODEL.md 10.5), graded towards the
     inner cylinder (``r = R_i + G s^1.5``, the shear layer) for constant phi; proportionally
-    many (at least 1) uniform in z.  (With a rigid base and a uniform radial mesh the staged
-    Newton diverged: the corner of the moving wall and the fixed base needs the grading.)"""
+    many (at least 1) uniform in z.  (With a rigid base the staged Newton diverged on a
+    uniform radial mesh, and also with ``z = H t^1.5`` towards the base, at 8 and 12
+    elements: the corner where the sliding wall meets the fixed base is the hard part.)"""
     from ngsolve.meshes import MakeStructured2DMesh
 
     R_i, G, H = case.inner_radius, case.gap, case.height
@@ -215,6 +216,8 @@ def solve_couette_cell(
         For a bad case, resolution, order or eps, or NGSolve missing.
     ConvergenceError
         When a Newton stage does not converge (with its residual).
+    InadmissibleError
+        When the solution slides ahead of the inner wall (against the friction's direction).
     """
     if not isinstance(case, CouetteCell):
         raise ParameterError(f"case must be a CouetteCell, got {type(case).__name__}")
@@ -235,6 +238,7 @@ def solve_couette_cell(
         swirl = _Swirl(ng, case, mesh, order, phi_field, P)
         state, ndof = swirl.solve(history, progress, eps)
         traction = swirl.wall_traction(state)
+        _check_slip_direction(case, mesh, state)
     seconds = time.perf_counter() - start
     return CouetteCellSolution(
         case=case,
@@ -256,6 +260,22 @@ def solve_couette_cell(
         eps=eps,
         seconds=seconds,
     )
+
+
+def _check_slip_direction(case: CouetteCell, mesh: Any, state: Any) -> None:
+    """Friction (3.2b) opposes the slip: it is written for a wall faster than the medium,
+    ``u_theta(R_i, z) <= u_w``.  A solution that slides ahead of the wall anywhere is not one
+    of the model: an :class:`InadmissibleError` with where and by how much."""
+    z = np.linspace(0.0, case.height, 201)
+    u = np.asarray(state.components[0](mesh(np.full(z.shape, case.inner_radius), z))).ravel()
+    excess = u - case.wall_velocity
+    worst = int(np.argmax(excess))
+    if excess[worst] > 1e-8 * case.wall_velocity:
+        raise InadmissibleError(
+            f"no admissible swirl: u_theta(R_i) = {u[worst]:.6g} u_w at z = {z[worst]:.3g} "
+            "exceeds the wall's speed, against the direction friction (3.2b) assumes "
+            f"(height={case.height:g}, ell={case.ell:g}, base={case.base})"
+        )
 
 
 def _D_rt(ng: Any, f: Any) -> Any:
