@@ -18,7 +18,7 @@ __all__ = ["inertia_number", "shear_rate_at_inertia_number"]
 def inertia_number(shear_rate: Any, pressure: Any, density: Any = 1.0) -> Any:
     """``I = gdot d_p sqrt(rho_p / p)`` (arrays broadcast; ``gdot`` as given, its sign
     kept)."""
-    return shear_rate * np.sqrt(density / pressure)
+    return shear_rate / np.sqrt(pressure / density)
 
 
 def shear_rate_at_inertia_number(inertia: Any, pressure: Any, density: Any = 1.0) -> Any:
