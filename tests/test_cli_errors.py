@@ -416,8 +416,8 @@ def test_random_files_never_give_a_traceback(workdir, capsys, text, toml):
 
 
 def test_interrupted_sweep_stops_its_workers_and_writes_nothing(tmp_path):
-    """SIGINT (Ctrl-C) and SIGTERM during a large sweep on two workers: exit 130 / 143
-    within seconds, one error line after the progress, no worker left, no file."""
+    """SIGINT (Ctrl-C) and SIGTERM during a sweep of 2e5 cases on two workers: exit 130 /
+    143 within 3 s, one error line after the progress, no worker left, no file."""
     import signal
     import subprocess
     import sys
@@ -425,7 +425,7 @@ def test_interrupted_sweep_stops_its_workers_and_writes_nothing(tmp_path):
 
     for sig, status in ((signal.SIGINT, 130), (signal.SIGTERM, 143)):
         out = tmp_path / "big.nc"
-        args = ["sweep", *CASE[:8], "--mean-phi", "0.585", "--slip", "0.5:2:200"]
+        args = ["sweep", *CASE[:8], "--mean-phi", "0.585", "--slip", "0.5:2:1000"]
         args += ["--friction-ratio", "0.1:0.9:200", "--workers", "2", "--output", str(out)]
         proc = subprocess.Popen(
             [sys.executable, "-m", "dilatancy.cli", *args],
@@ -444,7 +444,7 @@ def test_interrupted_sweep_stops_its_workers_and_writes_nothing(tmp_path):
         proc.send_signal(sig)
         started = time.time()
         _, err = proc.communicate(timeout=30)
-        assert time.time() - started < 10
+        assert time.time() - started < 3  # 2e5 cases: ended, workers and all, within 3 s
         assert proc.returncode in (status, -sig)  # SIGTERM: 128 + 15 through SystemExit
         if sig == signal.SIGINT:
             assert err.splitlines()[-1] == "dilatancy: error: interrupted"

@@ -20,7 +20,7 @@ import os
 import sys
 import time
 from collections.abc import Callable, Mapping, Sequence
-from concurrent.futures import ProcessPoolExecutor, as_completed
+from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from typing import Any, TextIO
 
 import numpy as np
@@ -85,6 +85,9 @@ def parse_values(option: str, text: str) -> np.ndarray:
         raise ParameterError(f"--{option}: count {n} is above the {MAX_CASES} cases a sweep takes")
     return np.linspace(first, last, n)
 
+
+#: Rows of a sweep submitted to the pool ahead of the workers, per worker.
+ROWS_IN_FLIGHT_PER_WORKER = 4
 
 #: Combinations of the other swept values tried for a value that fails with their first.
 MAX_VALUE_CHECKS = 10_000
@@ -273,12 +276,23 @@ def run_sweep(
         context = multiprocessing.get_context("fork" if sys.platform == "linux" else "spawn")
         pool = ProcessPoolExecutor(max_workers=workers, mp_context=context)
         try:
-            futures = {
-                pool.submit(_solve_row, dict(base), row, flow): index
-                for index, row in zip(lead, rows, strict=True)
-            }
-            for future in as_completed(futures):
-                store(futures[future], future.result())
+            # A bounded window of rows in flight (not every row at once): an interrupt then
+            # has little to cancel and collect, and ends the command at once.
+            queued = iter(zip(lead, rows, strict=True))
+            pending: dict[Any, tuple[int, ...]] = {}
+
+            def submit_next() -> None:
+                item = next(queued, None)
+                if item is not None:
+                    pending[pool.submit(_solve_row, dict(base), item[1], flow)] = item[0]
+
+            for _ in range(ROWS_IN_FLIGHT_PER_WORKER * workers):
+                submit_next()
+            while pending:
+                finished, _ = wait(pending, return_when=FIRST_COMPLETED)
+                for future in finished:
+                    store(pending.pop(future), future.result())
+                    submit_next()
         except BaseException:
             # Interrupted (Ctrl-C, SIGTERM) or failed: drop the rows not started and end the
             # workers now, rather than letting them finish the grid.
