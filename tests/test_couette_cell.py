@@ -242,7 +242,7 @@ def test_gravity_with_variable_phi_is_refused_rather_than_solved_without_its_sec
     ("changes", "match"),
     [
         ({"height": 0.0}, "height must be > 0"),
-        ({"outer_radius": 10.0}, "outer_radius must be > inner_radius"),
+        ({"outer_radius": 10.0}, "outer_radius must be >= inner_radius"),
         ({"slip": -1.0}, "slip must be >= 0"),
         ({"friction_ratio": 1.5}, r"friction_ratio must be in \(0, 1\]"),
         ({"base": "sticky"}, "base must be one of rigid, frictionless"),

@@ -6,7 +6,7 @@ import math
 
 from dilatancy.errors import ParameterError
 
-__all__ = ["MAX_LENGTH", "MIN_WIDTH", "finite", "length", "width"]
+__all__ = ["MAX_LENGTH", "MIN_WIDTH", "check_annulus", "finite", "length", "width"]
 
 #: Largest length (gap, radius, ell) in d_p: far beyond any granular cell, and small enough
 #: that squares and exponentials of lengths over ell stay finite.
@@ -46,3 +46,13 @@ def width(name: str, value: object, meaning: str = "in d_p") -> float:
             f"got {value!r}"
         )
     return number
+
+
+def check_annulus(inner_radius: float, outer_radius: float) -> None:
+    """Refuse an annulus narrower than :data:`MIN_WIDTH` (``R_o - R_i``, one particle)."""
+    if not outer_radius >= inner_radius + MIN_WIDTH:
+        raise ParameterError(
+            f"outer_radius must be >= inner_radius + {MIN_WIDTH:g} = "
+            f"{inner_radius + MIN_WIDTH:g} (R_o - R_i at least one particle), "
+            f"got {outer_radius!r}"
+        )

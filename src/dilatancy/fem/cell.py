@@ -17,7 +17,7 @@ from dilatancy.parameters import RHEOLOGY_OPTIONS
 from dilatancy.rheology.closures import CriticalStateClosure
 from dilatancy.rheology.dsouza_nott import DsouzaNott
 from dilatancy.rheology.walls import check_friction_ratio, check_slip
-from dilatancy.validation import finite, length
+from dilatancy.validation import check_annulus, finite, length
 
 __all__ = ["BASES", "COUETTE_CELL_OPTIONS", "TOPS", "CouetteCell"]
 
@@ -129,11 +129,7 @@ class CouetteCell(FlowCase):
         set_(self, "inner_radius", length("inner_radius", inner_radius, "R_i in d_p"))
         set_(self, "outer_radius", length("outer_radius", outer_radius, "R_o in d_p"))
         set_(self, "height", length("height", height, "fill height H in d_p"))
-        if not self.outer_radius > self.inner_radius:
-            raise ParameterError(
-                f"outer_radius must be > inner_radius = {self.inner_radius:g} (R_o > R_i), "
-                f"got {self.outer_radius!r}"
-            )
+        check_annulus(self.inner_radius, self.outer_radius)
         set_(self, "slip", check_slip(slip))
         set_(self, "friction_ratio", check_friction_ratio(friction_ratio))
         set_(

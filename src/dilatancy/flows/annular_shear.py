@@ -41,7 +41,7 @@ from dilatancy.rheology.walls import check_friction_ratio, check_slip, wall_shea
 from dilatancy.solution import AnnularShearSolution
 from dilatancy.solvers.collocation import CollocationSolution, FieldSolution
 from dilatancy.solvers.problem import Condition, EndValue, Integral, LocalValues
-from dilatancy.validation import MIN_WIDTH, finite, length
+from dilatancy.validation import check_annulus, finite, length
 
 __all__ = ["AnnularShear"]
 
@@ -131,12 +131,7 @@ class AnnularShear(FlowCase):
         if outer_phi is None:
             outer_phi = self.wall_phi
         set_(self, "outer_phi", None if outer_phi is None else finite("outer_phi", outer_phi))
-        if not self.outer_radius >= self.inner_radius + MIN_WIDTH:
-            raise ParameterError(
-                f"outer_radius must be >= inner_radius + {MIN_WIDTH:g} = "
-                f"{self.inner_radius + MIN_WIDTH:g} (R_o - R_i at least one particle), "
-                f"got {self.outer_radius!r}"
-            )
+        check_annulus(self.inner_radius, self.outer_radius)
         closure = self.closure
         closure.check_volume_fraction(self.mean_phi, "mean_phi")
         if not self.constant_phi:
