@@ -332,12 +332,12 @@ def test_sweep_and_fit_take_the_annular_flow(tmp_path, capsys):
     data = {"r": r}
     for name in ("u", "phi"):
         data[name] = (fields[name].reshape(points.shape) * weights).sum(axis=1)
-    options = {"inner-radius": 20.0, "outer-radius": 60.0, "wall-phi": 0.55, "mean-phi": 0.6}
+    options = {"inner_radius": 20.0, "outer_radius": 60.0, "wall_phi": 0.55, "mean_phi": 0.6}
     fit = fit_profile(
-        data, options, ["slip", "friction-ratio"], bin_width=2.0, flow="annular-shear"
+        data, options, ["slip", "friction_ratio"], bin_width=2.0, flow="annular-shear"
     )
     assert fit.values["slip"] == pytest.approx(0.5, rel=1e-6)
-    assert fit.values["friction-ratio"] == pytest.approx(0.8, rel=1e-6)
+    assert fit.values["friction_ratio"] == pytest.approx(0.8, rel=1e-6)
     # Each ring's weights (proportional to r) sum to one.
     assert np.max(np.abs(weights.sum(axis=1) - 1)) < 1e-15
 
@@ -427,14 +427,14 @@ def test_review_fixes_defaults_follow_immutability_and_fit_bounds(tmp_path):
 
     r = np.linspace(21.0, 59.0, 20)
     data = {"r": r, **{k: sol.fields(r)[k] for k in ("u", "phi")}}
-    options = {"inner-radius": 20.0, "outer-radius": 62.0, "wall-phi": 0.55, "mean-phi": 0.6}
+    options = {"inner_radius": 20.0, "outer_radius": 62.0, "wall_phi": 0.55, "mean_phi": 0.6}
     fit = fit_profile(
-        data, {**options, "friction-ratio": 0.8}, ["outer-radius", "slip"], flow="annular-shear"
+        data, {**options, "friction_ratio": 0.8}, ["outer_radius", "slip"], flow="annular-shear"
     )
-    assert fit.values["outer-radius"] == pytest.approx(60.0, rel=1e-6)
+    assert fit.values["outer_radius"] == pytest.approx(60.0, rel=1e-6)
     assert fit.values["slip"] == pytest.approx(0.5, rel=1e-6)
-    with pytest.raises(ParameterError, match="--free outer-slip: the default member"):
-        fit_profile(data, options, ["outer-slip", "slip"], flow="annular-shear")
+    with pytest.raises(ParameterError, match=r"free .outer_slip.: the default member"):
+        fit_profile(data, options, ["outer_slip", "slip"], flow="annular-shear")
 
 
 @pytest.mark.parametrize("alpha", [1e-30, 1e6])

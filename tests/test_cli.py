@@ -111,7 +111,7 @@ def test_case_file_with_command_line_override(tmp_path, capsys):
     case = tmp_path / "case.toml"
     case.write_text(
         'gap = 40\nslip = 1.65\n"friction-ratio" = 0.33\n"wall-phi" = 0.56\n'
-        '"mean-phi" = 0.585\npoints = 5\n'
+        '"mean_phi" = 0.585\npoints = 5\n'
     )
     a, b = tmp_path / "a.csv", tmp_path / "b.csv"
     assert run(["plane-shear", "--case", str(case), "--output", str(a)], capsys)[0] == 0

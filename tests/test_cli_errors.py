@@ -195,7 +195,7 @@ NAMED = [
      "--gap must be >= 1 (W in d_p: at least one particle across), got 0.001"),
     (["fit", "good.csv", "--gap", "23", "--gravity", "--normal-stress", "23", "--wall-phi",
       "0.58", "--free", "mean-phi,slip", "--output", "f.json"], 1,
-     "--free mean-phi applies only without gravity"),  # not "give a starting value"
+     "--free 'mean_phi' applies only without gravity"),  # not "give a starting value"
     (["plane-shear", *CASE[2:], "--gap", "100000", "--output", "x.csv"], 1,
      "a gap above 1000 ell: wall layers"),  # why a residual of 1e-15 did not converge
     (["plane-shear", "--output", "x.csv", "--gap", "40", "--sli", "1"], 2,
@@ -496,3 +496,25 @@ def test_the_python_api_validates_its_domain():
                 method([y])
     with pytest.raises(ParameterError, match="y must be finite"):
         solution.fields([float("nan")])
+
+
+@pytest.mark.parametrize(
+    ("library", "command_line"),
+    [
+        ("mean_phi must be in (0.5, 0.63)", "--mean-phi must be in (0.5, 0.63)"),
+        ("gap must be > 0 (in d_p), got -1", "--gap must be > 0 (in d_p), got -1"),
+        ("closure and `alpha` exclude each other", "--closure and --alpha exclude each other"),
+        ("the gap is wider than `ell` times 1000", "the gap is wider than --ell times 1000"),
+        ("free 'friction_ratio': give base_phi", "--free 'friction_ratio': give --base-phi"),
+        ("`model` ngf predicts a uniform phi", "--model ngf predicts a uniform phi"),
+        ("NGF's `amplitude` of xi", "NGF's --cooperativity of xi"),
+        ("slip and friction (3.2) at both walls", "--slip and friction (3.2) at both walls"),
+        ("the slip at the wall, `unknown`", "the slip at the wall, unknown"),
+    ],
+)
+def test_the_command_line_renames_exactly_the_parameters_a_message_names(library, command_line):
+    """A compound name anywhere, a one-word name in backquotes or first: the option; a
+    quoted value, prose and unknown names stay (errors.py states the convention)."""
+    from dilatancy.cli.messages import cli_message
+
+    assert cli_message(library) == command_line

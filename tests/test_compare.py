@@ -21,8 +21,8 @@ from dilatancy.simulation import solve_steady
 pytest.importorskip("matplotlib")
 
 R = np.arange(15.5, 40.0, 1.0)
-ANNULUS = {"inner-radius": 15.0, "outer-radius": 40.0}
-CLOSURE = {"alpha": 0.01, "phi-min": 0.7, "phi-max": 0.9069}
+ANNULUS = {"inner_radius": 15.0, "outer_radius": 40.0}
+CLOSURE = {"alpha": 0.01, "phi_min": 0.7, "phi_max": 0.9069}
 
 
 def _noisy(u, phi, seed, u_err=0.005, phi_err=0.003):
@@ -38,10 +38,10 @@ def _noisy(u, phi, seed, u_err=0.005, phi_err=0.003):
 
 def test_a_fluidity_profile_is_ranked_to_ngf_with_its_parameters(tmp_path):
     loading = ShearLoading.annular(15.0, 40.0, wall_speed=0.05, pressure=1.0)
-    truth = {"static-friction": 0.30, "cooperativity": 0.8}
+    truth = {"static_friction": 0.30, "cooperativity": 0.8}
     solution = solve_nonlocal_fluidity(loading, NonlocalGranularFluidity(0.30, 0.9377, 0.8))
     data = _noisy(solution.velocity(R), np.full(R.size, 0.82), seed=1)
-    options = {**ANNULUS, **CLOSURE, "wall-speed": 0.05, "wall-phi": 0.82}
+    options = {**ANNULUS, **CLOSURE, "wall_speed": 0.05, "wall_phi": 0.82}
     fits = compare_models(data, options, ["dsouza-nott", "ngf", "local"], "annular-shear")
     rows = write_comparison(fits, data, "annular-shear", tmp_path)
     assert rows[0]["model"] == "ngf"
@@ -54,11 +54,11 @@ def test_a_fluidity_profile_is_ranked_to_ngf_with_its_parameters(tmp_path):
     saved = json.loads((tmp_path / "comparison.json").read_text())
     assert [m["model"] for m in saved["models"]] == [r["model"] for r in rows]
     # k counts the slip, the two material parameters and the uniform phi.
-    assert rows[0]["free"] == ["slip", "static-friction", "cooperativity", "uniform-phi"]
+    assert rows[0]["free"] == ["slip", "static_friction", "cooperativity", "uniform_phi"]
     assert saved["models"][0]["aic"] == pytest.approx(rows[0]["chi2"] + 2 * 4)
     assert rows[0]["acceptable"] and saved["verdict"].startswith("Acceptable")
     # The uniform phi is the weighted mean of the data's phi; the data do not slip.
-    assert rows[0]["parameters"]["uniform-phi"]["value"] == pytest.approx(np.mean(data["phi"]))
+    assert rows[0]["parameters"]["uniform_phi"]["value"] == pytest.approx(np.mean(data["phi"]))
     assert rows[0]["parameters"]["slip"]["value"] < 3 * rows[0]["parameters"]["slip"]["stderr"]
 
 
@@ -69,14 +69,14 @@ def test_a_dilatant_profile_is_ranked_to_dsouza_nott(tmp_path):
     )
     fields = solve_steady(case).fields(R)
     data = _noisy(fields["u"], fields["phi"], seed=2)
-    options = {**ANNULUS, **CLOSURE, "wall-phi": 0.78, "mean-phi": 0.83, "wall-speed": 0.05}
+    options = {**ANNULUS, **CLOSURE, "wall_phi": 0.78, "mean_phi": 0.83, "wall_speed": 0.05}
     fits = compare_models(
         data, options, ["dsouza-nott", "constant-phi", "ngf", "local"], "annular-shear"
     )
     rows = write_comparison(fits, data, "annular-shear", tmp_path, plot=False)
     assert rows[0]["model"] == "dsouza-nott"
     best = rows[0]["parameters"]
-    for name, value in (("slip", 0.5), ("friction-ratio", 0.6), ("wall-phi", 0.78)):
+    for name, value in (("slip", 0.5), ("friction_ratio", 0.6), ("wall_phi", 0.78)):
         assert abs(best[name]["value"] - value) < 3 * best[name]["stderr"]
     assert rows[0]["phi"] == "profile"
     assert rows[0]["reduced_chi2"] < 2 < rows[1]["reduced_chi2"]
@@ -103,7 +103,7 @@ def test_a_local_profile_prefers_the_local_law_and_failures_are_reported(tmp_pat
     assert "dsouza-nott could not be fitted" in captured.err
     rows = json.loads((out / "comparison.json").read_text())["models"]
     assert rows[0]["model"] == "local"
-    fitted = rows[0]["parameters"]["static-friction"]
+    fitted = rows[0]["parameters"]["static_friction"]
     assert abs(fitted["value"] - 0.35) < 3 * fitted["stderr"]
     # Dsouza-Nott with the default closure (phi_max = 0.63 for spheres) cannot hold these
     # area fractions: reported as failed with its reason; the others still come out.
@@ -117,7 +117,7 @@ def test_a_local_profile_prefers_the_local_law_and_failures_are_reported(tmp_pat
     assert "--models names an unknown model 'nope'" in capsys.readouterr().err
     twice = [*args[:-4], "--free", "local:static-friction,static-friction"]
     assert main([*twice, "--output", str(tmp_path / "w")]) == 1
-    assert "--free local: names static-friction twice" in capsys.readouterr().err
+    assert "--free local: names 'static_friction' twice" in capsys.readouterr().err
     # Without --wall-speed the rate-dependent models cannot be fitted: an input error
     # before any fit (not "fit failed" rows and exit status 0).
     no_speed = [*args[:7], *args[9:-2], "--output", str(tmp_path / "z")]
@@ -144,10 +144,10 @@ def test_fit_takes_a_rate_dependent_model(tmp_path, capsys):
     assert main(args) == 0, capsys.readouterr().err
     report = json.loads(out.read_text())
     assert report["model"] == "ngf" and report["dof"] == 2 * R.size - 2
-    for name, value in (("static-friction", 0.30), ("cooperativity", 0.8)):
+    for name, value in (("static_friction", 0.30), ("cooperativity", 0.8)):
         assert abs(report[name]["value"] - value) < 3 * report[name]["stderr"]
     assert main([*args[:-4], "--free", "friction-ratio", "--output", str(out)]) == 1
-    assert "cannot fit 'friction-ratio' with --model ngf" in capsys.readouterr().err
+    assert "cannot fit 'friction_ratio' with --model ngf" in capsys.readouterr().err
 
 
 def test_a_gradient_expansion_profile_is_ranked_to_bouzid_with_its_length():
@@ -157,11 +157,11 @@ def test_a_gradient_expansion_profile_is_ranked_to_bouzid_with_its_length():
     loading = ShearLoading.annular(15.0, 40.0, wall_speed=0.05, pressure=1.0)
     model = BouzidGradientExpansion(MuOfI(), nonlocality=2.0)
     data = _noisy(solve_bouzid(loading, model).velocity(R), np.full(R.size, 0.82), seed=5)
-    options = {**ANNULUS, "wall-speed": 0.05}
+    options = {**ANNULUS, "wall_speed": 0.05}
     fits = compare_models(data, options, ["bouzid", "ngf", "local"], "annular-shear")
     rows = comparison_table(fits, data, "annular-shear", None)
     assert rows[0]["model"] == "bouzid"
-    assert rows[0]["free"] == ["slip", "nonlocality", "uniform-phi"]
+    assert rows[0]["free"] == ["slip", "nonlocality", "uniform_phi"]
     fitted = rows[0]["parameters"]["nonlocality"]
     assert abs(fitted["value"] - 2.0) < 3 * fitted["stderr"] and fitted["stderr"] < 0.5
 
@@ -174,11 +174,11 @@ def test_a_constant_phi_profile_is_ranked_to_constant_phi():
     )  # fmt: skip
     fields = solve_steady(case).fields(R)
     data = _noisy(fields["u"], fields["phi"], seed=6)
-    options = {**ANNULUS, **CLOSURE, "wall-phi": 0.83, "mean-phi": 0.83, "wall-speed": 0.05}
+    options = {**ANNULUS, **CLOSURE, "wall_phi": 0.83, "mean_phi": 0.83, "wall_speed": 0.05}
     fits = compare_models(data, options, ["constant-phi", "dsouza-nott", "local"], "annular-shear")
     rows = comparison_table(fits, data, "annular-shear", None)
     assert [r["model"] for r in rows[:2]] == ["constant-phi", "dsouza-nott"]
-    for name, value in (("slip", 0.5), ("friction-ratio", 0.6)):
+    for name, value in (("slip", 0.5), ("friction_ratio", 0.6)):
         fitted = rows[0]["parameters"][name]
         assert abs(fitted["value"] - value) < 3 * fitted["stderr"]
 

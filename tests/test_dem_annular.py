@@ -306,4 +306,4 @@ def test_seeds_combine_and_the_profile_feeds_the_annular_fit(smoke_run, tmp_path
     assert main(args) == 0, capsys.readouterr().err
     fitted = json.loads(fit_json.read_text())
     assert fitted["dof"] == 2 * data.shape[0] - 2
-    assert fitted["slip"]["value"] >= 0 and 0 < fitted["friction-ratio"]["value"] <= 1
+    assert fitted["slip"]["value"] >= 0 and 0 < fitted["friction_ratio"]["value"] <= 1

@@ -43,10 +43,10 @@ def test_the_fit_options_are_those_of_the_verdict():
     the starting wall phi's are the end bins moved inside the closure's domain."""
     run = read_run(DATA / "ps_dw1")
     options, free = fit_options(run)
-    assert free == ["slip", "friction-ratio", "wall-phi", "base-phi", "mid-velocity"]
-    assert options["mean-phi"] == run.summary["mean_phi_measured"]
+    assert free == ["slip", "friction_ratio", "wall_phi", "base_phi", "mid_velocity"]
+    assert options["mean_phi"] == run.summary["mean_phi_measured"]
     assert options["gap"] == run.summary["gap"] == 40.0
-    assert options["wall-phi"] > run.profile["phi"][0]  # the first bin is below phi_min
+    assert options["wall_phi"] > run.profile["phi"][0]  # the first bin is below phi_min
 
 
 def test_a_directory_that_is_no_run_and_a_run_of_the_other_figure_are_refused(tmp_path, capsys):

@@ -289,5 +289,5 @@ def test_rolling_friction_recorded_and_resume_refuses_another(tmp_path: Path) ->
     record = json.loads((out / "config.json").read_text())
     assert record["inputs"]["rolling_friction"] == 0.1
     assert record["mu_roll"] == 0.1 and record["k_roll"] > 0
-    with pytest.raises(DemError, match=re.escape("--rolling-friction 0.1 (asked 0.2)")):
+    with pytest.raises(DemError, match=re.escape("rolling_friction 0.1 (asked 0.2)")):
         run_calibration(config.replace(rolling_friction=0.2), out, ranks=1, resume=True)

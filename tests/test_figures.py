@@ -94,9 +94,9 @@ def test_value_with_error_keeps_the_digits_the_error_allows():
 
 def test_fit_subtitle_rounds_each_value_to_its_error():
     result = SimpleNamespace(
-        values={"slip": 55.1537, "friction-ratio": 0.4, "wall-phi": 0.80909},
-        stderr={"slip": 30.2, "friction-ratio": 0.0, "wall-phi": 0.000321},
-        at_bound=["friction-ratio"],
+        values={"slip": 55.1537, "friction_ratio": 0.4, "wall_phi": 0.80909},
+        stderr={"slip": 30.2, "friction_ratio": 0.0, "wall_phi": 0.000321},
+        at_bound=["friction_ratio"],
         chi2=44470.0,
         dof=47,
     )

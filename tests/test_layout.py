@@ -2,6 +2,7 @@
 solvers nothing of the model, and the independent references nothing of the solvers."""
 
 import ast
+import re
 from pathlib import Path
 
 import pytest
@@ -102,3 +103,37 @@ def test_fits_comparisons_and_sweeps_name_no_flow(module):
         if isinstance(side, ast.Constant) and side.value in FLOWS
     ]
     assert not named, f"{module} compares a flow's name on lines {named}"
+
+
+def test_the_library_spells_no_option_of_the_command_line():
+    """Below cli/ a parameter has its Python name only: no ``--option`` in a message or a
+    help text, and no option dictionary keyed by ``friction-ratio``; the command line alone
+    spells options (cli/arguments.py ``option``, cli/messages.py).  Docstrings and the
+    SLURM header of an exported DEM job are not option spellings."""
+    from dilatancy.cli.messages import _option_names
+    from dilatancy.models import MODELS
+
+    # A model's name ("constant-phi") is a name, not an option.
+    hyphenated = {name.replace("_", "-") for name in _option_names() if "_" in name} - set(MODELS)
+    found = []
+    for path in sorted(PACKAGE.rglob("*.py")):
+        if "cli" in path.relative_to(PACKAGE).parts:
+            continue
+        tree = ast.parse(path.read_text())
+        docstrings = {
+            id(node.body[0].value)
+            for node in ast.walk(tree)
+            if isinstance(node, (ast.Module, ast.ClassDef, ast.FunctionDef))
+            and node.body
+            and isinstance(node.body[0], ast.Expr)
+            and isinstance(node.body[0].value, ast.Constant)
+        }
+        for node in ast.walk(tree):
+            if not (isinstance(node, ast.Constant) and isinstance(node.value, str)):
+                continue
+            if id(node) in docstrings or "#SBATCH" in node.value:
+                continue
+            text = node.value
+            if re.search(r"(?<![\w-])--[a-z]", text) or text in hyphenated:
+                found.append(f"{path.relative_to(PACKAGE)}:{node.lineno}: {text[:60]!r}")
+    assert not found, "option spellings below cli/:\n" + "\n".join(found)

@@ -264,8 +264,8 @@ def test_sweep_takes_a_rate_dependent_model(tmp_path):
     from dilatancy.cli import main
     from dilatancy.sweep import run_sweep
 
-    base = {"model": "ngf", "inner-radius": 20.0, "outer-radius": 60.0}
-    ds = run_sweep(base, {"wall-speed": np.array([0.02, 0.05])}, workers=1, flow="annular-shear")
+    base = {"model": "ngf", "inner_radius": 20.0, "outer_radius": 60.0}
+    ds = run_sweep(base, {"wall_speed": np.array([0.02, 0.05])}, workers=1, flow="annular-shear")
     assert list(ds.data_vars) == ["wall_friction", "yield_point", "mid_velocity",
                                   "wall_inertia_number", "status"]  # fmt: skip
     expected = solve_nonlocal_fluidity(ANNULUS, GLASS_BEADS).wall_friction
@@ -281,14 +281,14 @@ def test_sweep_takes_a_rate_dependent_model(tmp_path):
 def test_one_entry_point_solves_every_model_on_every_flow(model):
     from dilatancy.models import solve_model
 
-    dn = {"slip": 1.0, "friction-ratio": 0.5, "mean-phi": 0.585, "wall-phi": 0.56}
+    dn = {"slip": 1.0, "friction_ratio": 0.5, "mean_phi": 0.585, "wall_phi": 0.56}
     if model == "constant-phi":
-        dn.pop("wall-phi")
-    rate = {"wall-speed": 0.05}
+        dn.pop("wall_phi")
+    rate = {"wall_speed": 0.05}
     own = rate if model in ("ngf", "bouzid", "local") else dn
     for flow, geometry in (
         ("plane-shear", {"gap": 20.0}),
-        ("annular-shear", {"inner-radius": 20.0, "outer-radius": 40.0}),
+        ("annular-shear", {"inner_radius": 20.0, "outer_radius": 40.0}),
     ):
         solution = solve_model({"model": model, **geometry, **own}, flow)
         a, b = (0.0, 20.0) if flow == "plane-shear" else (20.0, 40.0)

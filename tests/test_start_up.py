@@ -425,11 +425,11 @@ def test_gravity_start_up_ends_on_figure_3():
     options = {
         "gap": 23.0,
         "slip": 1.65,
-        "friction-ratio": 0.33,
-        "wall-phi": 0.59,
+        "friction_ratio": 0.33,
+        "wall_phi": 0.59,
         "gravity": True,
-        "normal-stress": 23.0,
-        "initial-phi": "hydrostatic",
+        "normal_stress": 23.0,
+        "initial_phi": "hydrostatic",
         "strain": 3.0,
     }
     case = start_up_from_options(options)
@@ -461,7 +461,7 @@ def test_case_file_reads_the_hydrostatic_start_and_profile_paths(tmp_path):
     case = tmp_path / "case.toml"
     case.write_text('gravity = true\ninitial-phi = "hydrostatic"\nclosure = "c.toml"\n')
     options = read_start_up_case(case)
-    assert options["initial-phi"] == "hydrostatic"  # a keyword, not a path
+    assert options["initial_phi"] == "hydrostatic"  # a keyword, not a path
     assert options["closure"] == str(tmp_path / "c.toml")  # relative to the case file
     assert options["gravity"] is True
 
@@ -514,8 +514,8 @@ def test_a_weak_rate_dependence_selects_the_member_with_equal_wall_inertia_numbe
     from dilatancy.simulation import solve_steady
 
     steady_case = case_from_options(
-        {"gap": 40.0, "slip": 1.65, "friction-ratio": 0.33, "wall-phi": 0.56,
-         "base-phi": 0.58, "mean-phi": 0.585, "mid-velocity": 0.5},
+        {"gap": 40.0, "slip": 1.65, "friction_ratio": 0.33, "wall_phi": 0.56,
+         "base_phi": 0.58, "mean_phi": 0.585, "mid_velocity": 0.5},
         "plane-shear",
     )  # fmt: skip
     family = solve_steady(steady_case, select=False)

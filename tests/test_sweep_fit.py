@@ -13,23 +13,27 @@ from dilatancy.fitting import fit_profile, read_profile
 from dilatancy.options import case_from_options
 from dilatancy.sweep import check_swept_values, parse_values, run_sweep
 
-BASE = {"gap": 40.0, "wall-phi": 0.56, "mean-phi": 0.585}
+BASE = {"gap": 40.0, "wall_phi": 0.56, "mean_phi": 0.585}
 
 
 def test_parse_values():
     np.testing.assert_allclose(parse_values("slip", "0.5:2:4"), [0.5, 1.0, 1.5, 2.0])
     np.testing.assert_allclose(parse_values("slip", "1,3"), [1.0, 3.0])
-    with pytest.raises(ParameterError, match="--slip must be a number, a list"):
+    with pytest.raises(ParameterError, match="`slip` must be a number, a list") as error:
         parse_values("slip", "1:2")
+    # The library names the parameter; the command line shows it as its option.
+    from dilatancy.cli.messages import cli_message
+
+    assert cli_message(str(error.value)).startswith("--slip must be a number, a list")
 
 
 def test_sweep_matches_single_solves_and_closed_form():
-    axes = {"slip": np.array([0.5, 1.5]), "friction-ratio": np.array([0.2, 0.6, 1.0])}
-    ds = run_sweep({**BASE, "constant-phi": True}, axes, workers=2)
+    axes = {"slip": np.array([0.5, 1.5]), "friction_ratio": np.array([0.2, 0.6, 1.0])}
+    ds = run_sweep({**BASE, "constant_phi": True}, axes, workers=2)
     assert ds["slip_moving_wall"].dims == ("slip", "friction_ratio")
     assert int(ds.attrs["failed"]) == 0
     for K in axes["slip"]:
-        for r in axes["friction-ratio"]:
+        for r in axes["friction_ratio"]:
             zeta = np.sqrt(1 - r) / 10
             W = 40.0
             if zeta == 0:
@@ -43,7 +47,7 @@ def test_sweep_matches_single_solves_and_closed_form():
         PlaneShear(gap=40, slip=1.5, friction_ratio=0.6, wall_phi=0.56, mean_phi=0.585)
     ).summary()
     ds2 = run_sweep(
-        BASE, {"slip": np.array([0.5, 1.5]), "friction-ratio": np.array([0.6])}, workers=1
+        BASE, {"slip": np.array([0.5, 1.5]), "friction_ratio": np.array([0.6])}, workers=1
     )
     for key, value in single.items():
         assert float(ds2[key].sel(slip=1.5, friction_ratio=0.6)) == pytest.approx(value, rel=1e-9)
@@ -51,8 +55,8 @@ def test_sweep_matches_single_solves_and_closed_form():
 
 def test_sweep_records_failures_without_stopping():
     ds = run_sweep(
-        {**BASE, "friction-ratio": 0.33},
-        {"mid-velocity": np.array([0.5, 0.99]), "slip": np.array([1.0])},
+        {**BASE, "friction_ratio": 0.33},
+        {"mid_velocity": np.array([0.5, 0.99]), "slip": np.array([1.0])},
         workers=1,
     )
     assert ds["status"].values.tolist() == [[0], [2]]
@@ -101,7 +105,7 @@ def write_profile(path, data, columns=("y", "u", "phi", "u_err", "phi_err")):
     return path
 
 
-TRUE = {"slip": 1.65, "friction-ratio": 0.33, "wall-phi": 0.56}
+TRUE = {"slip": 1.65, "friction_ratio": 0.33, "wall_phi": 0.56}
 
 
 def synthetic(seed, noise_u=0.004, noise_phi=0.001, mid=0.5, gravity=False):
@@ -141,8 +145,8 @@ def test_fit_recovers_known_parameters_within_reported_errors():
     for seed in range(12):
         fit = fit_profile(
             synthetic(seed),
-            {"gap": 40.0, "mean-phi": 0.585, "wall-phi": 0.57},
-            ["slip", "friction-ratio", "wall-phi"],
+            {"gap": 40.0, "mean_phi": 0.585, "wall_phi": 0.57},
+            ["slip", "friction_ratio", "wall_phi"],
         )
         pulls.append([(fit.values[k] - v) / fit.stderr[k] for k, v in TRUE.items()])
         assert fit.dof == 2 * 20 - 3 and fit.weighted
@@ -157,8 +161,8 @@ def test_fit_without_noise_is_exact():
     data = synthetic(0, noise_u=1e-9, noise_phi=1e-9)
     fit = fit_profile(
         data,
-        {"gap": 40.0, "mean-phi": 0.585, "wall-phi": 0.57},
-        ["slip", "friction-ratio", "wall-phi"],
+        {"gap": 40.0, "mean_phi": 0.585, "wall_phi": 0.57},
+        ["slip", "friction_ratio", "wall_phi"],
     )
     for name, value in TRUE.items():
         assert fit.values[name] == pytest.approx(value, rel=1e-6)
@@ -169,10 +173,10 @@ def test_fit_member_of_the_family():
     data = synthetic(1, mid=0.3)
     fit = fit_profile(
         data,
-        {"gap": 40.0, "mean-phi": 0.585, "wall-phi": 0.56},
-        ["slip", "friction-ratio", "mid-velocity"],
+        {"gap": 40.0, "mean_phi": 0.585, "wall_phi": 0.56},
+        ["slip", "friction_ratio", "mid_velocity"],
     )
-    assert abs(fit.values["mid-velocity"] - 0.3) < 2 * fit.stderr["mid-velocity"]
+    assert abs(fit.values["mid_velocity"] - 0.3) < 2 * fit.stderr["mid_velocity"]
     assert abs(fit.values["slip"] - 1.65) < 2 * fit.stderr["slip"]
 
 
@@ -181,20 +185,20 @@ def test_fit_gravity_case():
     options = {
         "gap": 23.0,
         "gravity": True,
-        "normal-stress": 23.0,
-        "base-at": 10.0,
-        "wall-phi": 0.59,
+        "normal_stress": 23.0,
+        "base_at": 10.0,
+        "wall_phi": 0.59,
     }
-    fit = fit_profile(data, options, ["slip", "friction-ratio"])
+    fit = fit_profile(data, options, ["slip", "friction_ratio"])
     assert abs(fit.values["slip"] - 1.65) < 2 * fit.stderr["slip"]
-    assert abs(fit.values["friction-ratio"] - 0.33) < 2 * fit.stderr["friction-ratio"]
+    assert abs(fit.values["friction_ratio"] - 0.33) < 2 * fit.stderr["friction_ratio"]
 
 
 def test_fit_unweighted_scales_errors_by_the_residual():
     data = synthetic(3)
     del data["u_err"], data["phi_err"]
     fit = fit_profile(
-        data, {"gap": 40.0, "mean-phi": 0.585, "wall-phi": 0.57}, ["slip", "friction-ratio"]
+        data, {"gap": 40.0, "mean_phi": 0.585, "wall_phi": 0.57}, ["slip", "friction_ratio"]
     )
     assert not fit.weighted and fit.stderr["slip"] > 0
 
@@ -206,14 +210,14 @@ def test_fit_refuses_what_the_data_cannot_constrain():
     # the fit says so (an infinite error), and still determines the slip.
     fit = fit_profile(
         data,
-        {"gap": 40.0, "mean-phi": 0.585, "wall-phi": 0.57, "constant-phi": True,
-         "friction-ratio": 0.33},
-        ["slip", "wall-phi"],
+        {"gap": 40.0, "mean_phi": 0.585, "wall_phi": 0.57, "constant_phi": True,
+         "friction_ratio": 0.33},
+        ["slip", "wall_phi"],
     )  # fmt: skip
-    assert fit.undetermined == ["wall-phi"] and fit.stderr["wall-phi"] == np.inf
+    assert fit.undetermined == ["wall_phi"] and fit.stderr["wall_phi"] == np.inf
     assert 0 < fit.stderr["slip"] < 0.1 * fit.values["slip"]
     with pytest.raises(ParameterError, match="cannot fit 'speed'"):
-        fit_profile(data, {"gap": 40.0, "mean-phi": 0.585}, ["speed"])
+        fit_profile(data, {"gap": 40.0, "mean_phi": 0.585}, ["speed"])
 
 
 def test_fit_cli_writes_json_and_plot(tmp_path, capsys):
@@ -271,11 +275,11 @@ def test_fit_cli_errors_are_one_line(tmp_path, capsys):
 
 def test_fit_start_outside_bounds_is_refused():
     data = synthetic(0)
-    with pytest.raises(ParameterError, match=r"--friction-ratio \(start of the fit\) must be in"):
+    with pytest.raises(ParameterError, match=r"friction_ratio \(start of the fit\) must be in"):
         fit_profile(
             data,
-            {"gap": 40.0, "mean-phi": 0.585, "wall-phi": 0.57, "friction-ratio": 1.5},
-            ["slip", "friction-ratio"],
+            {"gap": 40.0, "mean_phi": 0.585, "wall_phi": 0.57, "friction_ratio": 1.5},
+            ["slip", "friction_ratio"],
         )
 
 
@@ -291,14 +295,14 @@ def test_fit_to_bin_averaged_data():
     f = solve_plane_shear(case).fields(points.ravel())
     data = {k: (f[k].reshape(points.shape) * weights).sum(axis=1) for k in ("u", "phi")}
     data.update(y=y, u_err=np.full(y.size, 1e-6), phi_err=np.full(y.size, 1e-6))
-    options = {"gap": 40.0, "mean-phi": 0.585, "wall-phi": 0.57}
-    binned = fit_profile(data, options, ["slip", "friction-ratio", "wall-phi"], bin_width=2.0)
+    options = {"gap": 40.0, "mean_phi": 0.585, "wall_phi": 0.57}
+    binned = fit_profile(data, options, ["slip", "friction_ratio", "wall_phi"], bin_width=2.0)
     for name, value in TRUE.items():
         assert binned.values[name] == pytest.approx(value, rel=1e-5)
-    pointwise = fit_profile(data, options, ["slip", "friction-ratio", "wall-phi"])
-    assert abs(pointwise.values["wall-phi"] - 0.56) > 100 * pointwise.stderr["wall-phi"]
+    pointwise = fit_profile(data, options, ["slip", "friction_ratio", "wall_phi"])
+    assert abs(pointwise.values["wall_phi"] - 0.56) > 100 * pointwise.stderr["wall_phi"]
     for width in (0.0, 40.5):
-        with pytest.raises(ParameterError, match=r"--bin-width must be in \(0, 40\]"):
+        with pytest.raises(ParameterError, match=r"bin_width must be in \(0, 40\]"):
             fit_profile(data, options, ["slip"], bin_width=width)
 
 
@@ -340,12 +344,12 @@ def test_fit_reports_parameters_at_a_bound():
     data = {"y": y, "u": f["u"] + 0.002 * rng.normal(size=y.size), "u_err": np.full(y.size, 0.002)}
     fit = fit_profile(
         data,
-        {"gap": 40.0, "mean-phi": 0.585, "wall-phi": 0.56, "friction-ratio": 0.9},
-        ["slip", "friction-ratio"],
+        {"gap": 40.0, "mean_phi": 0.585, "wall_phi": 0.56, "friction_ratio": 0.9},
+        ["slip", "friction_ratio"],
     )
-    assert "friction-ratio" in fit.at_bound and fit.values["friction-ratio"] == pytest.approx(1.0)
+    assert "friction_ratio" in fit.at_bound and fit.values["friction_ratio"] == pytest.approx(1.0)
     assert "slip" not in fit.at_bound
-    assert fit.to_json()["at_bound"] == ["friction-ratio"]
+    assert fit.to_json()["at_bound"] == ["friction_ratio"]
 
 
 def test_fit_survives_trial_points_without_a_solution(monkeypatch):
@@ -368,12 +372,12 @@ def test_fit_survives_trial_points_without_a_solution(monkeypatch):
     monkeypatch.setattr(fitting, "solve_steady", flaky)
     fit = fit_profile(
         data,
-        {"gap": 40.0, "mean-phi": 0.585, "wall-phi": 0.56},
-        ["slip", "friction-ratio"],
+        {"gap": 40.0, "mean_phi": 0.585, "wall_phi": 0.56},
+        ["slip", "friction_ratio"],
     )
     assert len(failures) == 1
     assert fit.values["slip"] == pytest.approx(1.65, rel=1e-6)
-    assert fit.values["friction-ratio"] == pytest.approx(0.33, rel=1e-6)
+    assert fit.values["friction_ratio"] == pytest.approx(0.33, rel=1e-6)
 
 
 def test_at_bound_is_the_optimum_on_a_bound_not_a_value_near_it():
@@ -383,7 +387,7 @@ def test_at_bound_is_the_optimum_on_a_bound_not_a_value_near_it():
     from dilatancy.least_squares import Parameter, minimise
 
     x = np.linspace(0, 1, 11)
-    parameters = [Parameter("slip", 0.0, np.inf), Parameter("friction-ratio", 1e-6, 1.0)]
+    parameters = [Parameter("slip", 0.0, np.inf), Parameter("friction_ratio", 1e-6, 1.0)]
     for intercept, expected in ((-0.05, ["slip"]), (0.05, [])):
         data = intercept + 0.5 * x
 
@@ -401,7 +405,7 @@ def test_at_bound_is_the_optimum_on_a_bound_not_a_value_near_it():
         return (theta[0] + theta[1] * x - data) / 0.01
 
     optimum = minimise(steep, parameters, [np.array([0.3, 0.3])])
-    assert optimum.at_bound == ["friction-ratio"] and optimum.x[1] == 1.0
+    assert optimum.at_bound == ["friction_ratio"] and optimum.x[1] == 1.0
     # A squared length in [1e-3, 1e4] fitted at 0.025 is a decade from its bound: not
     # at it, and its error comes from steps of its own size, not of its range.
     wide = [Parameter("nonlocality", 1e-3, 1e4)]
@@ -444,8 +448,8 @@ def test_fit_names_parameters_the_profile_barely_constrains(tmp_path, capsys):
     assert main([*args, "--free", "slip,friction-ratio", "--output", str(out)]) == 0
     report = json.loads(out.read_text())
     # The optimum is on the bounds (errors then describe no interval).
-    assert report["slip"]["value"] == 0 and report["friction-ratio"]["value"] == 1
-    assert report["at_bound"] == ["slip", "friction-ratio"]
+    assert report["slip"]["value"] == 0 and report["friction_ratio"]["value"] == 1
+    assert report["at_bound"] == ["slip", "friction_ratio"]
     assert report["error_exceeds_value"] == []
     assert "slip = " in capsys.readouterr().out
 
@@ -465,8 +469,8 @@ def test_a_value_valid_with_some_swept_values_is_a_case_in_either_order(tmp_path
     assert status == {(20, 40): 0, (20, 70): 0, (50, 40): 2, (50, 70): 0}
     with pytest.raises(ParameterError, match="must be >= inner_radius \\+ 1 = 81"):
         check_swept_values(
-            {"slip": 1.0, "friction-ratio": 0.3, "wall-phi": 0.56, "mean-phi": 0.585},
-            {"inner-radius": np.array([20.0, 80.0]), "outer-radius": np.array([40.0, 70.0])},
+            {"slip": 1.0, "friction_ratio": 0.3, "wall_phi": 0.56, "mean_phi": 0.585},
+            {"inner_radius": np.array([20.0, 80.0]), "outer_radius": np.array([40.0, 70.0])},
             lambda case: case_from_options(case, "annular-shear"),
         )
 
@@ -488,7 +492,7 @@ def test_a_profile_with_repeated_or_unsorted_rows_is_refused(tmp_path, capsys, r
     assert message in err and len(err.strip().splitlines()) == 1
     data = {"y": np.array([1.0, 3.0, 3.0]), "u": np.array([0.9, 0.5, 0.4])}
     with pytest.raises(ParameterError, match="must increase strictly"):
-        fit_profile(data, {"gap": 6.0, "mean-phi": 0.585, "constant-phi": True}, ["slip"])
+        fit_profile(data, {"gap": 6.0, "mean_phi": 0.585, "constant_phi": True}, ["slip"])
 
 
 def test_a_profile_with_a_byte_order_mark_reads_like_one_without(tmp_path):
@@ -506,14 +510,14 @@ def test_mid_velocity_error_is_the_width_of_the_profile_likelihood():
     with the member fixed at m +- sigma and read sigma from the curvature of chi2(m)
     (chi2 rises by 1 over one standard error for weighted data)."""
     data = synthetic(1, mid=0.3)
-    options = {"gap": 40.0, "mean-phi": 0.585, "wall-phi": 0.56}
-    fit = fit_profile(data, options, ["slip", "friction-ratio", "mid-velocity"])
-    m, sigma = fit.values["mid-velocity"], fit.stderr["mid-velocity"]
+    options = {"gap": 40.0, "mean_phi": 0.585, "wall_phi": 0.56}
+    fit = fit_profile(data, options, ["slip", "friction_ratio", "mid_velocity"])
+    m, sigma = fit.values["mid_velocity"], fit.stderr["mid_velocity"]
     rise = 0.0
     for shifted in (m - sigma, m + sigma):
-        start = {k: fit.values[k] for k in ("slip", "friction-ratio")}
+        start = {k: fit.values[k] for k in ("slip", "friction_ratio")}
         refit = fit_profile(
-            data, {**options, **start, "mid-velocity": shifted}, ["slip", "friction-ratio"]
+            data, {**options, **start, "mid_velocity": shifted}, ["slip", "friction_ratio"]
         )
         rise += refit.chi2 - fit.chi2
     profile_sigma = math.sqrt(2 * sigma**2 / rise)
@@ -526,7 +530,7 @@ def test_fit_result_is_frozen_and_reports_one_line():
     import dataclasses
 
     data = synthetic(3)
-    options = {"gap": 40.0, "mean-phi": 0.585, "wall-phi": 0.56, "friction-ratio": 0.33}
+    options = {"gap": 40.0, "mean_phi": 0.585, "wall_phi": 0.56, "friction_ratio": 0.33}
     fit = fit_profile(data, options, ["slip"])
     with pytest.raises(dataclasses.FrozenInstanceError):
         fit.chi2 = 0.0

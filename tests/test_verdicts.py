@@ -22,7 +22,7 @@ def test_rate_models_with_slip_shear_homogeneously_between_slipping_walls(model)
     ``u/u_w = 1 - (K + y) / (W + 2 K)`` exactly."""
     W, K = 20.0, 2.5
     solution = solve_rate_model(
-        {"model": model, "gap": W, "wall-speed": 0.05, "slip": K}, "plane-shear"
+        {"model": model, "gap": W, "wall_speed": 0.05, "slip": K}, "plane-shear"
     )
     y = np.linspace(0, W, 9)
     np.testing.assert_allclose(solution.velocity(y), 1 - (K + y) / (W + 2 * K), atol=1e-9)
@@ -33,8 +33,8 @@ def test_rate_models_obey_the_slip_law_at_both_annular_walls(model):
     """``u(R_i) - u_w = K s(R_i)`` and ``u(R_o) = -K_o s(R_o)`` with ``s = -gdot``."""
     K, K_o, speed = 1.0, 0.5, 0.05
     solution = solve_rate_model(
-        {"model": model, "inner-radius": 10.0, "outer-radius": 12.0, "wall-speed": speed,
-         "slip": K, "outer-slip": K_o, "static-friction": 0.1},
+        {"model": model, "inner_radius": 10.0, "outer_radius": 12.0, "wall_speed": speed,
+         "slip": K, "outer_slip": K_o, "static_friction": 0.1},
         "annular-shear",
     )  # fmt: skip
     f = solution.fields(np.array([10.0, 12.0]))
@@ -52,8 +52,8 @@ def test_constant_phi_under_a_uniform_load_is_the_closed_form_of_a_rigid_base():
     sinh(zeta W))``."""
     W, K, ratio, ell = 20.0, 1.65, 0.33, 10.0
     case = case_from_options(
-        {"gap": W, "gravity": True, "normal-stress": 1e8, "wall-phi": 0.6, "slip": K,
-         "friction-ratio": ratio, "constant-phi": True, "ell": ell},
+        {"gap": W, "gravity": True, "normal_stress": 1e8, "wall_phi": 0.6, "slip": K,
+         "friction_ratio": ratio, "constant_phi": True, "ell": ell},
         "plane-shear",
     )  # fmt: skip
     y = np.linspace(0, W, 11)
@@ -62,8 +62,8 @@ def test_constant_phi_under_a_uniform_load_is_the_closed_form_of_a_rigid_base():
     np.testing.assert_allclose(solve_steady(case).velocity(y), exact, atol=1e-6)
     # The weight matters at N ~ phi W: the same closed form is then off (the test can fail).
     light = case_from_options(
-        {"gap": W, "gravity": True, "normal-stress": 1.0, "wall-phi": 0.6, "slip": K,
-         "friction-ratio": ratio, "constant-phi": True, "ell": ell},
+        {"gap": W, "gravity": True, "normal_stress": 1.0, "wall_phi": 0.6, "slip": K,
+         "friction_ratio": ratio, "constant_phi": True, "ell": ell},
         "plane-shear",
     )  # fmt: skip
     assert np.max(np.abs(solve_steady(light).velocity(y) - exact)) > 1e-2
@@ -143,8 +143,8 @@ def test_validate_finds_one_changed_number_in_a_committed_comparison(checker, tm
     for shift, same in ((0.5e-3 * 20 * 0.4, True), (2e-3 * 20, False)):
         new = {"parameters": {"slip": {"value": 50.0 + shift, "stderr": 20.0}}}
         assert (checker.differences(new, old, tmp_path) == []) == same
-    old = {"parameters": {"friction-ratio": {"value": 0.9954, "stderr": 6.2e4}}}
-    new = {"parameters": {"friction-ratio": {"value": 0.5, "stderr": 6.2e4}}}
+    old = {"parameters": {"friction_ratio": {"value": 0.9954, "stderr": 6.2e4}}}
+    new = {"parameters": {"friction_ratio": {"value": 0.5, "stderr": 6.2e4}}}
     assert checker.differences(new, old, tmp_path) != []
 
 

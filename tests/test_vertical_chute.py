@@ -111,10 +111,10 @@ def test_the_command_line_sweep_and_fit_reach_the_chute_by_name(tmp_path, capsys
     # A fit of the profile just written recovers its slip and wall friction.
     data = np.genfromtxt(csv, delimiter=",", names=True)
     profile = {"x": data["x"][1:-1:4], "u": data["u"][1:-1:4], "phi": data["phi"][1:-1:4]}
-    options = {"gap": 40.0, "wall-phi": 0.58, "friction": 0.36}
-    fit = fit_profile(profile, options, ["slip", "friction-ratio"], flow="vertical-chute")
+    options = {"gap": 40.0, "wall_phi": 0.58, "friction": 0.36}
+    fit = fit_profile(profile, options, ["slip", "friction_ratio"], flow="vertical-chute")
     assert fit.values["slip"] == pytest.approx(0.7, rel=1e-5)
-    assert fit.values["friction-ratio"] == pytest.approx(0.4, rel=1e-5)
+    assert fit.values["friction_ratio"] == pytest.approx(0.4, rel=1e-5)
     out = tmp_path / "fit.json"
     code = main(
         [
@@ -158,7 +158,7 @@ def test_a_fit_frees_the_material_friction_the_flow_declares():
     x = np.arange(1.0, 40.0, 2.0)
     f = solve_steady(case).fields(x)
     profile = {"x": x, "u": f["u"], "phi": f["phi"]}
-    options = {"gap": 40.0, "slip": 1.0, "friction-ratio": 0.5, "wall-phi": 0.58}
+    options = {"gap": 40.0, "slip": 1.0, "friction_ratio": 0.5, "wall_phi": 0.58}
     fit = fit_profile(profile, {**options, "friction": 0.3}, ["friction"], flow="vertical-chute")
     assert fit.values["friction"] == pytest.approx(0.36, rel=1e-6)
     with pytest.raises(ParameterError, match=r"must be in \[0.01, 5\]"):
@@ -176,23 +176,23 @@ def test_compare_fits_both_rate_independent_models_to_a_chute_profile():
     x = np.arange(1.0, 40.0, 2.0)
     f = solve_steady(case).fields(x)
     profile = {"x": x, "u": f["u"], "phi": f["phi"]}
-    options = {"gap": 40.0, "friction": 0.36, "slip": 0.7, "friction-ratio": 0.4}
-    options["wall-phi"] = 0.57
+    options = {"gap": 40.0, "friction": 0.36, "slip": 0.7, "friction_ratio": 0.4}
+    options["wall_phi"] = 0.57
     assert default_free("dsouza-nott", "vertical-chute", False) == [
         "slip",
-        "friction-ratio",
-        "wall-phi",
+        "friction_ratio",
+        "wall_phi",
     ]
     dn, constant = compare_models(
         profile, options, ["dsouza-nott", "constant-phi"], flow="vertical-chute"
     )
     assert dn.ok and constant.ok, (dn.error, constant.error)
     assert dn.fit.values["slip"] == pytest.approx(1.0, rel=1e-5)
-    assert dn.fit.values["friction-ratio"] == pytest.approx(0.5, rel=1e-5)
-    assert dn.fit.values["wall-phi"] == pytest.approx(0.58, rel=1e-6)
-    assert constant.free == ["slip", "friction-ratio", "mean-phi"]
+    assert dn.fit.values["friction_ratio"] == pytest.approx(0.5, rel=1e-5)
+    assert dn.fit.values["wall_phi"] == pytest.approx(0.58, rel=1e-6)
+    assert constant.free == ["slip", "friction_ratio", "mean_phi"]
     assert "friction" not in constant.fit.fixed  # the uniform phi closes P instead
     assert constant.fit.chi2 > 1e3 * dn.fit.chi2
-    (ngf,) = compare_models(profile, {**options, "wall-speed": 1.0}, ["ngf"], flow="vertical-chute")
+    (ngf,) = compare_models(profile, {**options, "wall_speed": 1.0}, ["ngf"], flow="vertical-chute")
     assert not ngf.ok
     assert "written for plane-shear, annular-shear, not vertical-chute" in ngf.error

@@ -37,14 +37,14 @@ calibration = tomllib.loads((data_dir / "calibration" / "closure.toml").read_tex
 options = {
     "gap": summary["gap"],
     "gravity": True,
-    "normal-stress": summary["top_wall"]["normal_stress"],
+    "normal_stress": summary["top_wall"]["normal_stress"],
     "closure": str(run / "closure.toml"),
     # The DEM's phi at the wall as the starting value, inside the closure's domain.
-    "wall-phi": max(float(data["phi"][0]), closure.phi_min + 5e-3),
+    "wall_phi": max(float(data["phi"][0]), closure.phi_min + 5e-3),
     # The rate-dependent model needs the wall speed (in the run's stress unit) and
     # starts from the calibrated quasi-static friction.
-    "wall-speed": DemPlaneShear(**summary["inputs"]).wall_speed,
-    "static-friction": calibration["friction"]["mu_s"],
+    "wall_speed": DemPlaneShear(**summary["inputs"]).wall_speed,
+    "static_friction": calibration["friction"]["mu_s"],
 }
 models = ["dsouza-nott", "constant-phi", "bouzid"]
 fits = compare_models(data, options, models, "plane-shear", bin_width=2.0)

@@ -31,13 +31,13 @@ velocity = {name: data[name] for name in ("y", "u", "u_err")}
 options = {
     "gap": summary["gap"],
     "gravity": True,
-    "normal-stress": summary["top_wall"]["normal_stress"],
-    "constant-phi": True,
-    "wall-phi": float(np.mean(data["phi"])),
+    "normal_stress": summary["top_wall"]["normal_stress"],
+    "constant_phi": True,
+    "wall_phi": float(np.mean(data["phi"])),
     # The closure calibrated for these spheres sets the domain phi must lie in.
     "closure": str(run / "closure.toml"),
 }
-for free in (["slip", "friction-ratio"], ["slip", "friction-ratio", "ell"]):
+for free in (["slip", "friction_ratio"], ["slip", "friction_ratio", "ell"]):
     fit = fit_profile(velocity, options, free, bin_width=2.0)
     print(
         f"free {', '.join(free)}: rms u {fit.residual_rms:.4f}, reduced chi2 "

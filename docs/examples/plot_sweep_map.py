@@ -21,9 +21,9 @@ from dilatancy.sweep import parse_values, run_sweep
 
 axes = {
     "slip": parse_values("slip", "0.5:3:24"),
-    "friction-ratio": parse_values("friction-ratio", "0.1:0.9:24"),
+    "friction_ratio": parse_values("friction_ratio", "0.1:0.9:24"),
 }
-sweep = run_sweep({"gap": 40, "wall-phi": 0.56, "mean-phi": 0.585}, axes)
+sweep = run_sweep({"gap": 40, "wall_phi": 0.56, "mean_phi": 0.585}, axes)
 print(sweep)
 print("cases not solved:", int(np.count_nonzero(sweep.status)))
 

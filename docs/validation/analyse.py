@@ -126,9 +126,9 @@ def _dem_friction_fit(data, options, free, ratio, u_only, flow, bin_width):
     None where the DEM's ratio is not below 1 (no decay length to split)."""
     if not ratio < 1:
         return []
-    names = [n for n in free if n != "friction-ratio"] + ["ell"]
+    names = [n for n in free if n != "friction_ratio"] + ["ell"]
     label = f"constant-phi, ell free, DEM mu_w/mu = {ratio:.3f}"
-    fixed = {**options, "friction-ratio": ratio}
+    fixed = {**options, "friction_ratio": ratio}
     return [_fit(data, fixed, names, label, u_only, flow, bin_width)]
 
 
@@ -160,9 +160,9 @@ def analyse_run(run: Path, calibration: Path, data_dir: Path) -> dict[str, Any]:
     # bin) as starting values, moved inside the calibrated closure's domain.
     options, free = fit_options(read_run(out))
     base = {k: v for k, v in options.items() if k != "closure"}
-    paper_start = {**base, "wall-phi": min(max(float(data["phi"][0]), 0.501), 0.629)}
+    paper_start = {**base, "wall_phi": min(max(float(data["phi"][0]), 0.501), 0.629)}
     if not gravity:
-        paper_start["base-phi"] = min(max(float(data["phi"][-1]), 0.501), 0.629)
+        paper_start["base_phi"] = min(max(float(data["phi"][-1]), 0.501), 0.629)
     results = [
         _fit(data, paper_start, free, "paper closure, ell = 10", bin_width=width),
         _fit(
@@ -183,20 +183,20 @@ def analyse_run(run: Path, calibration: Path, data_dir: Path) -> dict[str, Any]:
     u_only = {k: v for k, v in data.items() if k in ("y", "u", "u_err")}
     # Constant phi: the closure drops out of the velocity; the calibrated one only sets the
     # domain the measured mean must lie in (the paper's ends at 0.63, below these packings).
-    constant = {k: v for k, v in base.items() if k not in ("wall-phi", "base-phi")}
+    constant = {k: v for k, v in base.items() if k not in ("wall_phi", "base_phi")}
     constant["closure"] = str(closure)
     if gravity:
-        constant["wall-phi"] = float(np.mean(data["phi"]))
+        constant["wall_phi"] = float(np.mean(data["phi"]))
     const_free = [n for n in free if not n.endswith("phi")]
     for label, extra in (("constant-phi, ell = 10", []), ("constant-phi, ell free", ["ell"])):
-        options = {**constant, "constant-phi": True}
+        options = {**constant, "constant_phi": True}
         results.append(
             _fit(data, options, [*const_free, *extra], label, fitted=u_only, bin_width=width)
         )
     mu_s = tomllib.loads((calibration / "closure.toml").read_text())["friction"]["mu_s"]
     results += _dem_friction_fit(
         data,
-        {**constant, "constant-phi": True},
+        {**constant, "constant_phi": True},
         const_free,
         top["friction_ratio"] / mu_s,
         u_only,
@@ -248,14 +248,14 @@ def analyse_annular_run(run: Path, calibration: Path, data_dir: Path) -> dict[st
     lo = calibrated.phi_min + 5e-3
     bin_width = float(summary.get("bin_width") or config.bin_width)
     base = {
-        "inner-radius": float(inputs["inner_radius"]),
-        "outer-radius": float(summary["outer_radius"]),
-        "mean-phi": summary["mean_phi_measured"],
-        "wall-phi": max(float(data["phi"][0]), lo),
-        "outer-phi": max(float(data["phi"][-1]), lo),
+        "inner_radius": float(inputs["inner_radius"]),
+        "outer_radius": float(summary["outer_radius"]),
+        "mean_phi": summary["mean_phi_measured"],
+        "wall_phi": max(float(data["phi"][0]), lo),
+        "outer_phi": max(float(data["phi"][-1]), lo),
         "closure": str(closure),
     }
-    free = ["slip", "friction-ratio", "wall-phi", "outer-phi"]
+    free = ["slip", "friction_ratio", "wall_phi", "outer_phi"]
 
     def fit(options, names, label, fitted=None):
         return _fit(data, options, names, label, fitted, "annular-shear", bin_width)
@@ -265,15 +265,15 @@ def analyse_annular_run(run: Path, calibration: Path, data_dir: Path) -> dict[st
         fit(base, [*free, "ell"], "calibrated, ell free"),
     ]
     u_only = {k: v for k, v in data.items() if k in ("r", "u", "u_err")}
-    constant = {k: v for k, v in base.items() if k not in ("wall-phi", "outer-phi")}
+    constant = {k: v for k, v in base.items() if k not in ("wall_phi", "outer_phi")}
     for label, extra in (("constant-phi, ell = 10", []), ("constant-phi, ell free", ["ell"])):
-        options = {**constant, "constant-phi": True}
-        results.append(fit(options, ["slip", "friction-ratio", *extra], label, u_only))
+        options = {**constant, "constant_phi": True}
+        results.append(fit(options, ["slip", "friction_ratio", *extra], label, u_only))
     mu_s = tomllib.loads((calibration / "closure.toml").read_text())["friction"]["mu_s"]
     results += _dem_friction_fit(
         data,
-        {**constant, "constant-phi": True},
-        ["slip", "friction-ratio"],
+        {**constant, "constant_phi": True},
+        ["slip", "friction_ratio"],
         inner["friction_ratio"] / mu_s,
         u_only,
         "annular-shear",
@@ -287,9 +287,9 @@ def analyse_annular_run(run: Path, calibration: Path, data_dir: Path) -> dict[st
         "smooth_outer_wall": config.smooth_outer_wall,
         "steady": summary["steady"],
         "strain_averaged": summary["strain_averaged"],
-        "inner_radius": base["inner-radius"],
-        "outer_radius": base["outer-radius"],
-        "gap": base["outer-radius"] - base["inner-radius"],
+        "inner_radius": base["inner_radius"],
+        "outer_radius": base["outer_radius"],
+        "gap": base["outer_radius"] - base["inner_radius"],
         "mean_phi_measured": summary["mean_phi_measured"],
         "inertia_number_local_median": summary["inertia_number_local_median"],
         "inertia_number_local_max": summary["inertia_number_local_max"],
@@ -307,10 +307,10 @@ def analyse_annular_run(run: Path, calibration: Path, data_dir: Path) -> dict[st
         "mu_s": mu_s,
         "fits": [record for record, _ in results],
     }
-    r = np.linspace(base["inner-radius"], base["outer-radius"], 201)
+    r = np.linspace(base["inner_radius"], base["outer_radius"], 201)
     models = {record["model"]: None if sol is None else sol.fields(r) for record, sol in results}
     title = (
-        f"{run.name}: R_i = {base['inner-radius']:g}, R_o = {base['outer-radius']:.2f}, "
+        f"{run.name}: R_i = {base['inner_radius']:g}, R_o = {base['outer_radius']:.2f}, "
         f"measured mean phi {summary['mean_phi_measured']:.4f}"
     )
     dimension = int(summary.get("dimension", 3))
@@ -327,7 +327,7 @@ def _number(value: float, err: float | None = None) -> str:
 
 
 def _annular_header(report: dict[str, Any]) -> str:
-    control = "stress-controlled" if report["stress_controlled"] else "fixed area"
+    control = "stress_controlled" if report["stress_controlled"] else "fixed area"
     wall = "smooth" if report["smooth_outer_wall"] else "rough"
     balance, balance_err = report["dem_torque_balance"]
     return (
@@ -380,7 +380,7 @@ def markdown(report: dict[str, Any]) -> str:
             return _number(v[name], e.get(name)) if name in v else default
 
         n = fit["points"]
-        decay = fit["derived"].get("decay-length")
+        decay = fit["derived"].get("decay_length")
         decay = _number(decay["value"], decay["stderr"]) if decay else ""
         fixed_ratio = fit["model"].rpartition("= ")[2] if "DEM mu_w/mu" in fit["model"] else ""
         errors = ""
@@ -388,8 +388,8 @@ def markdown(report: dict[str, Any]) -> str:
             mid_only = fit["unreliable_errors"].startswith("the mid-velocity's")
             errors = " (mid-velocity error not computed)" if mid_only else " (errors not computed)"
         lines.append(
-            f"| {fit['model']} | {cell('slip')} | {cell('friction-ratio', fixed_ratio)} "
-            f"| {cell('wall-phi', 'uniform')} | {cell('ell', '10')} | {decay} "
+            f"| {fit['model']} | {cell('slip')} | {cell('friction_ratio', fixed_ratio)} "
+            f"| {cell('wall_phi', 'uniform')} | {cell('ell', '10')} | {decay} "
             f"| {fit['chi2_u'] / n:.3g} | {fit['chi2_phi'] / n:.3g} | {fit['rms_u']:.3g} "
             f"| {fit['rms_phi']:.3g} | {fit['p_c_moving_wall']:.4g} "
             f"| {', '.join(fit['at_bound']) or '-'}{errors} "
@@ -413,17 +413,17 @@ def compare_run(run_dir: Path, calibration: Path) -> str:
     lo = closure.phi_min + 5e-3
     options: dict[str, Any] = {
         "closure": str(run_dir / "closure.toml"),
-        "wall-phi": max(float(data["phi"][0]), lo),
+        "wall_phi": max(float(data["phi"][0]), lo),
     }
     if annular:
         config = DemAnnularShear(**{**inputs, "seed": inputs.get("seed") or 1})
         walls = (summary["inner_wall"], summary["outer_wall"])
         options.update(
             {
-                "inner-radius": float(inputs["inner_radius"]),
-                "outer-radius": float(summary["outer_radius"]),
-                "outer-phi": max(float(data["phi"][-1]), lo),
-                "mean-phi": summary["mean_phi_measured"],
+                "inner_radius": float(inputs["inner_radius"]),
+                "outer_radius": float(summary["outer_radius"]),
+                "outer_phi": max(float(data["phi"][-1]), lo),
+                "mean_phi": summary["mean_phi_measured"],
             }
         )
         bin_width = float(summary.get("bin_width") or inputs["bin_width"])
@@ -432,19 +432,19 @@ def compare_run(run_dir: Path, calibration: Path) -> str:
         walls = (summary["top_wall"], summary["bottom_wall"])
         options["gap"] = float(summary["gap"])
         if inputs["gravity"]:
-            options.update({"gravity": True, "normal-stress": walls[0]["normal_stress"]})
+            options.update({"gravity": True, "normal_stress": walls[0]["normal_stress"]})
         else:
             options.update(
                 {
-                    "base-phi": max(float(data["phi"][-1]), lo),
-                    "mean-phi": summary["mean_phi_measured"],
+                    "base_phi": max(float(data["phi"][-1]), lo),
+                    "mean_phi": summary["mean_phi_measured"],
                 }
             )
         # The bins cover the whole gap: a layer that is not a whole number of 2 d_p has
         # slightly narrower ones (profiles collected before that have 2 d_p bins).
         bin_width = float(summary.get("bin_width") or BIN_WIDTH)
-    options["wall-speed"] = config.wall_speed
-    options["static-friction"] = tomllib.loads((calibration / "closure.toml").read_text())[
+    options["wall_speed"] = config.wall_speed
+    options["static_friction"] = tomllib.loads((calibration / "closure.toml").read_text())[
         "friction"
     ]["mu_s"]
     if not (not annular and inputs["gravity"]):

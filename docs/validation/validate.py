@@ -354,7 +354,7 @@ def main(argv: list[str] | None = None) -> int:
             figure, run = path.stem.split("_dem_")
             if args.runs != "all" and run not in runs:
                 continue
-            out = scratch / "dem-figures"
+            out = scratch / "dem_figures"
             write_dem_figures(out, {figure: [DATA / run]})
             label = str(path.relative_to(ROOT))
             if args.update:

@@ -1,7 +1,7 @@
 """``closure.toml``: a calibrated closure, with its errors and the data it came from.
 
 Written by ``dilatancy dem calibrate``; read by every solver command through
-``--closure closure.toml`` and by :func:`read_closure_file`.  Layout::
+``closure`` (a path) and by :func:`read_closure_file`.  Layout::
 
     [closure]              # the closure the solvers use
     form = "nott-jackson-1992"   # or "power-law", "threshold"
@@ -100,13 +100,13 @@ def closure_from_table(data: Mapping[str, Any], source: str) -> CriticalStateClo
     """The closure of a parsed ``closure.toml``."""
     table = data.get("closure")
     if not isinstance(table, Mapping):
-        raise ParameterError(f"--closure: {source} has no [closure] table")
+        raise ParameterError(f"closure: {source} has no [closure] table")
     if "form" not in table:
-        raise ParameterError(f"--closure: the [closure] table of {source} lacks form")
+        raise ParameterError(f"closure: the [closure] table of {source} lacks form")
     form = table["form"]
     if form not in CLOSURE_FORMS:
         raise ParameterError(
-            f"--closure: form in {source} must be one of {', '.join(CLOSURE_FORMS)}, got {form!r}"
+            f"closure: form in {source} must be one of {', '.join(CLOSURE_FORMS)}, got {form!r}"
         )
     kind = CLOSURE_FORMS[form]
     names = [f.name for f in fields(kind)]
@@ -115,15 +115,15 @@ def closure_from_table(data: Mapping[str, Any], source: str) -> CriticalStateClo
         if name in ("form", "stderr"):
             continue
         if name not in names:
-            raise ParameterError(f"--closure: {form} has no parameter {name!r} ({source})")
+            raise ParameterError(f"closure: {form} has no parameter {name!r} ({source})")
         if isinstance(value, bool) or not isinstance(value, (int, float)):
-            raise ParameterError(f"--closure: {name} must be a number in {source}")
+            raise ParameterError(f"closure: {name!r} must be a number in {source}")
         values[name] = float(value)
     # A calibrated closure states every parameter; defaults are not filled in silently.
     missing = [n for n in kind.FITTED if n not in values]
     if missing:
         raise ParameterError(
-            f"--closure: {source} lacks {', '.join(map(repr, missing))} of the {form} closure"
+            f"closure: {source} lacks {', '.join(map(repr, missing))} of the {form} closure"
         )
     return kind(**values)
 
@@ -136,11 +136,11 @@ def read_closure_file(path: str | os.PathLike[str]) -> CriticalStateClosure:
     ParameterError
         If the file cannot be read, is not TOML, or its closure is incomplete or invalid.
     """
-    data = read_toml(path, "--closure")
+    data = read_toml(path, "closure")
     try:
         return closure_from_table(data, str(path))
     except ParameterError as exc:
         message = str(exc)
-        if not message.startswith("--closure"):
-            message = f"--closure: {path}: {message}"
+        if not message.startswith("closure"):
+            message = f"closure: {path}: {message}"
         raise ParameterError(message) from None

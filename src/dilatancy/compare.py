@@ -69,25 +69,25 @@ def default_free(model: str, flow: str, gravity: bool, with_phi: bool = True) ->
     """
     fitting = flow_options(flow).fit_defaults(gravity)
     if model in ("dsouza-nott", "constant-phi"):
-        names = ["slip", "friction-ratio"]
+        names = ["slip", "friction_ratio"]
         if model == "dsouza-nott":
             names += list(fitting.wall_phi)
         elif with_phi:
             names += [fitting.uniform_phi]
         if fitting.family:
-            names += ["mid-velocity"]
+            names += ["mid_velocity"]
         return names
     names = ["slip"]
     if not fitting.uniform_stress:
         names += {
-            "ngf": ["static-friction", "cooperativity"],
+            "ngf": ["static_friction", "cooperativity"],
             # On one profile mu_s of the gradient expansion is all but degenerate (fits
             # wander towards mu_s -> mu_2, a flat law, at the same chi2): its length is
             # fitted.
             "bouzid": ["nonlocality"],
-            "local": ["static-friction"],
+            "local": ["static_friction"],
         }[model_spec(model).name]
-    return [*names, "uniform-phi"] if with_phi else names
+    return [*names, "uniform_phi"] if with_phi else names
 
 
 @dataclass
@@ -170,10 +170,10 @@ def _options_for(
     out = {k: v for k, v in options.items() if k in spec.options}
     alternatives = fitting.mean_phi_alternatives
     closes = alternatives is not None and not any(name in out for name in alternatives)
-    if closes and "mean-phi" not in out and mean_phi is not None:
-        out["mean-phi"] = mean_phi
+    if closes and "mean_phi" not in out and mean_phi is not None:
+        out["mean_phi"] = mean_phi
     if model == "constant-phi":
-        out["constant-phi"] = True
+        out["constant_phi"] = True
         for name in fitting.wall_phi:
             out.pop(name, None)
         if uniform_phi is not None:
@@ -182,7 +182,7 @@ def _options_for(
             closure = closure_from_options(out)
             margin = 1e-3 * (closure.phi_max - closure.phi_min)
             value = min(max(uniform_phi, closure.phi_min + margin), closure.phi_max - margin)
-            if fitting.uniform_phi == "mean-phi":
+            if fitting.uniform_phi == "mean_phi":
                 # The uniform phi closes the problem in place of a load or a friction.
                 for name in alternatives or ():
                     out.pop(name, None)
@@ -205,7 +205,7 @@ def compare_models(
     used where the mean is needed and not given.
     """
     free = dict(free or {})
-    for option, names in (("--models", models), ("--free", list(free))):
+    for option, names in (("models", models), ("free", list(free))):
         for name in names:
             if name not in MODELS:
                 raise ParameterError(
@@ -213,17 +213,17 @@ def compare_models(
                 )
     unknown = set(free) - set(models)
     if unknown:
-        raise ParameterError(f"--free names a model not compared: {', '.join(sorted(unknown))}")
+        raise ParameterError(f"free names a model not compared: {', '.join(sorted(unknown))}")
     for model, names in free.items():
         repeated = sorted({n for n in names if list(names).count(n) > 1})
         if repeated:
-            raise ParameterError(f"--free {model}: names {', '.join(repeated)} twice")
+            raise ParameterError(f"free {model}: names {', '.join(map(repr, repeated))} twice")
     rate = [name for name in dict.fromkeys(models) if model_spec(name).rate_dependent]
-    if rate and "wall-speed" not in options:
+    if rate and "wall_speed" not in options:
         # A missing input, not a failed fit: refused before any model is fitted.
         raise MissingParameterError(
-            f"missing required option --wall-speed: the rate-dependent models "
-            f"{', '.join(rate)} need the wall speed u_w (or leave them out of --models)"
+            f"missing required option wall_speed: the rate-dependent models "
+            f"{', '.join(rate)} need the wall speed u_w (or leave them out of `models`)"
         )
     gravity = bool(options.get("gravity", False))
     mean_phi = _profile_mean_phi(data, flow)
@@ -237,7 +237,7 @@ def compare_models(
             model_options = _options_for(model, options, flow, mean_phi, uniform)
             if model_spec(model).rate_dependent:
                 entry.fit = fit_rate_profile(data, model_options, names, bin_width, flow)
-                entry.uniform_phi = entry.fit.values.get("uniform-phi", model_options.get("phi"))
+                entry.uniform_phi = entry.fit.values.get("uniform_phi", model_options.get("phi"))
             else:
                 entry.fit = fit_profile(data, model_options, names, bin_width, flow)
                 if model == "constant-phi":

@@ -24,7 +24,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from dilatancy.errors import ConvergenceError, ParameterError
+from dilatancy.errors import ConvergenceError, ParameterError, named
 from dilatancy.io import read_profile_csv
 from dilatancy.least_squares import Parameter, minimise, propagate
 from dilatancy.options import case_from_options, closure_from_options, flow_options
@@ -48,19 +48,19 @@ Array = NDArray[np.float64]
 #: Options that can be free, with their bounds (None: from the closure or the family).
 BOUNDS: dict[str, tuple[float | None, float | None]] = {
     "slip": (0.0, np.inf),
-    "friction-ratio": (1e-6, 1.0),
+    "friction_ratio": (1e-6, 1.0),
     "ell": (MIN_ELL, np.inf),
-    "wall-phi": (None, None),
-    "base-phi": (None, None),
-    "mean-phi": (None, None),
-    "normal-stress": (1e-9, np.inf),
-    "base-at": (1e-3, None),
+    "wall_phi": (None, None),
+    "base_phi": (None, None),
+    "mean_phi": (None, None),
+    "normal_stress": (1e-9, np.inf),
+    "base_at": (1e-3, None),
     "gap": (1e-3, np.inf),
-    "mid-velocity": (None, None),
-    "outer-slip": (0.0, np.inf),
-    "outer-phi": (None, None),
-    "inner-radius": (1e-3, np.inf),
-    "outer-radius": (1e-3, np.inf),
+    "mid_velocity": (None, None),
+    "outer_slip": (0.0, np.inf),
+    "outer_phi": (None, None),
+    "inner_radius": (1e-3, np.inf),
+    "outer_radius": (1e-3, np.inf),
 }
 
 
@@ -260,18 +260,18 @@ def _bounds(
         closure = closure_from_options(options)
         eps = 1e-6 * (closure.phi_max - closure.phi_min)
         return closure.phi_min + eps, closure.phi_max - eps
-    if name == "base-at":
+    if name == "base_at":
         return lo, float(options["gap"])
     if name == "gap":
         return max(lo, last), hi
-    if name == "inner-radius":
+    if name == "inner_radius":
         top = first
-        if "outer-radius" in options:
-            top = min(top, float(options["outer-radius"]) * (1 - 1e-9))
+        if "outer_radius" in options:
+            top = min(top, float(options["outer_radius"]) * (1 - 1e-9))
         return lo, top
-    if name == "outer-radius":
-        return max(lo, last, float(options.get("inner-radius", 0.0)) * (1 + 1e-9)), hi
-    if name == "mid-velocity":
+    if name == "outer_radius":
+        return max(lo, last, float(options.get("inner_radius", 0.0)) * (1 + 1e-9)), hi
+    if name == "mid_velocity":
         return 0.0, 1.0  # the family coordinate t
     return lo, hi
 
@@ -306,7 +306,7 @@ def _distinct(free: Sequence[str]) -> list[str]:
     seen = set()
     for name in free:
         if name in seen:
-            raise ParameterError(f"--free names {name!r} twice")
+            raise ParameterError(f"free names {name!r} twice")
         seen.add(name)
     return list(free)
 
@@ -332,26 +332,24 @@ def fit_profile(
     """
     free = _distinct(free)
     if not free:
-        raise ParameterError("--free names no parameter")
+        raise ParameterError("free names no parameter")
     spec = flow_options(flow)
     bounds_of = {**BOUNDS, **spec.fit_bounds}
     fittable = [name for name in bounds_of if name in spec.options]
     for name in free:
         if name not in fittable:
             known = ", ".join(fittable)
-            raise ParameterError(
-                f"--free: cannot fit {name!r} in {flow} (free parameters: {known})"
-            )
+            raise ParameterError(f"free: cannot fit {name!r} in {flow} (free parameters: {known})")
     options = dict(options)
     gravity = bool(options.get("gravity", False))
     for name, (needed, reason) in spec.fit_defaults(gravity).requires.items():
         if name in free and needed not in free and needed not in options:
-            raise ParameterError(f"--free {name}: {reason}; give or free --{needed}")
-    for name in ("mid-velocity", "mean-phi", "base-phi"):
+            raise ParameterError(f"free {name!r}: {reason}; give or free {named(needed)}")
+    for name in ("mid_velocity", "mean_phi", "base_phi"):
         if name in free and gravity:
             raise ParameterError(
-                f"--free {name} applies only without gravity (with gravity the load "
-                "--normal-stress and --wall-phi set the volume fraction, and the velocity "
+                f"free {name!r} applies only without gravity (with gravity the load "
+                "normal_stress and wall_phi set the volume fraction, and the velocity "
                 "is unique)"
             )
     coordinate = spec.coordinate
@@ -366,11 +364,9 @@ def fit_profile(
         )
     if bin_width is not None:
         if gap is None:
-            raise ParameterError(f"--bin-width needs the extent of {where}")
+            raise ParameterError(f"bin_width needs the extent of {where}")
         if not 0 < bin_width <= gap:
-            raise ParameterError(
-                f"--bin-width must be in (0, {gap:g}] ({where}), got {bin_width!r}"
-            )
+            raise ParameterError(f"bin_width must be in (0, {gap:g}] ({where}), got {bin_width!r}")
         quad_points, quad_weights = bin_average_points(
             y, bin_width, float(gap), start=float(start_at), curved=spec.curved
         )
@@ -382,29 +378,29 @@ def fit_profile(
     if weighted and use_phi and ("u_err" in data) != ("phi_err" in data):
         raise ParameterError("profile: give both u_err and phi_err, or neither")
 
-    defaults = {"slip": 1.0, "friction-ratio": 0.5, "ell": 10.0}
-    if "wall-phi" in options:
-        defaults["base-phi"] = defaults["outer-phi"] = options["wall-phi"]
+    defaults = {"slip": 1.0, "friction_ratio": 0.5, "ell": 10.0}
+    if "wall_phi" in options:
+        defaults["base_phi"] = defaults["outer_phi"] = options["wall_phi"]
     if "slip" in options:
-        defaults["outer-slip"] = options["slip"]
-    fitted_family = "mid-velocity" in free
+        defaults["outer_slip"] = options["slip"]
+    fitted_family = "mid_velocity" in free
     start = []
     for name in free:
-        if name == "mid-velocity":
+        if name == "mid_velocity":
             start.append(0.5)  # family coordinate t
         elif name in options:
             start.append(float(options[name]))
         elif name in defaults:
             start.append(defaults[name])
         else:
-            raise ParameterError(f"--free {name}: give a starting value with --{name}")
-    base = {k: v for k, v in options.items() if k != "mid-velocity" or not fitted_family}
+            raise ParameterError(f"free {name!r}: give a starting value with {named(name)}")
+    base = {k: v for k, v in options.items() if k != "mid_velocity" or not fitted_family}
     data_range = (float(y.min()), float(y.max()))
     trial = {**base, **dict(zip(free, start, strict=True))}
     bounds = np.array([_bounds(n, trial, data_range, spec.fit_bounds) for n in free])
     for name, value, (lo, hi) in zip(free, start, bounds, strict=True):
         if not lo <= value <= hi:
-            raise ParameterError(f"--{name} (start of the fit) must be in [{lo:g}, {hi:g}]")
+            raise ParameterError(f"{named(name)} (start of the fit) must be in [{lo:g}, {hi:g}]")
     start = np.asarray(start, dtype=float)
     # The solutions of the last trial points, by their parameter values: the optimum is
     # read back from here rather than solved again from another warm start (which can
@@ -422,11 +418,11 @@ def fit_profile(
         return solution
 
     def solve_trial(theta: Array) -> ShearSolution:
-        changes = {n: float(v) for n, v in zip(free, theta, strict=True) if n != "mid-velocity"}
+        changes = {n: float(v) for n, v in zip(free, theta, strict=True) if n != "mid_velocity"}
         case_options = {**base, **changes}
         if fitted_family:
             # A placeholder selection: the member is chosen by t below.
-            case_options["mid-velocity"] = 0.5
+            case_options["mid_velocity"] = 0.5
         case = case_from_options(case_options, flow)
         warm = state["warm"]
         if warm is not None and warm.case.domain != case.domain:
@@ -440,7 +436,7 @@ def fit_profile(
             solution = solve_steady(case, select=not fitted_family)
         state["warm"] = solution
         if fitted_family:
-            solution = solution.member(float(theta[free.index("mid-velocity")]))
+            solution = solution.member(float(theta[free.index("mid_velocity")]))
         return solution
 
     def predictions(solution: ShearSolution) -> dict[str, Array]:
@@ -471,7 +467,7 @@ def fit_profile(
     if fitted_family:
         # The chi-square can have a minimum near each end of the family (the band at one
         # wall or at the other): start there too and keep the best.
-        i = free.index("mid-velocity")
+        i = free.index("mid_velocity")
         for t in FAMILY_STARTS:
             other = start.copy()
             other[i] = t
@@ -490,13 +486,13 @@ def fit_profile(
     solution = model(theta)
     values = dict(zip(free, (float(v) for v in theta), strict=True))
     if fitted_family:
-        i = free.index("mid-velocity")
+        i = free.index("mid_velocity")
         mid = np.array([solution.case.mid_point])
 
         def mid_velocity(x: Array) -> float:
             return float(model(x).velocity(mid)[0])
 
-        values["mid-velocity"] = mid_velocity(theta)
+        values["mid_velocity"] = mid_velocity(theta)
         if optimum.unreliable is None:
             # m = t m_A(theta) + (1 - t) m_B(theta): every parameter moves it, not t alone.
             try:
@@ -508,7 +504,7 @@ def fit_profile(
         solution = model(theta)
     fields = predictions(solution)
     derived = {}
-    if optimum.unreliable is None and ("ell" in free or "friction-ratio" in free):
+    if optimum.unreliable is None and ("ell" in free or "friction_ratio" in free):
         derived = _decay_length(free, theta, options, optimum.jacobian, weight)
     return FitResult(
         values=values,
@@ -550,20 +546,20 @@ def _decay_length(
     def pick(name: str, x: Array) -> float:
         if name in free:
             return float(x[list(free).index(name)])
-        default = {"ell": 10.0, "friction-ratio": 0.5}[name]
+        default = {"ell": 10.0, "friction_ratio": 0.5}[name]
         return float(options.get(name, default))
 
-    if pick("friction-ratio", theta) >= 1.0:
+    if pick("friction_ratio", theta) >= 1.0:
         return {}  # fully rough: no decay
 
     def decay(x: Array) -> float:
-        return decay_length(pick("ell", x), min(pick("friction-ratio", x), 1 - 1e-15))
+        return decay_length(pick("ell", x), min(pick("friction_ratio", x), 1 - 1e-15))
 
     def zeta(x: Array) -> float:
         return 1.0 / decay(x)
 
     out = {}
-    for name, function in (("decay-length", decay), ("zeta", zeta)):
+    for name, function in (("decay_length", decay), ("zeta", zeta)):
         value, error = propagate(function, theta, J, weight)
         out[name] = {"value": value, "stderr": error}
     return out
@@ -583,15 +579,15 @@ def _replace_row(covariance: Array, i: int, error: float) -> Array:
 #: of the material parameters (docs/models.md), the slip coefficients of (3.2a), and the
 #: uniform phi (fitted to the profile's phi).
 RATE_BOUNDS: dict[str, tuple[float, float]] = {
-    "static-friction": (0.05, 1.0),
-    "limit-friction": (0.05, 2.0),
-    "inertia-scale": (1e-3, 10.0),
-    "friction-slope": (1e-2, 10.0),
+    "static_friction": (0.05, 1.0),
+    "limit_friction": (0.05, 2.0),
+    "inertia_scale": (1e-3, 10.0),
+    "friction_slope": (1e-2, 10.0),
     "cooperativity": (1e-3, 5.0),
     "nonlocality": (1e-3, 1e4),
     "slip": (0.0, np.inf),
-    "outer-slip": (0.0, np.inf),
-    "uniform-phi": (1e-3, 1.0 - 1e-3),
+    "outer_slip": (0.0, np.inf),
+    "uniform_phi": (1e-3, 1.0 - 1e-3),
 }
 
 
@@ -621,29 +617,29 @@ def fit_rate_profile(
     if not spec.rate_dependent:
         raise ParameterError(f"{spec.name} is not a rate-dependent model")
     free = _distinct(free)
-    fittable = [*spec.parameters, *rate_models_of(flow).walls, "uniform-phi"]
+    fittable = [*spec.parameters, *rate_models_of(flow).walls, "uniform_phi"]
     for name in free:
         if name not in fittable:
             raise ParameterError(
-                f"--free: cannot fit {name!r} with --model {spec.name} (free parameters: "
+                f"free: cannot fit {name!r} with `model` {spec.name} (free parameters: "
                 f"{', '.join(fittable)})"
             )
     coordinate = flow_options(flow).coordinate
     x = np.asarray(data[coordinate], dtype=float)
     check_positions(x, coordinate)
     u = np.asarray(data["u"], dtype=float)
-    base = {k: v for k, v in options.items() if k != "mean-phi"}
-    if "mean-phi" in options and "phi" not in options:
-        # The command line's --mean-phi: the uniform phi, held fixed.
-        base["phi"] = options["mean-phi"]
+    base = {k: v for k, v in options.items() if k != "mean_phi"}
+    if "mean_phi" in options and "phi" not in options:
+        # mean_phi: the uniform phi, held fixed.
+        base["phi"] = options["mean_phi"]
     options = base
     use_phi = "phi" in data
-    if "uniform-phi" in free and not use_phi:
-        raise ParameterError("--free uniform-phi needs a profile with a phi column")
-    if use_phi and "uniform-phi" not in free and "phi" not in options:
+    if "uniform_phi" in free and not use_phi:
+        raise ParameterError("free 'uniform_phi' needs a profile with a phi column")
+    if use_phi and "uniform_phi" not in free and "phi" not in options:
         raise ParameterError(
-            f"--model {spec.name} predicts a uniform phi: fit it (--free uniform-phi) or "
-            "give --phi to compare it with the profile's phi"
+            f"`model` {spec.name} predicts a uniform phi: fit it (free 'uniform_phi') or "
+            "give `phi` to compare it with the profile's phi"
         )
     weighted = "u_err" in data or "phi_err" in data
     if weighted and use_phi and ("u_err" in data) != ("phi_err" in data):
@@ -651,30 +647,30 @@ def fit_rate_profile(
     u_err = np.asarray(data.get("u_err", np.ones_like(u)), dtype=float)
     phi = np.asarray(data["phi"], dtype=float) if use_phi else None
     phi_err = np.asarray(data.get("phi_err", np.ones_like(u)), dtype=float)
-    defaults = {**spec.parameters, "slip": 0.0, "outer-slip": 0.0}
+    defaults = {**spec.parameters, "slip": 0.0, "outer_slip": 0.0}
     if use_phi:
-        defaults["uniform-phi"] = weighted_mean_phi(data)
+        defaults["uniform_phi"] = weighted_mean_phi(data)
     start = np.array(
-        [float(options.get("phi" if n == "uniform-phi" else n, defaults[n])) for n in free]
+        [float(options.get("phi" if n == "uniform_phi" else n, defaults[n])) for n in free]
     )
     bounds = np.array([RATE_BOUNDS[n] for n in free])
-    if "static-friction" in free and "limit-friction" in spec.parameters:
+    if "static_friction" in free and "limit_friction" in spec.parameters:
         # mu(I) needs mu_s < mu_2: with mu_2 fixed, it bounds mu_s (a trial beyond would
         # fail and distort the Jacobian).
-        if "limit-friction" not in free:
-            limit = float(options.get("limit-friction", spec.parameters["limit-friction"]))
-            i = free.index("static-friction")
+        if "limit_friction" not in free:
+            limit = float(options.get("limit_friction", spec.parameters["limit_friction"]))
+            i = free.index("static_friction")
             bounds[i, 1] = min(bounds[i, 1], limit * (1 - 1e-6))
     for name, value, (lo, hi) in zip(free, start, bounds, strict=True):
         if not lo <= value <= hi:
-            raise ParameterError(f"--{name} (start of the fit) must be in [{lo:g}, {hi:g}]")
+            raise ParameterError(f"{named(name)} (start of the fit) must be in [{lo:g}, {hi:g}]")
 
     def trial(theta: Array) -> dict[str, Any]:
         values = dict(zip(free, map(float, theta), strict=True))
         out = {**base, **values}
-        if "uniform-phi" in values:
-            out.pop("uniform-phi")
-            out["phi"] = values["uniform-phi"]
+        if "uniform_phi" in values:
+            out.pop("uniform_phi")
+            out["phi"] = values["uniform_phi"]
         if not out.get("gravity"):
             out.pop("phi", None)  # phi enters only the hydrostatic pressure
         return out
@@ -688,7 +684,7 @@ def fit_rate_profile(
         raise ParameterError(f"profile {coordinate} must lie in [{a:g}, {b:g}]")
     if bin_width is not None:
         if not 0 < bin_width <= b - a:
-            raise ParameterError(f"--bin-width must be in (0, {b - a:g}], got {bin_width!r}")
+            raise ParameterError(f"bin_width must be in (0, {b - a:g}], got {bin_width!r}")
         points, weights = bin_average_points(
             x, bin_width, b - a, start=a, curved=flow_options(flow).curved
         )
@@ -699,8 +695,8 @@ def fit_rate_profile(
         return (solution.velocity(points.ravel()).reshape(points.shape) * weights).sum(axis=1)
 
     def uniform_phi(theta: Array) -> float:
-        if "uniform-phi" in free:
-            return float(theta[free.index("uniform-phi")])
+        if "uniform_phi" in free:
+            return float(theta[free.index("uniform_phi")])
         return float(options["phi"])
 
     def residuals(theta: Array) -> Array:

@@ -98,7 +98,7 @@ def _probe_directory(directory: Path, shown: Path, option: str) -> None:
 
 
 def check_output_file(
-    path: str | os.PathLike[str], formats: Mapping[str, str], option: str = "--output"
+    path: str | os.PathLike[str], formats: Mapping[str, str], option: str = "output"
 ) -> str:
     """Check, before any work, that ``path`` can be written in one of ``formats``.
 
@@ -126,7 +126,7 @@ def check_output_file(
 
 
 def check_output_directory(
-    path: str | os.PathLike[str], option: str = "--output", files: Sequence[str] = ()
+    path: str | os.PathLike[str], option: str = "output", files: Sequence[str] = ()
 ) -> None:
     """Check, before any work, that ``path`` is (or can become) a writable directory, and
     that none of the ``files`` the work will write there is in the way (a directory of that
@@ -251,7 +251,7 @@ def profile_dimension(path: str | os.PathLike[str]) -> int | None:
 
 
 def read_toml(path: str | os.PathLike[str], option: str) -> dict[str, Any]:
-    """Parse a TOML file named by ``option`` (e.g. ``--case``).
+    """Parse a TOML file named by ``option`` (e.g. ``case``).
 
     Raises
     ------

@@ -5,8 +5,8 @@ package (:mod:`dilatancy.simulation`); ``ngf``, ``bouzid`` and ``local`` are the
 rate-dependent competitors of :mod:`dilatancy.flows.rate_dependent`.  The rate-dependent
 models have no dilatancy (phi uniform), no-slip walls unless given the slip law (3.2a)
 (``slip``, ``outer-slip``: this package's extension) and a wall speed that matters:
-they take ``--wall-speed`` (in ``d_p sqrt(p_0/rho_p)``), the pressure (``--pressure``
-without gravity, ``--normal-stress`` and the uniform ``--phi`` with gravity) and their own
+they take ``wall_speed`` (in ``d_p sqrt(p_0/rho_p)``), the pressure (``pressure``
+without gravity, ``normal_stress`` and the uniform ``phi`` with gravity) and their own
 parameters; the Dsouza-Nott options (slip, wall friction, wall volume fractions, the
 closure, ``ell``) do not apply to them, and theirs not to Dsouza-Nott.
 """
@@ -18,7 +18,7 @@ from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
-from dilatancy.errors import MissingParameterError, ParameterError
+from dilatancy.errors import MissingParameterError, ParameterError, named
 
 if TYPE_CHECKING:  # imported where a rate-dependent model is solved: a steady solve skips it
     from dilatancy.flows.rate_dependent import RateDependentSolution, ShearLoading
@@ -40,13 +40,13 @@ _MU_2 = math.tan(math.radians(32.76))
 
 #: Options of the rate-dependent models: CLI name -> (type, help).
 RATE_MODEL_OPTIONS: dict[str, tuple[type, str]] = {
-    "wall-speed": (float, "u_w in d_p sqrt(p_0/rho_p) (rate-dependent models; required there)"),
+    "wall_speed": (float, "u_w in d_p sqrt(p_0/rho_p) (rate-dependent models; required there)"),
     "pressure": (float, "p, uniform without gravity (rate-dependent models; default 1)"),
     "phi": (float, "uniform phi of the hydrostatic pressure with gravity (rate models; 0.6)"),
-    "static-friction": (float, "mu_s (ngf: 0.3819; bouzid, local: tan 20.9 deg)"),
-    "limit-friction": (float, "mu_2 of mu(I) (bouzid, local: tan 32.76 deg)"),
-    "inertia-scale": (float, "I_0 of mu(I) (bouzid, local: 0.279)"),
-    "friction-slope": (float, "b of NGF's local law mu = mu_s + b I (0.9377)"),
+    "static_friction": (float, "mu_s (ngf: 0.3819; bouzid, local: tan 20.9 deg)"),
+    "limit_friction": (float, "mu_2 of mu(I) (bouzid, local: tan 32.76 deg)"),
+    "inertia_scale": (float, "I_0 of mu(I) (bouzid, local: 0.279)"),
+    "friction_slope": (float, "b of NGF's local law mu = mu_s + b I (0.9377)"),
     "cooperativity": (float, "A of NGF's length xi = A d / sqrt|mu - mu_s| (0.48)"),
     "nonlocality": (float, "nu of Bouzid et al., the squared length in d_p^2 (default 1)"),
 }
@@ -87,7 +87,7 @@ def _fluidity(name: str, *fields: str) -> Callable[[Mapping[str, float]], Any]:
 
 
 def _mu_of_i(p: Mapping[str, float]) -> Any:
-    return _fluidity("MuOfI", "static-friction", "limit-friction", "inertia-scale")(p)
+    return _fluidity("MuOfI", "static_friction", "limit_friction", "inertia_scale")(p)
 
 
 def _bouzid(p: Mapping[str, float]) -> Any:
@@ -118,8 +118,8 @@ MODELS: dict[str, ModelSpec] = {
         "ngf",
         "Henann & Kamrin, PNAS 110, 6730 (2013); glass beads",
         True,
-        {"static-friction": 0.3819, "friction-slope": 0.9377, "cooperativity": 0.48},
-        _fluidity("NonlocalGranularFluidity", "static-friction", "friction-slope", "cooperativity"),
+        {"static_friction": 0.3819, "friction_slope": 0.9377, "cooperativity": 0.48},
+        _fluidity("NonlocalGranularFluidity", "static_friction", "friction_slope", "cooperativity"),
         _solver("solve_nonlocal_fluidity"),
     ),
     "bouzid": ModelSpec(
@@ -127,9 +127,9 @@ MODELS: dict[str, ModelSpec] = {
         "Bouzid, Trulsson, Claudin, Clement & Andreotti, PRL 111, 238301 (2013)",
         True,
         {
-            "static-friction": _MU_S,
-            "limit-friction": _MU_2,
-            "inertia-scale": 0.279,
+            "static_friction": _MU_S,
+            "limit_friction": _MU_2,
+            "inertia_scale": 0.279,
             "nonlocality": 1.0,
         },
         _bouzid,
@@ -139,7 +139,7 @@ MODELS: dict[str, ModelSpec] = {
         "local",
         "GDR MiDi, EPJE 14, 341 (2004); Jop, Forterre & Pouliquen, Nature 441, 727 (2006)",
         True,
-        {"static-friction": _MU_S, "limit-friction": _MU_2, "inertia-scale": 0.279},
+        {"static_friction": _MU_S, "limit_friction": _MU_2, "inertia_scale": 0.279},
         _mu_of_i,
         _solver("solve_local_mu_of_i"),
     ),
@@ -151,7 +151,7 @@ def model_spec(name: str) -> ModelSpec:
     try:
         return MODELS[name]
     except KeyError:
-        raise ParameterError(f"--model must be one of {', '.join(MODELS)}, got {name!r}") from None
+        raise ParameterError(f"model must be one of {', '.join(MODELS)}, got {name!r}") from None
 
 
 def rate_models_of(flow: str) -> RateModels:
@@ -172,9 +172,9 @@ def rate_models_of(flow: str) -> RateModels:
 def loading_from_options(options: Mapping[str, Any], flow: str) -> ShearLoading:
     """The :class:`ShearLoading` of a rate-dependent model from CLI-named options."""
     rate = rate_models_of(flow)
-    if "wall-speed" not in options:
+    if "wall_speed" not in options:
         raise MissingParameterError(
-            "missing required option --wall-speed (rate-dependent models need u_w)"
+            "missing required option wall_speed (rate-dependent models need u_w)"
         )
     return rate.loading(options)
 
@@ -193,14 +193,14 @@ def rate_model_inputs(options: Mapping[str, Any], flow: str) -> tuple[ShearLoadi
         raise ParameterError(f"{spec.name} is not a rate-dependent model")
     rate = rate_models_of(flow)
     allowed = {*rate.geometry, *rate.walls}
-    allowed |= {"wall-speed", "pressure", "phi", "points", "model"}
+    allowed |= {"wall_speed", "pressure", "phi", "points", "model"}
     allowed |= set(spec.parameters)
     for name in options:
         if name not in allowed:
             raise ParameterError(
-                f"--{name} does not apply to --model {spec.name} (no dilatancy; walls: "
-                f"{', '.join('--' + k for k in rate.walls)}); its parameters: "
-                f"{', '.join('--' + k for k in spec.parameters)}"
+                f"{named(name)} does not apply to `model` {spec.name} (no dilatancy; walls: "
+                f"{', '.join(map(named, rate.walls))}); its parameters: "
+                f"{', '.join(map(named, spec.parameters))}"
             )
     parameters = {k: float(options.get(k, v)) for k, v in spec.parameters.items()}
     return loading_from_options(options, flow), spec.build(parameters)
@@ -208,7 +208,7 @@ def rate_model_inputs(options: Mapping[str, Any], flow: str) -> tuple[ShearLoadi
 
 def solve_model(options: Mapping[str, Any], flow: str = "plane-shear") -> Any:
     """Any model on any flow from options by their public names: the one entry point
-    behind ``--model`` (``options["model"]``, default ``dsouza-nott``).
+    behind ``model`` (``options["model"]``, default ``dsouza-nott``).
 
     Returns a :class:`~dilatancy.solution.ShearSolution` (Dsouza-Nott, constant phi) or a
     :class:`~dilatancy.flows.rate_dependent.RateDependentSolution`; both give
@@ -224,9 +224,9 @@ def solve_model(options: Mapping[str, Any], flow: str = "plane-shear") -> Any:
     for name in RATE_MODEL_OPTIONS:
         if name in rest:
             raise ParameterError(
-                f"--{name} applies to the rate-dependent models (--model ngf, bouzid or "
+                f"{named(name)} applies to the rate-dependent models (`model` ngf, bouzid or "
                 f"local), not to {spec.name}"
             )
     if spec.name == "constant-phi":
-        rest["constant-phi"] = True
+        rest["constant_phi"] = True
     return solve_steady(case_from_options(rest, flow))

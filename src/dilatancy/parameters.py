@@ -2,7 +2,7 @@
 the two spellings of a name.
 
 Option names are the public interface of the command line, case files, sweeps and fits
-(``"friction-ratio"``); a flow's own options are declared with its
+(``"friction_ratio"``); a flow's own options are declared with its
 :class:`~dilatancy.flows.registry.Flow`.  This module imports nothing heavy: the command
 line reads it before it knows which flow it runs.
 """
@@ -15,28 +15,27 @@ __all__ = [
     "MAX_PROFILE_VALUES",
     "OUTPUT_OPTIONS",
     "RHEOLOGY_OPTIONS",
-    "field_name",
-    "option_name",
+    "parameter_name",
 ]
 
 #: The rheology's options, the same for every flow: name -> (type, help); ``bool`` is a flag.
 RHEOLOGY_OPTIONS: dict[str, tuple[type, str]] = {
     "ell": (float, "non-local length ell in d_p (> 0; default 10)"),
-    "constant-phi": (
+    "constant_phi": (
         bool,
-        "hold phi uniform (incompressible comparison): at --mean-phi (or Pi^-1(N)) "
-        "without gravity, where the wall values are not used; at --wall-phi with gravity",
+        "hold phi uniform (incompressible comparison): at mean_phi (or Pi^-1(N)) "
+        "without gravity, where the wall values are not used; at wall_phi with gravity",
     ),
-    "phi-min": (float, "phi_min of the closure (3.5) (default 0.50, inferred)"),
-    "phi-max": (float, "phi_max of the closure (3.5) (default 0.63, inferred)"),
+    "phi_min": (float, "phi_min of the closure (3.5) (default 0.50, inferred)"),
+    "phi_max": (float, "phi_max of the closure (3.5) (default 0.63, inferred)"),
     "alpha": (float, "alpha of the closure (3.5) in rho_p g d_p (default 4e-7)"),
     "closure": (
         str,
-        "closure.toml of 'dilatancy dem calibrate' (instead of --alpha, --phi-min, --phi-max)",
+        "closure.toml of 'dilatancy dem calibrate' (instead of `alpha`, phi_min, phi_max)",
     ),
 }
 #: The options that set the closure's parameters directly.
-CLOSURE_PARAMETERS = ("alpha", "phi-min", "phi-max")
+CLOSURE_PARAMETERS = ("alpha", "phi_min", "phi_max")
 #: Most points of a profile (a profile of 10^5 points is 10 MB of CSV), in the library and
 #: on the command line alike.
 MAX_POINTS = 100_000
@@ -53,12 +52,7 @@ OUTPUT_OPTIONS: dict[str, tuple[type, str]] = {
 }
 
 
-def option_name(name: str) -> str:
-    """The public name of an option spelled either way (``friction_ratio`` ->
-    ``friction-ratio``): case files and ``--free`` accept the Python spelling too."""
-    return name.strip().replace("_", "-")
-
-
-def field_name(option: str) -> str:
-    """The case field of an option (``friction-ratio`` -> ``friction_ratio``)."""
-    return option.replace("-", "_")
+def parameter_name(spelled: str) -> str:
+    """The Python name of a parameter spelled either way (``friction-ratio`` ->
+    ``friction_ratio``): case files and lists of free parameters accept both."""
+    return spelled.strip().replace("-", "_")

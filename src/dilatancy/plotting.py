@@ -86,7 +86,7 @@ def fraction_label(dimension: int | None = 3) -> str:
     return r"area fraction $\phi$" if dimension == 2 else r"solid fraction $\phi$"
 
 
-def figure_format(path: str | os.PathLike[str], option: str = "--figure") -> str:
+def figure_format(path: str | os.PathLike[str], option: str = "figure") -> str:
     """The format of a figure file from its suffix (``.png``, ``.pdf``, ``.svg``, any case).
 
     Raises
@@ -103,7 +103,7 @@ def figure_format(path: str | os.PathLike[str], option: str = "--figure") -> str
     return FIGURE_FORMATS[suffix]
 
 
-def save_figure(fig: Any, path: str | os.PathLike[str], option: str = "--figure") -> Path:
+def save_figure(fig: Any, path: str | os.PathLike[str], option: str = "figure") -> Path:
     """Save a figure atomically in the format its suffix names (:data:`FIGURE_FORMATS`).
 
     Raises

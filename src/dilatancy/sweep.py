@@ -26,11 +26,11 @@ from typing import Any, TextIO
 import numpy as np
 import xarray as xr
 
-from dilatancy.errors import ConvergenceError, DilatancyError, ParameterError
+from dilatancy.errors import ConvergenceError, DilatancyError, ParameterError, named
 from dilatancy.flows.rate_dependent import RateDependentSolution
 from dilatancy.io import check_output_file, write_csv, write_netcdf
 from dilatancy.models import RATE_MODEL_OPTIONS, model_spec, solve_rate_model
-from dilatancy.options import case_from_options, field_name, flow_options
+from dilatancy.options import case_from_options, flow_options
 from dilatancy.progress import ProgressBar
 from dilatancy.simulation import solve_steady
 from dilatancy.solution import PlaneShearSolution, ShearSolution
@@ -75,14 +75,18 @@ def parse_values(option: str, text: str) -> np.ndarray:
             return np.array([float(v) for v in text.split(",")])
     except ValueError:
         raise ParameterError(
-            f"--{option} must be a number, a list a,b,c or a range start:stop:count, got {text!r}"
+            f"{named(option)} must be a number, a list a,b,c or a range start:stop:count, "
+            f"got {text!r}"
         ) from None
     if n < 1:
         raise ParameterError(
-            f"--{option}: the count of start:stop:count must be >= 1, got {count!r} in {text!r}"
+            f"{named(option)}: the count of start:stop:count must be >= 1, got {count!r} "
+            f"in {text!r}"
         )
     if n > MAX_CASES:
-        raise ParameterError(f"--{option}: count {n} is above the {MAX_CASES} cases a sweep takes")
+        raise ParameterError(
+            f"{named(option)}: count {n} is above the {MAX_CASES} cases a sweep takes"
+        )
     return np.linspace(first, last, n)
 
 
@@ -163,7 +167,7 @@ def _solve_row(
     previous: ShearSolution | None = None
     dn_base = {k: v for k, v in base.items() if k != "model"}
     if model.name == "constant-phi":
-        dn_base["constant-phi"] = True
+        dn_base["constant_phi"] = True
     for changes in rows:
         try:
             if model.rate_dependent:
@@ -210,7 +214,7 @@ def run_sweep(
     Parameters
     ----------
     base : mapping
-        Fixed options of the flow by their public names (``"friction-ratio"`` ...).
+        Fixed options of the flow by their public names (``"friction_ratio"`` ...).
     axes : mapping of str to ndarray
         Swept options and their values; the grid is their outer product, in this order.
     workers : int, optional
@@ -238,7 +242,7 @@ def run_sweep(
         if name not in options or options[name][0] is not float:
             raise ParameterError(f"cannot sweep {name!r}: not a numeric {flow} option")
         if name in base:
-            raise ParameterError(f"--{name} is both fixed and swept")
+            raise ParameterError(f"{named(name)} is both fixed and swept")
     names = list(axes)
     values = [np.asarray(axes[n], dtype=float) for n in names]
     shape = tuple(v.size for v in values)
@@ -300,7 +304,7 @@ def run_sweep(
             raise
         pool.shutdown()
 
-    dims = [field_name(n) for n in names]
+    dims = [n for n in names]
     ds = xr.Dataset(
         {name: (dims, data[k]) for k, name in enumerate(names_out)},
         coords={d: v for d, v in zip(dims, values, strict=True)},
@@ -313,7 +317,7 @@ def run_sweep(
             "flag_meanings": " ".join(s.replace(" ", "_") for s in STATUS.values()),
         },
     )
-    ds.attrs.update({field_name(k): v for k, v in base.items()})
+    ds.attrs.update({k: v for k, v in base.items()})
     ds.attrs["flow"] = flow
     ds.attrs["swept"] = " ".join(dims)
     ds.attrs["cases"] = total
@@ -333,7 +337,7 @@ def write_sweep(ds: xr.Dataset, path: str | os.PathLike[str]) -> None:
         texts = {**flow_options(flow).options, **RATE_MODEL_OPTIONS}
         described = ds.copy()
         for dim in ds.attrs["swept"].split():
-            text = next((t for k, (_, t) in texts.items() if field_name(k) == dim), dim)
+            text = next((t for k, (_, t) in texts.items() if k == dim), dim)
             described[dim].attrs.setdefault("long_name", f"swept: {text}")
         write_netcdf(described, path, f"sweep of {flow}: summary per case", "write_sweep")
         return

@@ -10,7 +10,7 @@ from typing import Any
 
 from dilatancy.errors import ParameterError
 from dilatancy.flows.registry import flow, flow_names
-from dilatancy.parameters import MAX_POINTS, OUTPUT_OPTIONS, field_name
+from dilatancy.parameters import MAX_POINTS, OUTPUT_OPTIONS
 
 __all__ = [
     "MAX_POINTS",
@@ -24,8 +24,15 @@ __all__ = [
     "input_overrides",
     "merged_options",
     "model_options",
+    "option",
     "require_matplotlib",
 ]
+
+
+def option(name: str) -> str:
+    """The command line's spelling of the parameter ``name`` (``friction_ratio`` ->
+    ``--friction-ratio``): the one place where an option is spelled."""
+    return "--" + name.replace("_", "-")
 
 
 def add_options(
@@ -41,22 +48,22 @@ def add_options(
             text = f"{text} (required, here or in --case)"
         if kind is bool:
             parser.add_argument(
-                f"--{name}", action="store_const", const=True, default=None, help=text
+                option(name), action="store_const", const=True, default=None, help=text
             )
         elif kind is str:
-            metavar = {"model": "NAME", "oscillate": "A,T", "initial-phi": "X|FILE"}.get(
+            metavar = {"model": "NAME", "oscillate": "A,T", "initial_phi": "X|FILE"}.get(
                 name, "FILE"
             )
-            parser.add_argument(f"--{name}", default=None, metavar=metavar, help=text)
+            parser.add_argument(option(name), default=None, metavar=metavar, help=text)
         elif values_as_text:
             parser.add_argument(
-                f"--{name}",
+                option(name),
                 default=None,
                 metavar="X|A:B:N|A,B,..",
                 help=f"{text}; A:B:N is N values from A to B (at most 10^6 cases in all)",
             )
         else:
-            parser.add_argument(f"--{name}", type=kind, default=None, metavar="X", help=text)
+            parser.add_argument(option(name), type=kind, default=None, metavar="X", help=text)
 
 
 def all_flow_options() -> dict[str, tuple[type, str]]:
@@ -119,7 +126,7 @@ def add_input_options(
     for f in fields(kind):
         if f.name not in help_texts:
             continue
-        name, text = "--" + f.name.replace("_", "-"), help_texts[f.name]
+        name, text = option(f.name), help_texts[f.name]
         if f.type in ("bool", bool):
             parser.add_argument(name, action="store_const", const=True, default=None, help=text)
         elif str(f.type).startswith("tuple"):
@@ -141,20 +148,20 @@ def input_overrides(
         if value is None:
             continue
         if str(f.type).startswith("tuple"):
-            value = _number_list(f.name.replace("_", "-"), value)
+            value = _number_list(f.name, value)
         overrides[f.name] = value
     return overrides
 
 
-def _number_list(option: str, text: str) -> tuple[float, ...]:
+def _number_list(name: str, text: str) -> tuple[float, ...]:
     try:
         values = tuple(float(v) for v in text.split(","))
     except ValueError:
         raise ParameterError(
-            f"--{option} must be numbers separated by commas, got {text!r}"
+            f"{option(name)} must be numbers separated by commas, got {text!r}"
         ) from None
     if not values:
-        raise ParameterError(f"--{option} needs at least one value")
+        raise ParameterError(f"{option(name)} needs at least one value")
     return values
 
 
@@ -178,7 +185,7 @@ def merged_options(args: argparse.Namespace, flow_name: str = "plane-shear") -> 
 
     options = read_case_file(args.case, flow_name) if getattr(args, "case", None) else {}
     for name in {**all_flow_options(), **model_options(), **OUTPUT_OPTIONS}:
-        value = getattr(args, field_name(name), None)
+        value = getattr(args, name, None)
         if value is not None:
             options[name] = value
     return options

@@ -13,7 +13,7 @@ from dilatancy.cli.arguments import (
     require_matplotlib,
 )
 from dilatancy.errors import DilatancyError, ParameterError
-from dilatancy.parameters import option_name
+from dilatancy.parameters import parameter_name
 
 __all__ = ["add_arguments", "run"]
 
@@ -71,7 +71,7 @@ def run(args: argparse.Namespace) -> None:
         model, sep, names = item.partition(":")
         if not sep or not names.strip():
             raise ParameterError(f"--free must be MODEL:A,B,..., got {item!r}")
-        free[model.strip()] = [option_name(n) for n in names.split(",") if n.strip()]
+        free[model.strip()] = [parameter_name(n) for n in names.split(",") if n.strip()]
     fits = compare_models(data, options, models, args.flow, free, args.bin_width)
     rows = write_comparison(
         fits,

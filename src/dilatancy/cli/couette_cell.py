@@ -9,12 +9,12 @@ from pathlib import Path
 
 from dilatancy.cli.arguments import add_options, require_matplotlib
 from dilatancy.errors import ParameterError
-from dilatancy.parameters import CLOSURE_PARAMETERS, field_name
+from dilatancy.parameters import CLOSURE_PARAMETERS
 
 __all__ = ["add_arguments", "run"]
 
 #: Options without which no cell exists.
-REQUIRED = ("inner-radius", "outer-radius", "height", "slip", "friction-ratio")
+REQUIRED = ("inner_radius", "outer_radius", "height", "slip", "friction_ratio")
 
 
 def add_arguments(parser: argparse.ArgumentParser, name: str) -> None:
@@ -88,14 +88,10 @@ def run(args: argparse.Namespace) -> None:
         require_matplotlib("couette-cell --figure")
     points = _points(args.points)
     given = {
-        k: getattr(args, field_name(k))
-        for k in COUETTE_CELL_OPTIONS
-        if getattr(args, field_name(k), None) is not None
+        k: getattr(args, k) for k in COUETTE_CELL_OPTIONS if getattr(args, k, None) is not None
     }
     closure = closure_from_options(given)
-    fields = {
-        field_name(k): v for k, v in given.items() if k not in (*CLOSURE_PARAMETERS, "closure")
-    }
+    fields = {k: v for k, v in given.items() if k not in (*CLOSURE_PARAMETERS, "closure")}
     fields["constant_phi"] = bool(fields.get("constant_phi", False))
     case = CouetteCell(gravity=not args.no_gravity, closure=closure, **fields)
 

@@ -13,7 +13,7 @@ from dilatancy.cli.arguments import (
     require_matplotlib,
 )
 from dilatancy.errors import ParameterError
-from dilatancy.parameters import option_name
+from dilatancy.parameters import parameter_name
 
 __all__ = ["add_arguments", "run"]
 
@@ -73,7 +73,7 @@ def run(args: argparse.Namespace) -> None:
     require_matplotlib("fit")
     coordinate = flow(args.flow).coordinate
     data = read_profile(args.profile, coordinate)
-    free = [option_name(name) for name in args.free.split(",") if name.strip()]
+    free = [parameter_name(name) for name in args.free.split(",") if name.strip()]
     if not free:
         raise ParameterError("--free names no parameter")
     if spec.rate_dependent:
@@ -81,7 +81,7 @@ def run(args: argparse.Namespace) -> None:
     else:
         options.pop("model", None)
         if spec.name == "constant-phi":
-            options["constant-phi"] = True
+            options["constant_phi"] = True
         result = fit_profile(data, options, free, bin_width=args.bin_width, flow=args.flow)
     report = result.to_json()
     report["model"] = spec.name
@@ -91,8 +91,8 @@ def run(args: argparse.Namespace) -> None:
 
     span = result.solution.loading.domain if spec.rate_dependent else result.solution.span
     model = dict(result.solution.fields(np.linspace(*span, 401)))
-    if "phi" not in model and "mean-phi" in options:  # a model with phi uniform
-        model["phi"] = np.full(401, float(options["mean-phi"]))
+    if "phi" not in model and "mean_phi" in options:  # a model with phi uniform
+        model["phi"] = np.full(401, float(options["mean_phi"]))
     # Plot first, then the report: if either cannot be written, neither is left behind.
     figure = plot_fit(
         result.data,

@@ -6,7 +6,6 @@ import argparse
 from pathlib import Path
 
 from dilatancy.cli.arguments import add_options, check_points, require_matplotlib
-from dilatancy.parameters import field_name
 from dilatancy.progress import ProgressBar
 
 __all__ = ["add_arguments", "run"]
@@ -57,7 +56,7 @@ def run(args: argparse.Namespace) -> None:
 
     options = read_start_up_case(args.case) if args.case else {}
     for name in START_UP_OPTIONS:
-        value = getattr(args, field_name(name), None)
+        value = getattr(args, name, None)
         if value is not None:
             options[name] = value
     outputs = options.pop("outputs", 40)
@@ -75,7 +74,7 @@ def run(args: argparse.Namespace) -> None:
     finally:
         bar.finish()
     # The initial profile as given (a number, a file, or "hydrostatic"), not "profile".
-    solution.dataset.attrs["initial_phi"] = str(options["initial-phi"])
+    solution.dataset.attrs["initial_phi"] = str(options["initial_phi"])
     print(f"wrote {solution.write(args.output)}")
     if args.figure is not None:
         from dilatancy.plotting import plot_start_up, save_figure

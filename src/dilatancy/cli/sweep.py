@@ -7,7 +7,6 @@ from pathlib import Path
 
 from dilatancy.cli.arguments import add_flow_option, add_options, all_flow_options, model_options
 from dilatancy.errors import ParameterError
-from dilatancy.parameters import field_name
 
 __all__ = ["add_arguments", "run"]
 
@@ -47,7 +46,7 @@ def run(args: argparse.Namespace) -> None:
     fixed = read_case_file(args.case, args.flow) if args.case else {}
     axes = {}
     for name, (kind, _) in {**all_flow_options(), **model_options()}.items():
-        value = getattr(args, field_name(name), None)
+        value = getattr(args, name, None)
         if value is None:
             continue
         if kind is bool:
@@ -73,7 +72,7 @@ def run(args: argparse.Namespace) -> None:
     if not spec.rate_dependent:
         options.pop("model", None)
         if spec.name == "constant-phi":
-            options["constant-phi"] = True
+            options["constant_phi"] = True
 
     def check(case: dict) -> None:
         if spec.rate_dependent:

@@ -295,8 +295,8 @@ class DemAnnularShear(SegmentedShearRun):
 
 
 ANNULAR_OPTION_HELP: dict[str, str] = {
-    "stress_controlled": "push the outer wall radially with --normal-stress (default: fixed area)",
-    "normal_stress": "N, radial stress on the outer wall with --stress-controlled (default 1)",
+    "stress_controlled": "push the outer wall radially with normal_stress (default: fixed area)",
+    "normal_stress": "N, radial stress on the outer wall with stress_controlled (default 1)",
     "dimension": "2: bidisperse discs in a plane (default); 3: spheres, periodic along the axis",
     "inner_radius": "R_i, the rotating inner wall surface, d_p",
     "outer_radius": "R_o, the fixed outer wall surface, d_p",

@@ -367,7 +367,7 @@ def combine(directories: list[Path], output: Path) -> dict[str, Any]:
     if len(directories) < 2:
         raise DemError("combining needs at least two run directories")
     if any(Path(output).resolve() == Path(d).resolve() for d in directories):
-        raise DemError(f"--output {output} is one of the runs it pools: choose another")
+        raise DemError(f"output {output} is one of the runs it pools: choose another")
     # The inputs and seeds first, from the runs' records: a pooling refused touches nothing.
     for d in directories:
         run_flow(Path(d))  # a DEM run directory, or a one-line error

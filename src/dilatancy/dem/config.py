@@ -422,19 +422,19 @@ class DemPlaneShear(SegmentedShearRun):
         return rolling_parameters(self.contact, self.overlap, self.rolling_friction)
 
 
-#: The command-line help of ``--rolling-friction`` (every DEM run).
+#: The help of ``rolling_friction`` (every DEM run).
 ROLLING_HELP = "rolling resistance mu_r in [0, 1]: torque cap mu_r R_eff F_n (default 0: none)"
 
 #: One-line help per input, for the command line.
 OPTION_HELP: dict[str, str] = {
     "gravity": "case (b): gravity, normal stress on a top wall free in y (default: fixed gap)",
-    "stress_controlled": "no gravity, but the top wall pushed by --normal-stress (imposes p and I)",
+    "stress_controlled": "no gravity, but the top wall pushed by normal_stress (imposes p and I)",
     "length": "periodic cell length L along the shear, d_p",
     "depth": "periodic cell depth D (vorticity direction), d_p",
     "gap": "W between the wall planes (initial W with gravity), d_p",
     "mean_phi": "target mean volume fraction between the wall planes",
-    "normal_stress": "N on the top wall: with --gravity (rho_p g d_p) or "
-    "--stress-controlled (the working pressure's unit)",
+    "normal_stress": "N on the top wall: with `gravity` (rho_p g d_p) or "
+    "stress_controlled (the working pressure's unit)",
     "wall_diameter": "wall sphere diameter d_w: 1 or 0.5 (d_p)",
     "inertia_number": "nominal I = (u_w/W) d_p sqrt(rho_p/p); the local I is measured",
     "working_pressure": "pressure scale of stiffness and nominal I (1; gravity: N + phi W/2)",

@@ -1,5 +1,5 @@
 """DEM profiles beside the model fitted to them, in the layout of figures 2 and 3 of
-Dsouza & Nott (2020): ``dilatancy figures --dem-figure2/--dem-figure3``."""
+Dsouza & Nott (2020): the ``figures`` command."""
 
 from __future__ import annotations
 
@@ -42,7 +42,7 @@ def _fitted_label(fit: Any, ell: float | None) -> str:
         error = fit.stderr.get(name)
         return f"{SYMBOLS[name.replace('-', '_')]} = {value_with_error(value, error)}"
 
-    parts = [shown("slip"), shown("friction-ratio")]
+    parts = [shown("slip"), shown("friction_ratio")]
     parts.append(shown("ell") + " fitted" if ell is None else rf"$\ell/d_p$ = {ell:g}")
     return ", ".join(parts) + rf"; $\chi^2$/dof = {fit.chi2 / fit.dof:.3g}"
 

@@ -24,7 +24,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from dilatancy.errors import DilatancyError
+from dilatancy.errors import DilatancyError, named
 
 __all__ = [
     "DemError",
@@ -75,7 +75,7 @@ def _mpiexec() -> str:
     local = Path(sys.prefix) / "bin" / "mpiexec"
     found = str(local) if local.exists() else shutil.which("mpiexec")
     if found is None:
-        raise DemError("no mpiexec for --np > 1: pip install -e '.[dem]' in the dilatancy clone")
+        raise DemError("no mpiexec for np > 1: pip install -e '.[dem]' in the dilatancy clone")
     return found
 
 
@@ -168,5 +168,5 @@ def check_resumable(saved: Any, requested: Any, directory: Path) -> None:
     for f in fields(saved):
         old, new = getattr(saved, f.name), getattr(requested, f.name)
         if old != new:
-            differ.append(f"--{f.name.replace('_', '-')} {old!r} (asked {new!r})")
-    raise DemError(f"--resume: the run in {directory} has other options: {'; '.join(differ)}")
+            differ.append(f"{named(f.name)} {old!r} (asked {new!r})")
+    raise DemError(f"resume: the run in {directory} has other options: {'; '.join(differ)}")

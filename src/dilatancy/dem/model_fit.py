@@ -151,16 +151,16 @@ def fit_options(run: DemRun) -> tuple[dict[str, Any], list[str]]:
     phi = run.profile["phi"]
     options: dict[str, Any] = {
         "gap": float(run.summary["gap"]),
-        "wall-phi": max(float(phi[0]), lo),
+        "wall_phi": max(float(phi[0]), lo),
         "closure": str(run.closure),
     }
     if run.gravity:
         options["gravity"] = True
-        options["normal-stress"] = run.summary["top_wall"]["normal_stress"]
-        return options, ["slip", "friction-ratio", "wall-phi"]
-    options["mean-phi"] = run.summary["mean_phi_measured"]
-    options["base-phi"] = max(float(phi[-1]), lo)
-    return options, ["slip", "friction-ratio", "wall-phi", "base-phi", "mid-velocity"]
+        options["normal_stress"] = run.summary["top_wall"]["normal_stress"]
+        return options, ["slip", "friction_ratio", "wall_phi"]
+    options["mean_phi"] = run.summary["mean_phi_measured"]
+    options["base_phi"] = max(float(phi[-1]), lo)
+    return options, ["slip", "friction_ratio", "wall_phi", "base_phi", "mid_velocity"]
 
 
 def fit_run(run: DemRun, ell: float | None = 10.0) -> FitResult:

@@ -133,14 +133,14 @@ def _prepare_directory(config: DemShear, out: Path, resume: bool) -> dict[str, A
     flow = _flow(config)
     if resume:
         if not manifest_path.exists():
-            raise DemError(f"--resume: {out} holds no run to resume (no manifest.json)")
+            raise DemError(f"resume: {out} holds no run to resume (no manifest.json)")
         saved = read_json(out / "config.json").get("flow", PLANE.name)
         if saved != flow.name:
-            raise DemError(f"--resume: {out} holds a run of {saved}, not of {flow.name}")
+            raise DemError(f"resume: {out} holds a run of {saved}, not of {flow.name}")
         check_resumable(flow.load_config(out), config, out)
         return read_json(manifest_path)
     if manifest_path.exists():
-        raise DemError(f"{out} already holds a run: use --resume, or another --output")
+        raise DemError(f"{out} already holds a run: use `resume`, or another `output`")
     for sub in ("raw", "restart"):
         (out / sub).mkdir(parents=True, exist_ok=True)
     write_json(_config_record(config), out / "config.json")
@@ -273,7 +273,7 @@ def export_run(config: DemShear, directory: str | Path, ranks: int = 64) -> Path
     flow = _flow(config)
     if (out / "config.json").exists():
         # Its raw output would be collected with the new inputs: refused, as a run is.
-        raise DemError(f"{out} already holds a run or an export: use another --export")
+        raise DemError(f"{out} already holds a run or an export: use another `export`")
     (out / "raw").mkdir(parents=True, exist_ok=True)
     (out / "restart").mkdir(exist_ok=True)
     per_segment = config.segment_steps / config.steps_per_strain

@@ -234,22 +234,22 @@ class CouetteCell(FlowCase):
 
 #: The options of the Couette cell: public name -> (type, help); ``bool`` is a flag.
 COUETTE_CELL_OPTIONS: dict[str, tuple[type, str]] = {
-    "inner-radius": (float, "R_i in d_p from the axis (> 0); the inner cylinder turns at u_w"),
-    "outer-radius": (float, "R_o in d_p from the axis (> R_i); the outer cylinder is fixed"),
+    "inner_radius": (float, "R_i in d_p from the axis (> 0); the inner cylinder turns at u_w"),
+    "outer_radius": (float, "R_o in d_p from the axis (> R_i); the outer cylinder is fixed"),
     "height": (float, "fill height H in d_p (> 0): base at z = 0, lid at z = H"),
     "slip": (float, "slip coefficient K at the inner cylinder (>= 0), (3.2a) as a strain rate"),
-    "outer-slip": (
+    "outer_slip": (
         float,
-        "K_o at the outer cylinder (>= 0; default --slip; inert with S_rt = 0 there)",
+        "K_o at the outer cylinder (>= 0; default `slip`; inert with S_rt = 0 there)",
     ),
-    "friction-ratio": (float, "wall friction ratio mu_w/mu at the inner cylinder, in (0, 1]"),
-    "wall-phi": (
+    "friction_ratio": (float, "wall friction ratio mu_w/mu at the inner cylinder, in (0, 1]"),
+    "wall_phi": (
         float,
-        "phi at the inner cylinder (no gravity); the uniform phi with gravity and --constant-phi",
+        "phi at the inner cylinder (no gravity); the uniform phi with gravity and constant_phi",
     ),
-    "outer-phi": (float, "phi at the outer cylinder (no gravity; default --wall-phi)"),
-    "mean-phi": (float, "volume mean of phi (no gravity: fixes the uniform p_c)"),
-    "normal-stress": (float, "N on the lid in rho_p g d_p (> 0; with gravity)"),
+    "outer_phi": (float, "phi at the outer cylinder (no gravity; default wall_phi)"),
+    "mean_phi": (float, "volume mean of phi (no gravity: fixes the uniform p_c)"),
+    "normal_stress": (float, "N on the lid in rho_p g d_p (> 0; with gravity)"),
     "base": (str, "rigid (u = 0, d_n u = 0; default) or frictionless"),
     "top": (str, "lid (carries N, frictionless; the only top so far)"),
     **RHEOLOGY_OPTIONS,

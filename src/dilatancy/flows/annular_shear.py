@@ -30,7 +30,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from dilatancy.errors import MissingParameterError, ParameterError
+from dilatancy.errors import MissingParameterError, ParameterError, named
 from dilatancy.flows.base import UNIFORM_PRESSURE, FlowCase, rheology_of
 from dilatancy.flows.geometry import CYLINDRICAL
 from dilatancy.flows.registry import Fitting, Flow, RateModels
@@ -295,15 +295,15 @@ class AnnularShear(FlowCase):
 
 #: The options of annular shear (MODEL.md section 6): public name -> (type, help).
 ANNULAR_SHEAR_OPTIONS: dict[str, tuple[type, str]] = {
-    "inner-radius": (float, "R_i in d_p from the axis (> 0); the inner wall moves at u_w"),
-    "outer-radius": (float, "R_o in d_p from the axis (> R_i); the outer wall is fixed"),
+    "inner_radius": (float, "R_i in d_p from the axis (> 0); the inner wall moves at u_w"),
+    "outer_radius": (float, "R_o in d_p from the axis (> R_i); the outer wall is fixed"),
     "slip": (float, "slip coefficient K at the inner wall (>= 0)"),
-    "outer-slip": (float, "slip coefficient K_o at the outer wall (>= 0; default --slip)"),
-    "friction-ratio": (float, "wall friction ratio mu_w/mu at the inner wall, in (0, 1]"),
-    "wall-phi": (float, "phi at the inner wall (also the default at the outer wall)"),
-    "outer-phi": (float, "phi at the outer wall (default --wall-phi)"),
-    "mean-phi": (float, "area mean of phi over the annulus"),
-    "mid-velocity": (
+    "outer_slip": (float, "slip coefficient K_o at the outer wall (>= 0; default `slip`)"),
+    "friction_ratio": (float, "wall friction ratio mu_w/mu at the inner wall, in (0, 1]"),
+    "wall_phi": (float, "phi at the inner wall (also the default at the outer wall)"),
+    "outer_phi": (float, "phi at the outer wall (default wall_phi)"),
+    "mean_phi": (float, "area mean of phi over the annulus"),
+    "mid_velocity": (
         float,
         "u((R_i+R_o)/2)/u_w: the member of the family (default: all the shear at the inner "
         "wall, s(R_o) = 0)",
@@ -314,7 +314,7 @@ ANNULAR_SHEAR_OPTIONS: dict[str, tuple[type, str]] = {
 
 def annulus_extent(options: Mapping[str, Any]) -> tuple[float | None, float | None]:
     """``(R_i, R_o - R_i)`` from the options (None for what they do not give)."""
-    inner, outer = options.get("inner-radius"), options.get("outer-radius")
+    inner, outer = options.get("inner_radius"), options.get("outer_radius")
     width = None if inner is None or outer is None else float(outer) - float(inner)
     return (None if inner is None else float(inner)), width
 
@@ -324,16 +324,16 @@ def rate_loading(options: Mapping[str, Any]) -> Any:
     rate-dependent models: a uniform ``pressure`` and ``slip``, ``outer-slip`` (3.2a)."""
     from dilatancy.flows.rate_dependent import ShearLoading
 
-    for name in ("inner-radius", "outer-radius"):
+    for name in ("inner_radius", "outer_radius"):
         if name not in options:
-            raise MissingParameterError(f"missing required option --{name}")
+            raise MissingParameterError(f"missing required option {named(name)}")
     return ShearLoading.annular(
-        options["inner-radius"],
-        options["outer-radius"],
-        options["wall-speed"],
+        options["inner_radius"],
+        options["outer_radius"],
+        options["wall_speed"],
         options.get("pressure", 1.0),
         options.get("slip", 0.0),
-        options.get("outer-slip", 0.0),
+        options.get("outer_slip", 0.0),
     )
 
 
@@ -342,23 +342,23 @@ FLOW = Flow(
     case=AnnularShear,
     solution=AnnularShearSolution,
     options=ANNULAR_SHEAR_OPTIONS,
-    required=("inner-radius", "outer-radius", "slip", "friction-ratio", "mean-phi"),
-    flags=("constant-phi",),
+    required=("inner_radius", "outer_radius", "slip", "friction_ratio", "mean_phi"),
+    flags=("constant_phi",),
     extent=annulus_extent,
     curved=True,
     fitting=Fitting(
-        wall_phi=("wall-phi", "outer-phi"),
+        wall_phi=("wall_phi", "outer_phi"),
         requires={
-            "outer-slip": (
-                "mid-velocity",
+            "outer_slip": (
+                "mid_velocity",
                 "the default member (all the shear at the inner wall) has s(R_o) = 0, so "
                 "the outer slip has no effect",
             )
         },
     ),
     rate_models=RateModels(
-        geometry=("inner-radius", "outer-radius"),
-        walls=("slip", "outer-slip"),
+        geometry=("inner_radius", "outer_radius"),
+        walls=("slip", "outer_slip"),
         loading=rate_loading,
     ),
 )

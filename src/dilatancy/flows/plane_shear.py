@@ -40,7 +40,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from dilatancy.errors import DegenerateProblemError, MissingParameterError, ParameterError
+from dilatancy.errors import DegenerateProblemError, MissingParameterError, ParameterError, named
 from dilatancy.flows.base import UNIFORM_PRESSURE, FlowCase, rheology_of
 from dilatancy.flows.geometry import PLANAR
 from dilatancy.flows.registry import Fitting, Flow, RateModels
@@ -453,18 +453,18 @@ PLANE_SHEAR_OPTIONS: dict[str, tuple[type, str]] = {
     "gap": (float, "Couette gap W in d_p (> 0)"),
     "ell": RHEOLOGY_OPTIONS["ell"],
     "slip": (float, "slip coefficient K (>= 0)"),
-    "friction-ratio": (float, "wall friction ratio mu_w/mu, in (0, 1]"),
-    "wall-phi": (float, "phi at the moving wall (without gravity also the default at the other)"),
-    "base-phi": (float, "phi at the stationary wall (no-gravity case)"),
-    "mean-phi": (float, "mean phi over the gap (no-gravity case)"),
-    "mid-velocity": (float, "u(W/2)/u_w: the member of the no-gravity family (default 0.5)"),
-    "gravity": (bool, "gravity along +y, with --normal-stress on the moving wall"),
-    "normal-stress": (
+    "friction_ratio": (float, "wall friction ratio mu_w/mu, in (0, 1]"),
+    "wall_phi": (float, "phi at the moving wall (without gravity also the default at the other)"),
+    "base_phi": (float, "phi at the stationary wall (no-gravity case)"),
+    "mean_phi": (float, "mean phi over the gap (no-gravity case)"),
+    "mid_velocity": (float, "u(W/2)/u_w: the member of the no-gravity family (default 0.5)"),
+    "gravity": (bool, "gravity along +y, with normal_stress on the moving wall"),
+    "normal_stress": (
         float,
         "normal stress N on the moving wall, rho_p g d_p (> 0); without gravity p_c = N "
-        "instead of --mean-phi (a stress-controlled cell)",
+        "instead of mean_phi (a stress-controlled cell)",
     ),
-    "base-at": (float, "y_b in d_p where the non-shearing base sits, in (0, W] (default W)"),
+    "base_at": (float, "y_b in d_p where the non-shearing base sits, in (0, W] (default W)"),
     **{k: v for k, v in RHEOLOGY_OPTIONS.items() if k != "ell"},
 }
 
@@ -476,25 +476,25 @@ def rate_loading(options: Mapping[str, Any]) -> Any:
     from dilatancy.flows.rate_dependent import ShearLoading
 
     if "gap" not in options:
-        raise MissingParameterError("missing required option --gap")
-    speed = options["wall-speed"]
+        raise MissingParameterError("missing required option `gap`")
+    speed = options["wall_speed"]
     if options.get("gravity"):
         if "pressure" in options:
             raise ParameterError(
-                "--pressure applies without gravity; with gravity give --normal-stress"
+                "pressure applies without gravity; with gravity give normal_stress"
             )
-        if "normal-stress" not in options:
+        if "normal_stress" not in options:
             raise ParameterError("normal_stress is required with gravity (N > 0, rho_p g d_p)")
         return ShearLoading.plane(
             options["gap"],
             speed,
-            options["normal-stress"],
+            options["normal_stress"],
             options.get("phi", 0.6),
             options.get("slip", 0.0),
         )
-    for name in ("normal-stress", "phi"):
+    for name in ("normal_stress", "phi"):
         if name in options:
-            raise ParameterError(f"--{name} applies only with gravity")
+            raise ParameterError(f"{named(name)} applies only with gravity")
     return ShearLoading.plane(
         options["gap"], speed, options.get("pressure", 1.0), slip=options.get("slip", 0.0)
     )
@@ -505,22 +505,22 @@ FLOW = Flow(
     case=PlaneShear,
     solution=PlaneShearSolution,
     options=PLANE_SHEAR_OPTIONS,
-    required=("gap", "slip", "friction-ratio"),
-    flags=("gravity", "constant-phi"),
+    required=("gap", "slip", "friction_ratio"),
+    flags=("gravity", "constant_phi"),
     # Without gravity the problem is degenerate (a family, MODEL.md) and the stress
     # uniform; the mass is set by the mean phi or, stress-controlled, by the load.
     fitting=Fitting(
-        wall_phi=("wall-phi", "base-phi"),
-        mean_phi_alternatives=("normal-stress",),
+        wall_phi=("wall_phi", "base_phi"),
+        mean_phi_alternatives=("normal_stress",),
         family=True,
         uniform_stress=True,
     ),
     # Under gravity the load sets the state: one wall phi, and the constant-phi model's
     # uniform phi is its wall value.
     fitting_with_gravity=Fitting(
-        wall_phi=("wall-phi",), uniform_phi="wall-phi", mean_phi_alternatives=None
+        wall_phi=("wall_phi",), uniform_phi="wall_phi", mean_phi_alternatives=None
     ),
     rate_models=RateModels(
-        geometry=("gap", "gravity", "normal-stress"), walls=("slip",), loading=rate_loading
+        geometry=("gap", "gravity", "normal_stress"), walls=("slip",), loading=rate_loading
     ),
 )

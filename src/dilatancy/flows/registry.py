@@ -62,7 +62,7 @@ class Fitting:
     """
 
     wall_phi: tuple[str, ...]
-    uniform_phi: str = "mean-phi"
+    uniform_phi: str = "mean_phi"
     mean_phi_alternatives: tuple[str, ...] | None = ()
     family: bool = False
     uniform_stress: bool = False
@@ -95,7 +95,7 @@ class Flow:
     Attributes
     ----------
     name : str
-        The command name (``"plane-shear"``), also ``--flow NAME`` of sweep, fit, compare.
+        The command name (``"plane-shear"``), also the ``flow`` of sweep, fit, compare.
     case : type
         The case class (its fields are the options in Python spelling).
     solution : type
@@ -103,7 +103,7 @@ class Flow:
         ``COLUMNS`` (coordinate first) and ``SUMMARY`` are the profile's columns and the
         sweep's scalars.
     options : dict
-        Public option name (``"friction-ratio"``) -> ``(type, help)``; ``bool`` is a flag.
+        Public option name (``"friction_ratio"``) -> ``(type, help)``; ``bool`` is a flag.
         The closure options (``phi-min``, ``alpha``, ``closure``...) set the rheology.
     required : tuple of str
         Options without which no case exists.
@@ -135,7 +135,7 @@ class Flow:
     fit_bounds: dict[str, tuple[float, float]] = field(default_factory=dict)
     extent: Callable[[Mapping[str, Any]], tuple[float | None, float | None]] = gap_extent
     curved: bool = False
-    fitting: Fitting = Fitting(wall_phi=("wall-phi",))
+    fitting: Fitting = Fitting(wall_phi=("wall_phi",))
     fitting_with_gravity: Fitting | None = None
     rate_models: RateModels | None = None
 

@@ -650,7 +650,7 @@ def solve_start_up(
         if case.gravity:
             hint += (
                 " (under gravity only a start in hydrostatic balance can be integrated: "
-                "--initial-phi hydrostatic, docs/unsteady.md section 8)"
+                "initial_phi hydrostatic, docs/unsteady.md section 8)"
             )
         raise ConvergenceError(
             f"start-up did not complete: {exc.reason}{hint}", exc.residual

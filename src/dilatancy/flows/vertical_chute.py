@@ -423,15 +423,15 @@ class VerticalChuteSolution(ShearSolution):
 VERTICAL_CHUTE_OPTIONS: dict[str, tuple[type, str]] = {
     "gap": (float, "channel width W in d_p (> 0)"),
     "slip": (float, "slip coefficient K at both walls (>= 0)"),
-    "friction-ratio": (float, "wall friction ratio mu_w/mu at both walls, in (0, 1]"),
-    "wall-phi": (float, "phi at both walls"),
+    "friction_ratio": (float, "wall friction ratio mu_w/mu at both walls, in (0, 1]"),
+    "wall_phi": (float, "phi at both walls"),
     "friction": (
         float,
         "material friction mu (> 0): the walls carry the weight at their friction limit, "
-        "which sets P (or give --mean-phi or --normal-stress)",
+        "which sets P (or give mean_phi or normal_stress)",
     ),
-    "mean-phi": (float, "mean phi across the channel, which sets P"),
-    "normal-stress": (float, "P = N on the walls, rho_p g d_p (> 0)"),
+    "mean_phi": (float, "mean phi across the channel, which sets P"),
+    "normal_stress": (float, "P = N on the walls, rho_p g d_p (> 0)"),
     **RHEOLOGY_OPTIONS,
 }
 
@@ -440,10 +440,10 @@ FLOW = Flow(
     case=VerticalChute,
     solution=VerticalChuteSolution,
     options=VERTICAL_CHUTE_OPTIONS,
-    required=("gap", "slip", "friction-ratio"),
-    flags=("constant-phi",),
+    required=("gap", "slip", "friction_ratio"),
+    flags=("constant_phi",),
     fit_bounds={"friction": (0.01, 5.0)},
     # The pressure is closed by one of the weight at the walls' friction, the mean phi
     # or the wall load.
-    fitting=Fitting(wall_phi=("wall-phi",), mean_phi_alternatives=("friction", "normal-stress")),
+    fitting=Fitting(wall_phi=("wall_phi",), mean_phi_alternatives=("friction", "normal_stress")),
 )

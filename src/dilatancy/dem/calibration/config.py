@@ -226,7 +226,7 @@ CALIBRATION_HELP: dict[str, str] = {
     "pressures": "target normal stresses P_yy, comma-separated (stress unit)",
     "inertia_numbers": "inertia numbers, comma-separated, each in (0, 0.5)",
     "particles": "spheres in the periodic cell",
-    "working_pressure": "pressure where the stiffness gives --overlap (the plane-shear one)",
+    "working_pressure": "pressure where the stiffness gives `overlap` (the plane-shear one)",
     "friction": "contact friction coefficient (default 0.5)",
     "restitution": "normal restitution coefficient (default 0.7)",
     "overlap": "overlap / d_p at the working pressure (default 0.005)",

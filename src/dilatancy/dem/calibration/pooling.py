@@ -100,8 +100,8 @@ def pool_calibrations(directories: list[Path], output: str | Path) -> dict[str, 
     and cell size.
 
     Each directory holds a finished calibration (its ``calibration.toml``).  Runs of
-    different ``--seed`` are different packings, pooled as independent samples (see
-    :func:`~dilatancy.closure_fit.combine_packings`).  A run with the same ``--seed`` as
+    different ``seed`` are different packings, pooled as independent samples (see
+    :func:`~dilatancy.closure_fit.combine_packings`).  A run with the same ``seed`` as
     an earlier one is a re-run: its pressures replace the earlier run's cases at those
     pressures, all of them (one packing per pressure and seed); list a refined re-run of
     some pressures after the run it refines.  The report's ``replaced`` says which run
@@ -111,9 +111,9 @@ def pool_calibrations(directories: list[Path], output: str | Path) -> dict[str, 
         raise DemError("pooling needs at least one calibration directory")
     out = Path(output)
     if any(out.resolve() == Path(d).resolve() for d in directories):
-        raise DemError(f"--output {out} is one of the runs it pools: choose another directory")
+        raise DemError(f"output {out} is one of the runs it pools: choose another directory")
     if (out / "config.json").exists():  # a calibration run's own record would be replaced
-        raise DemError(f"--output {out} is a calibration run: choose another directory")
+        raise DemError(f"output {out} is a calibration run: choose another directory")
     # (pressure, seed) -> the cases of that packing, and the run they came from.
     packings: dict[tuple[float, int], list[dict[str, Any]]] = {}
     sources: dict[tuple[float, int], str] = {}
@@ -269,7 +269,7 @@ def _check_distinct_packings(
             raise DemError(
                 f"{sources[other]} (seed {other[1]}) and {sources[key]} (seed {key[1]}) "
                 f"start pressure {key[0]:g} from the same configuration: not independent "
-                "packings (choose another --seed)"
+                "packings (choose another `seed`)"
             )
         started[initial] = key
 

@@ -66,12 +66,12 @@ def run_calibration(
     manifest_path = out / "manifest.json"
     if resume:
         if not manifest_path.exists():
-            raise DemError(f"--resume: {out} holds no calibration to resume (no manifest.json)")
+            raise DemError(f"resume: {out} holds no calibration to resume (no manifest.json)")
         check_resumable(load_calibration(out), config, out)
         manifest = read_json(manifest_path)
     else:
         if manifest_path.exists():
-            raise DemError(f"{out} already holds a calibration: use --resume, or another --output")
+            raise DemError(f"{out} already holds a calibration: use `resume`, or another `output`")
         out.mkdir(parents=True, exist_ok=True)
         write_json(
             {
