@@ -5,7 +5,7 @@ it, phi, each over its standard errors; bin averages with ``bin_width``) and see
 walls: the slip law (3.2a) at each wall is fitted for the rate-dependent models too (this
 package's extension of them, docs/models.md).  ``k`` counts every number a model takes
 from the data: the uniform phi of a model without dilatancy is a fitted parameter
-(``uniform-phi``, the same rule for constant phi and the rate-dependent models).  The
+(``uniform_phi``, the same rule for constant phi and the rate-dependent models).  The
 mass (mean phi), gap and normal stress are the experiment's inputs for every model.
 
 Scores: ``chi2`` (u and phi), ``chi2_u`` and ``chi2_phi`` separately, ``AIC = chi2 + 2 k``
@@ -61,8 +61,8 @@ def default_free(model: str, flow: str, gravity: bool, with_phi: bool = True) ->
 
     Dsouza-Nott: the wall parameters (and the member of the family where the solution is
     one; ``ell`` stays 10).  Constant phi: the same without the wall phi's, plus its
-    uniform phi when the profile has phi (``mean-phi``, or under gravity in plane shear
-    ``wall-phi``, the uniform value).  Rate-dependent models: the slip at the walls, the
+    uniform phi when the profile has phi (``mean_phi``, or under gravity in plane shear
+    ``wall_phi``, the uniform value).  Rate-dependent models: the slip at the walls, the
     material parameters that shape the profile (none where the stress is uniform, as in
     plane shear without gravity: they all shear the layer homogeneously) and the uniform
     phi.

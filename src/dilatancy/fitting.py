@@ -135,7 +135,7 @@ class FitResult:
     Attributes
     ----------
     values, stderr : dict of str to float
-        Best-fit value and standard error of each free option (public names).
+        Best-fit value and standard error of each free option (by name).
     correlation : ndarray, shape (k, k)
         Correlation matrix of the free options, in the order of ``values``.
     chi2 : float
@@ -162,7 +162,7 @@ class FitResult:
     derived : dict of str to dict
         Combinations the profile determines, ``{"value", "stderr"}`` each: the decay
         length ``ell / sqrt(1 - mu_w/mu)`` (d_p) and ``zeta = sqrt(1 - mu_w/mu) / ell``
-        (1/d_p) when ``ell`` or ``friction-ratio`` is free.
+        (1/d_p) when ``ell`` or ``friction_ratio`` is free.
     """
 
     values: dict[str, float]
@@ -326,8 +326,8 @@ def fit_profile(
     None compares point values at ``y``.
 
     ``options`` holds the other options and starting values of the free ones (public
-    names).  Without a starting value, ``slip`` starts at 1, ``friction-ratio`` at 0.5,
-    ``ell`` at 10, ``base-phi`` at ``wall-phi`` and ``mid-velocity`` at the middle of
+    names).  Without a starting value, ``slip`` starts at 1, ``friction_ratio`` at 0.5,
+    ``ell`` at 10, ``base-phi`` at ``wall_phi`` and ``mid-velocity`` at the middle of
     the family (``t = 1/2``); the others need one.
     """
     free = _distinct(free)

@@ -207,7 +207,7 @@ def rate_model_inputs(options: Mapping[str, Any], flow: str) -> tuple[ShearLoadi
 
 
 def solve_model(options: Mapping[str, Any], flow: str = "plane-shear") -> Any:
-    """Any model on any flow from options by their public names: the one entry point
+    """Any model on any flow from options by name: the one entry point
     behind ``model`` (``options["model"]``, default ``dsouza-nott``).
 
     Returns a :class:`~dilatancy.solution.ShearSolution` (Dsouza-Nott, constant phi) or a

@@ -1,4 +1,4 @@
-"""Options of the flows by their public names (``"friction_ratio"``), shared by the command
+"""Options of the flows by name (``"friction_ratio"``), shared by the command
 line, case files, sweeps and fits, and their translation to a flow's case (the flows and
 their options are declared in :mod:`dilatancy.flows.registry`)."""
 
@@ -84,7 +84,7 @@ def closure_from_options(options: Mapping[str, Any]) -> CriticalStateClosure:
 
 def case_from_options(options: dict[str, Any], flow: str = "plane-shear") -> Any:
     """Build the case of ``flow`` (:class:`~dilatancy.PlaneShear`, ...) from options by
-    their public names (``"friction_ratio"`` etc.); an option of another flow is refused."""
+    their Python names (``"friction_ratio"`` etc.); an option of another flow is refused."""
     spec = flow_options(flow)
     for name in options:
         if name not in spec.options and name not in OUTPUT_OPTIONS:

@@ -1,8 +1,10 @@
-"""The public names of the options every flow shares: the rheology's, the output's, and
-the two spellings of a name.
+"""The parameters every flow shares (the rheology's, the output's) and the spelling of a
+parameter's name.
 
-Option names are the public interface of the command line, case files, sweeps and fits
-(``"friction_ratio"``); a flow's own options are declared with its
+A parameter is named by its Python name (``friction_ratio``, the field of the case class)
+everywhere in the library: in option dictionaries, case files, sweeps, fits and the
+messages of errors.  Only the command line spells it as an option (``--friction-ratio``,
+:func:`dilatancy.cli.arguments.option`).  A flow's own parameters are declared with its
 :class:`~dilatancy.flows.registry.Flow`.  This module imports nothing heavy: the command
 line reads it before it knows which flow it runs.
 """

@@ -1,4 +1,4 @@
-"""Options of ``dilatancy start-up`` by their public names, and their translation to a
+"""Options of ``dilatancy start-up`` by name, and their translation to a
 :class:`~dilatancy.flows.start_up.StartUp`."""
 
 from __future__ import annotations

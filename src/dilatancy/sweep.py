@@ -214,7 +214,7 @@ def run_sweep(
     Parameters
     ----------
     base : mapping
-        Fixed options of the flow by their public names (``"friction_ratio"`` ...).
+        Fixed options of the flow by name (``"friction_ratio"`` ...).
     axes : mapping of str to ndarray
         Swept options and their values; the grid is their outer product, in this order.
     workers : int, optional
@@ -228,8 +228,7 @@ def run_sweep(
     -------
     xarray.Dataset
         One variable per summary quantity (:func:`summary_names`) plus ``status``, with
-        the swept options as
-        dimensions (``friction-ratio`` -> ``friction_ratio``) and ``base`` in the attributes.
+        the swept options as dimensions and ``base`` in the attributes.
     """
     if not axes:
         raise ParameterError("a sweep needs at least one swept option")

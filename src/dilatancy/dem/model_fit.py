@@ -6,10 +6,10 @@ A run directory (``dem plane-shear`` after ``dem collect``, or a committed
 (the wall stresses, the measured mean phi, the gap) and, for the fit, ``closure.toml``
 (the calibrated closure of its particles at its working pressure).  The fit is the one of
 the verdict (bins of the run's width, the model averaged over each): without gravity the
-gap and the measured mean phi are the experiment's, and ``slip``, ``friction-ratio``,
-``wall-phi``, ``base-phi`` and the member of the family (``mid-velocity``) are free; with
-gravity the measured load on the moving wall ``normal-stress`` is given and ``slip``,
-``friction-ratio`` and ``wall-phi`` are free.  ``ell`` is 10 (the paper's) or free.
+gap and the measured mean phi are the experiment's, and ``slip``, ``friction_ratio``,
+``wall_phi``, ``base_phi`` and the member of the family (``mid_velocity``) are free; with
+gravity the measured load on the moving wall ``normal_stress`` is given and ``slip``,
+``friction_ratio`` and ``wall_phi`` are free.  ``ell`` is 10 (the paper's) or free.
 Stresses are never fitted: the model's pressure and ``mu_w/mu`` are predictions.
 """
 

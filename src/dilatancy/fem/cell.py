@@ -232,7 +232,7 @@ class CouetteCell(FlowCase):
         return out
 
 
-#: The options of the Couette cell: public name -> (type, help); ``bool`` is a flag.
+#: The options of the Couette cell: name -> (type, help); ``bool`` is a flag.
 COUETTE_CELL_OPTIONS: dict[str, tuple[type, str]] = {
     "inner_radius": (float, "R_i in d_p from the axis (> 0); the inner cylinder turns at u_w"),
     "outer_radius": (float, "R_o in d_p from the axis (> R_i); the outer cylinder is fixed"),

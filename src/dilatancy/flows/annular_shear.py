@@ -293,7 +293,7 @@ class AnnularShear(FlowCase):
         return 1.0 + self.slip * c * s_i, c
 
 
-#: The options of annular shear (MODEL.md section 6): public name -> (type, help).
+#: The options of annular shear (MODEL.md section 6): name -> (type, help).
 ANNULAR_SHEAR_OPTIONS: dict[str, tuple[type, str]] = {
     "inner_radius": (float, "R_i in d_p from the axis (> 0); the inner wall moves at u_w"),
     "outer_radius": (float, "R_o in d_p from the axis (> R_i); the outer wall is fixed"),
@@ -321,7 +321,7 @@ def annulus_extent(options: Mapping[str, Any]) -> tuple[float | None, float | No
 
 def rate_loading(options: Mapping[str, Any]) -> Any:
     """The :class:`~dilatancy.flows.rate_dependent.ShearLoading` of annular shear for the
-    rate-dependent models: a uniform ``pressure`` and ``slip``, ``outer-slip`` (3.2a)."""
+    rate-dependent models: a uniform ``pressure`` and ``slip``, ``outer_slip`` (3.2a)."""
     from dilatancy.flows.rate_dependent import ShearLoading
 
     for name in ("inner_radius", "outer_radius"):

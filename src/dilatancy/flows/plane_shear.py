@@ -448,7 +448,7 @@ class PlaneShear(FlowCase):
         return 1.0 + K * c * float(shape.w[0]), c
 
 
-#: The options of plane shear: public name -> (type, help).  ``bool`` marks a flag.
+#: The options of plane shear: name -> (type, help).  ``bool`` marks a flag.
 PLANE_SHEAR_OPTIONS: dict[str, tuple[type, str]] = {
     "gap": (float, "Couette gap W in d_p (> 0)"),
     "ell": RHEOLOGY_OPTIONS["ell"],
@@ -472,7 +472,7 @@ PLANE_SHEAR_OPTIONS: dict[str, tuple[type, str]] = {
 def rate_loading(options: Mapping[str, Any]) -> Any:
     """The :class:`~dilatancy.flows.rate_dependent.ShearLoading` of plane shear for the
     rate-dependent models: uniform ``pressure`` without gravity; with gravity the load
-    ``normal-stress`` on the moving wall plus the weight of a uniform ``phi``."""
+    ``normal_stress`` on the moving wall plus the weight of a uniform ``phi``."""
     from dilatancy.flows.rate_dependent import ShearLoading
 
     if "gap" not in options:

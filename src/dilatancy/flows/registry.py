@@ -47,12 +47,12 @@ class Fitting:
     uniform_phi : str
         The option that holds the uniform phi of the constant-phi model.
     mean_phi_alternatives : tuple of str or None
-        None when ``mean-phi`` is not what closes the problem; else the options that close
+        None when ``mean_phi`` is not what closes the problem; else the options that close
         it instead (a load, a friction): a comparison then takes the profile's mean phi
-        as ``mean-phi`` unless one of them is given.
+        as ``mean_phi`` unless one of them is given.
     family : bool
         Rate independence leaves a one-parameter family of solutions (the degenerate
-        problem, MODEL.md): the member (``mid-velocity``) is fitted by default.
+        problem, MODEL.md): the member (``mid_velocity``) is fitted by default.
     uniform_stress : bool
         The shear stress is uniform across the layer, so the rate-dependent models'
         material parameters shear it homogeneously and are not fitted by default.
@@ -103,8 +103,9 @@ class Flow:
         ``COLUMNS`` (coordinate first) and ``SUMMARY`` are the profile's columns and the
         sweep's scalars.
     options : dict
-        Public option name (``"friction_ratio"``) -> ``(type, help)``; ``bool`` is a flag.
-        The closure options (``phi-min``, ``alpha``, ``closure``...) set the rheology.
+        Parameter name (``"friction_ratio"``, a field of the case) -> ``(type, help)``;
+        ``bool`` is a flag; the command line spells it ``--friction-ratio``.
+        The closure options (``phi_min``, ``alpha``, ``closure``...) set the rheology.
     required : tuple of str
         Options without which no case exists.
     flags : tuple of str

@@ -419,7 +419,7 @@ class VerticalChuteSolution(ShearSolution):
         }
 
 
-#: The options of the chute: public name -> (type, help).
+#: The options of the chute: name -> (type, help).
 VERTICAL_CHUTE_OPTIONS: dict[str, tuple[type, str]] = {
     "gap": (float, "channel width W in d_p (> 0)"),
     "slip": (float, "slip coefficient K at both walls (>= 0)"),
