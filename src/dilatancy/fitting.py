@@ -7,7 +7,7 @@ or ``r`` in annular shear), residuals weighted by the standard errors
 ``u_err`` / ``phi_err`` when the file has them, and minimised by bounded least squares
 (:func:`scipy.optimize.least_squares`).  The no-gravity mid-plane velocity is fitted
 through the family coordinate ``t`` in ``[0, 1]``, which keeps every trial member
-admissible; its value and error are reported as ``mid-velocity``.
+admissible; its value and error are reported as ``mid_velocity``.
 
 Standard errors come from the Gauss-Newton covariance ``(J^T J)^-1`` at the optimum,
 scaled by the reduced chi-square when the data carry no errors of their own.
@@ -327,7 +327,7 @@ def fit_profile(
 
     ``options`` holds the other options and starting values of the free ones (public
     names).  Without a starting value, ``slip`` starts at 1, ``friction_ratio`` at 0.5,
-    ``ell`` at 10, ``base-phi`` at ``wall_phi`` and ``mid-velocity`` at the middle of
+    ``ell`` at 10, ``base_phi`` at ``wall_phi`` and ``mid_velocity`` at the middle of
     the family (``t = 1/2``); the others need one.
     """
     free = _distinct(free)
@@ -603,9 +603,9 @@ def fit_rate_profile(
     Dsouza-Nott: the same residuals (u, and phi where the data has it), weights, bin
     averages, failed trial points and bound reports.
 
-    These models have no dilatancy: their phi is uniform.  ``uniform-phi`` free fits it to
+    These models have no dilatancy: their phi is uniform.  ``uniform_phi`` free fits it to
     the profile's phi (it is then counted as a parameter; with gravity it also sets the
-    hydrostatic pressure); fixed, it is ``options["phi"]``.  ``slip`` (and ``outer-slip``
+    hydrostatic pressure); fixed, it is ``options["phi"]``.  ``slip`` (and ``outer_slip``
     in annular shear; in plane shear without gravity ``slip`` is the same at both walls,
     as for Dsouza-Nott) gives the walls the slip law (3.2a), this package's extension of
     these models.  Starting values: the model's defaults, or ``options``.  With ``free``

@@ -4,7 +4,7 @@
 package (:mod:`dilatancy.simulation`); ``ngf``, ``bouzid`` and ``local`` are the
 rate-dependent competitors of :mod:`dilatancy.flows.rate_dependent`.  The rate-dependent
 models have no dilatancy (phi uniform), no-slip walls unless given the slip law (3.2a)
-(``slip``, ``outer-slip``: this package's extension) and a wall speed that matters:
+(``slip``, ``outer_slip``: this package's extension) and a wall speed that matters:
 they take ``wall_speed`` (in ``d_p sqrt(p_0/rho_p)``), the pressure (``pressure``
 without gravity, ``normal_stress`` and the uniform ``phi`` with gravity) and their own
 parameters; the Dsouza-Nott options (slip, wall friction, wall volume fractions, the

@@ -65,7 +65,7 @@ def read_case_file(path: Path, flow: str = "plane-shear") -> dict[str, Any]:
 
 def closure_from_options(options: Mapping[str, Any]) -> CriticalStateClosure:
     """The closure of ``options``: read from ``closure`` (a ``closure.toml``), or (3.5)
-    with ``alpha``, ``phi-min``, ``phi-max`` (defaults for those not given).
+    with ``alpha``, ``phi_min``, ``phi_max`` (defaults for those not given).
 
     Raises
     ------
