@@ -164,3 +164,50 @@ def test_the_ioos_compliance_checker_finds_no_cf_errors(tmp_path):
         high = result["high_priorities"]
         failed = [c for c in high if c["value"][0] < c["value"][1]]
         assert not failed, (path.name, failed, out.stderr)
+
+
+def write_model_profile(path):
+    """A profile (y, u, phi) of the model itself, as a fit or a comparison reads it."""
+    case = PlaneShear(gap=40, slip=1.5, friction_ratio=0.4, wall_phi=0.56, mean_phi=0.585)
+    y = np.linspace(1.0, 39.0, 20)
+    fields = solve_steady(case).fields(y)
+    columns = zip(y, fields["u"], fields["phi"], strict=True)
+    rows = ["y,u,phi", *(f"{a:.17g},{b:.17g},{c:.17g}" for a, b, c in columns)]
+    path.write_text("\n".join(rows) + "\n")
+    return path
+
+
+def check_provenance(record, command):
+    """The provenance a JSON output opens with: version, command line, references."""
+    assert record["source"] == f"dilatancy {__version__}"
+    assert re.fullmatch(rf"{TIME}: dilatancy {command} .*", record["history"])
+    assert "Dsouza" in record["references"]
+    return record["inputs"]
+
+
+def test_json_outputs_carry_the_version_the_command_and_every_input(tmp_path):
+    """fit.json and comparison.json: the provenance, and every input held fixed by a fit,
+    the defaults the command line did not give (ell, the closure's parameters) included."""
+    profile = write_model_profile(tmp_path / "profile.csv")
+    fit = tmp_path / "fit.json"
+    given = ["--gap", "40", "--mean-phi", "0.585", "--wall-phi", "0.56", "--base-phi", "0.56"]
+    free = ["--free", "slip,friction-ratio"]
+    assert main(["fit", str(profile), *given, *free, "--output", str(fit)]) == 0
+    report = json.loads(fit.read_text())
+    inputs = check_provenance(report["provenance"], "fit")
+    assert inputs["free"] == ["slip", "friction_ratio"] and inputs["flow"] == "plane-shear"
+    assert inputs["slip"] == pytest.approx(1.5, rel=1e-6)  # free: its fitted value
+    assert inputs["ell"] == 10.0 and inputs["phi_min"] == 0.5 and inputs["phi_max"] == 0.63
+    assert report["fixed"]["ell"] == 10.0 and report["fixed"]["alpha"] == 4e-7
+    assert "slip" not in report["fixed"] and report["fixed"]["gap"] == 40.0
+
+    out = tmp_path / "models"
+    args = ["compare", str(profile), "--gap", "40", "--wall-phi", "0.56"]
+    args += ["--models", "dsouza-nott,constant-phi"]
+    assert main([*args, "--output", str(out)]) == 0
+    comparison = json.loads((out / "comparison.json").read_text())
+    inputs = check_provenance(comparison["provenance"], "compare")
+    assert inputs["models"] == ["dsouza-nott", "constant-phi"]
+    for row in comparison["models"]:
+        assert row["fixed"]["ell"] == 10.0 and row["fixed"]["phi_max"] == 0.63, row["model"]
+        assert not set(row["free"]) & set(row["fixed"])

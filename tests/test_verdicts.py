@@ -82,6 +82,7 @@ def test_rows_are_ranked_by_aic_among_acceptable_fits_then_by_rms_u():
             self.acceptable, self.probability = acceptable, 0.5 if acceptable else 0.0
             self.values, self.stderr, self.derived = {}, {}, {}
             self.at_bound, self.undetermined, self.unreliable_errors = [], [], None
+            self.fixed = {}
             self.rms = rms
 
     from dilatancy import compare

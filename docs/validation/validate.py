@@ -91,6 +91,11 @@ def _text(value: str, scratch: Path) -> str:
     return value.replace(str(scratch), "docs/data").replace(str(DATA), "docs/data")
 
 
+#: What a JSON output's ``provenance`` records of the run itself (when and by which version
+#: it was written), not of its inputs: not compared.
+PROVENANCE_OF_THE_RUN = ("history", "source")
+
+
 def differences(new: Any, old: Any, scratch: Path, where: str = "", error: Any = None) -> list:
     """Where two JSON-like values differ (numbers as in the module docstring)."""
     if isinstance(new, bool) or isinstance(old, bool) or new is None or old is None:
@@ -107,6 +112,8 @@ def differences(new: Any, old: Any, scratch: Path, where: str = "", error: Any =
             return [f"{where}: keys {sorted(set(new) ^ set(old))} differ"]
         out = []
         for key in new:
+            if where.endswith("provenance") and key in PROVENANCE_OF_THE_RUN:
+                continue
             err = None
             if key == "value" and isinstance(old.get("stderr"), int | float):
                 err = old["stderr"]

@@ -30,6 +30,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from dilatancy.conventions import provenance
 from dilatancy.errors import DilatancyError, MissingParameterError, ParameterError
 from dilatancy.fitting import (
     FitResult,
@@ -328,6 +329,7 @@ def comparison_table(
                 "any_at_bound": bool(fit.at_bound),
                 "undetermined": list(fit.undetermined),
                 "unreliable_errors": fit.unreliable_errors,
+                "fixed": fit.fixed,
             }
         )
         rows.append(row)
@@ -475,10 +477,15 @@ def write_comparison(
     out = Path(directory)
     out.mkdir(parents=True, exist_ok=True)
     rows = comparison_table(fits, data, flow, bin_width)
-    write_json(
-        {"flow": flow, "bin_width": bin_width, "verdict": verdict(rows), "models": rows},
-        out / "comparison.json",
-    )
+    inputs = {
+        "flow": flow,
+        "bin_width": bin_width,
+        "models": [entry.model for entry in fits],
+        "free": {entry.model: list(entry.free) for entry in fits},
+    }
+    report = {"provenance": provenance("compare_models", inputs)}
+    report |= {"flow": flow, "bin_width": bin_width, "verdict": verdict(rows), "models": rows}
+    write_json(report, out / "comparison.json")
     for name, text in (
         ("comparison.csv", _csv(rows)),
         ("comparison.md", comparison_markdown(rows)),

@@ -28,6 +28,7 @@ __all__ = [
     "cf_dataset",
     "command_line",
     "history",
+    "provenance",
     "set_command_line",
 ]
 
@@ -126,6 +127,23 @@ def history(call: str) -> str:
     now = datetime.datetime.now(datetime.UTC).strftime("%Y-%m-%dT%H:%M:%SZ")
     command = command_line()
     return f"{now}: {command}" if command else f"{now}: {call} (Python API)"
+
+
+def provenance(call: str, inputs: Mapping[str, Any] | None = None) -> dict[str, Any]:
+    """The record a JSON output opens with, as the global attributes of a NetCDF file:
+    ``source`` (``dilatancy X.Y.Z``), ``history`` (:func:`history`), ``references`` and
+    ``inputs``, every input of the computation by its Python name, defaults included
+    (None: the output records its inputs elsewhere)."""
+    from dilatancy import __version__
+
+    record: dict[str, Any] = {
+        "source": f"dilatancy {__version__}",
+        "history": history(call),
+        "references": REFERENCES,
+    }
+    if inputs is not None:
+        record["inputs"] = dict(inputs)
+    return record
 
 
 def _variable(name: str, attrs: Mapping[str, Any]) -> dict[str, Any]:

@@ -147,7 +147,8 @@ class FitResult:
     weighted : bool
         Whether the residuals were weighted by the data's standard errors.
     fixed : dict
-        The fixed options.
+        Every input the fit held fixed, defaults included (a Dsouza-Nott fit: the case's
+        :meth:`inputs` but the free ones).
     solution : ShearSolution
         The model at the optimum.
     at_bound : list of str
@@ -514,7 +515,8 @@ def fit_profile(
         dof=dof,
         residual_rms=float(np.sqrt(np.mean((fields["u"] - u) ** 2))),
         weighted=weighted,
-        fixed={k: v for k, v in options.items() if k not in free},
+        # Every input the fit held, defaults included (ell, the closure's parameters).
+        fixed={k: v for k, v in solution.case.inputs().items() if k not in free},
         solution=solution,
         at_bound=optimum.at_bound,
         data=dict(data),
@@ -648,6 +650,7 @@ def fit_rate_profile(
     phi = np.asarray(data["phi"], dtype=float) if use_phi else None
     phi_err = np.asarray(data.get("phi_err", np.ones_like(u)), dtype=float)
     defaults = {**spec.parameters, "slip": 0.0, "outer_slip": 0.0}
+    held_defaults = {*spec.parameters, *rate_models_of(flow).walls}
     if use_phi:
         defaults["uniform_phi"] = weighted_mean_phi(data)
     start = np.array(
@@ -736,7 +739,11 @@ def fit_rate_profile(
         dof=dof,
         residual_rms=float(np.sqrt(np.mean((velocity(solution) - u) ** 2))),
         weighted=weighted,
-        fixed={k: v for k, v in options.items() if k not in free},
+        # Every input the fit held, the model's defaults and the walls' included.
+        fixed={
+            **{k: v for k, v in defaults.items() if k in held_defaults and k not in free},
+            **{k: v for k, v in options.items() if k not in free},
+        },
         solution=solution,
         at_bound=at_bound,
         data=dict(data),

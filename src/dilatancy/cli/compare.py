@@ -53,6 +53,7 @@ def add_arguments(parser: argparse.ArgumentParser, name: str) -> None:
 
 def run(args: argparse.Namespace) -> None:
     """Fit every model, write the table and the figure, print the verdict."""
+    from dilatancy.cli.messages import cli_message
     from dilatancy.compare import COMPARISON_FILES, compare_models, verdict, write_comparison
     from dilatancy.fitting import read_profile
     from dilatancy.flows.registry import flow
@@ -89,7 +90,7 @@ def run(args: argparse.Namespace) -> None:
                 f"({acceptable[row['acceptable']]}), rms u {row['rms_u']:.3g}"
             )
         else:
-            print(f"{row['model']:>13s}: fit failed: {row['reason']}")
+            print(f"{row['model']:>13s}: fit failed: {cli_message(row['reason'])}")
     print(f"verdict: {verdict(rows)}")
     print(f"wrote {args.output}/comparison.csv, .json, .md, .png")
     failed = [row["model"] for row in rows if row["status"] != "ok"]

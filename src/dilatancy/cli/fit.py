@@ -59,6 +59,7 @@ def run(args: argparse.Namespace) -> None:
     """Fit, draw the fit, write the report."""
     import numpy as np
 
+    from dilatancy.conventions import provenance
     from dilatancy.fitting import fit_profile, fit_rate_profile, read_profile
     from dilatancy.flows.registry import flow
     from dilatancy.io import check_output_file, profile_dimension, write_json
@@ -83,11 +84,17 @@ def run(args: argparse.Namespace) -> None:
         if spec.name == "constant-phi":
             options["constant_phi"] = True
         result = fit_profile(data, options, free, bin_width=args.bin_width, flow=args.flow)
-    report = result.to_json()
-    report["model"] = spec.name
-    report["flow"] = args.flow
-    report["profile"] = str(args.profile)
-    report["bin_width"] = args.bin_width
+    settings = {
+        "profile": str(args.profile),
+        "flow": args.flow,
+        "model": spec.name,
+        "free": free,
+        "bin_width": args.bin_width,
+    }
+    # Every input: the fit's settings, and the model's inputs at the optimum (free ones
+    # at their fitted values, the fixed ones given or by default).
+    inputs = {**settings, **result.fixed, **result.values}
+    report = {"provenance": provenance("fit_profile", inputs), **result.to_json(), **settings}
 
     span = result.solution.loading.domain if spec.rate_dependent else result.solution.span
     model = dict(result.solution.fields(np.linspace(*span, 401)))

@@ -22,6 +22,7 @@ import numpy as np
 import xarray as xr
 from numpy.typing import NDArray
 
+from dilatancy.conventions import provenance
 from dilatancy.dem.binning import covering_bin_edges, slab_profiles
 from dilatancy.dem.config import DemPlaneShear
 from dilatancy.dem.lammps import DemError, read_time_averages
@@ -352,7 +353,8 @@ def _write_profile(
     write_csv(ds, directory / "profile.csv", [c, *PROFILE_COLUMNS[1:]])
     flow = "plane shear" if c == "y" else "annular shear"
     write_netcdf(ds, directory / "profile.nc", f"DEM {flow}: binned steady profile", "collect")
-    write_json(summary, directory / "summary.json")
+    # Its inputs are the summary's own "inputs" (the run's configuration, defaults included).
+    write_json({"provenance": provenance("collect"), **summary}, directory / "summary.json")
 
 
 def combine(directories: list[Path], output: Path) -> dict[str, Any]:

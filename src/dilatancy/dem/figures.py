@@ -107,6 +107,7 @@ def write_dem_figures(
     ParameterError, DemError
         As :func:`read_dem_runs`, before any fit.
     """
+    from dilatancy.conventions import provenance
     from dilatancy.dem.model_fit import fit_run
     from dilatancy.io import write_json
     from dilatancy.plotting import plot_comparison, save_figure
@@ -131,6 +132,16 @@ def write_dem_figures(
             )
         )
         written.append(
-            write_json({"run": run.directory.name, "fits": fits}, out / f"{figure}_dem_{name}.json")
+            write_json(
+                {
+                    "provenance": provenance(
+                        "write_dem_figures",
+                        {"run": str(run.directory), "bin_width": run.bin_width, "figure": figure},
+                    ),
+                    "run": run.directory.name,
+                    "fits": fits,
+                },
+                out / f"{figure}_dem_{name}.json",
+            )
         )
     return written
