@@ -515,8 +515,9 @@ def fit_profile(
         dof=dof,
         residual_rms=float(np.sqrt(np.mean((fields["u"] - u) ** 2))),
         weighted=weighted,
-        # Every input the fit held, defaults included (ell, the closure's parameters).
-        fixed={k: v for k, v in solution.case.inputs().items() if k not in free},
+        # Every input the fit held, defaults included (ell, the closure's parameters); not
+        # those the case does not use (None).
+        fixed={k: v for k, v in solution.case.inputs().items() if k not in free and v is not None},
         solution=solution,
         at_bound=optimum.at_bound,
         data=dict(data),
