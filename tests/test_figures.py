@@ -82,6 +82,58 @@ def test_fit_plot_takes_svg_and_pdf(tmp_path, capsys):
     assert not (tmp_path / "g.json").exists()
 
 
+def test_figures_and_compare_take_the_format_of_their_figures(tmp_path, capsys):
+    out = tmp_path / "figures"
+    assert main(["figures", "--output", str(out), "--points", "5", "--format", "svg"]) == 0
+    for name in ("figure2", "figure3", "annular"):
+        assert (out / f"{name}.svg").read_bytes()[:5] == MAGIC[".svg"]
+    assert not list(out.glob("*.png"))
+    y = np.linspace(0.5, 39.5, 20)
+    profile = tmp_path / "dem.csv"
+    profile.write_text("y,u,phi\n" + "".join(f"{a},{1 - a / 40},0.58\n" for a in y))
+    args = ["compare", str(profile), "--gap", "40", "--models", "constant-phi"]
+    assert main([*args, "--output", str(tmp_path / "cmp"), "--format", "PDF"]) == 0
+    assert (tmp_path / "cmp" / "comparison.pdf").read_bytes()[:5] == MAGIC[".pdf"]
+    assert not (tmp_path / "cmp" / "comparison.png").exists()
+    assert "comparison.csv, .json, .md, .pdf" in capsys.readouterr().out
+
+
+@pytest.mark.parametrize(
+    "command",
+    [
+        ["figures", "--points", "5"],
+        ["compare", "missing.csv", "--gap", "40", "--models", "constant-phi"],
+    ],
+)
+def test_an_unknown_figure_format_is_refused_before_any_work(tmp_path, capsys, command):
+    out = tmp_path / "out"
+    assert main([*command, "--output", str(out), "--format", "jpg"]) == 1
+    err = capsys.readouterr().err
+    assert err == "dilatancy: error: --format 'jpg': unknown format; use one of png, pdf, svg\n"
+    assert not out.exists()  # nothing solved, read or written
+
+
+def test_the_library_names_the_figure_format_it_refuses(tmp_path):
+    from dilatancy.compare import comparison_files
+    from dilatancy.dem.figures import dem_figure_files
+    from dilatancy.figures import figure_files, write_figures
+
+    assert comparison_files("svg")[-1] == "comparison.svg"
+    assert dem_figure_files({"figure2": ["runs/a"]}, "pdf") == [
+        "figure2_dem_a.pdf",
+        "figure2_dem_a.json",
+    ]
+    assert "figure3.png" in figure_files()
+    message = r"^figure_format 'tiff': unknown format; use one of png, pdf, svg$"
+    for call in (
+        lambda: comparison_files("tiff"),
+        lambda: write_figures(tmp_path, points=5, figure_format="tiff"),
+    ):
+        with pytest.raises(ParameterError, match=message):
+            call()
+    assert list(tmp_path.iterdir()) == []
+
+
 def test_value_with_error_keeps_the_digits_the_error_allows():
     assert plotting.value_with_error(1.23456, 0.0234) == "1.235 ± 0.023"
     assert plotting.value_with_error(0.00693, 0.38) == "0.01 ± 0.38"

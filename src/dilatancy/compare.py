@@ -46,6 +46,7 @@ __all__ = [
     "COMPARISON_FILES",
     "ModelFit",
     "compare_models",
+    "comparison_files",
     "comparison_markdown",
     "comparison_table",
     "default_free",
@@ -454,8 +455,22 @@ def _csv(rows: Sequence[Mapping[str, Any]]) -> str:
     return "\n".join(lines) + "\n"
 
 
-#: The files :func:`write_comparison` writes.
+#: The files :func:`write_comparison` writes (with its figure in the default format).
 COMPARISON_FILES = ("comparison.json", "comparison.csv", "comparison.md", "comparison.png")
+
+
+def comparison_files(figure_format: str = "png") -> tuple[str, ...]:
+    """The files :func:`write_comparison` writes with its figure in ``figure_format``
+    (``png``, ``pdf`` or ``svg``).
+
+    Raises
+    ------
+    ParameterError
+        For another format.
+    """
+    from dilatancy.plotting import figure_suffix
+
+    return (*COMPARISON_FILES[:-1], f"comparison{figure_suffix(figure_format)}")
 
 
 def write_comparison(
@@ -466,9 +481,12 @@ def write_comparison(
     bin_width: float | None = None,
     plot: bool = True,
     dimension: int | None = None,
+    figure_format: str = "png",
 ) -> list[dict[str, Any]]:
-    """Write ``comparison.csv``, ``.json``, ``.md`` and (with matplotlib) ``.png``
-    (``dimension`` 2: the data are of discs, their ``phi`` an area fraction)."""
+    """Write ``comparison.csv``, ``.json``, ``.md`` and (with matplotlib) ``.png``, or
+    ``.pdf`` or ``.svg`` as ``figure_format`` says (``dimension`` 2: the data are of
+    discs, their ``phi`` an area fraction)."""
+    figure_name = comparison_files(figure_format)[-1]  # an unknown format: nothing written
     if not any(entry.ok for entry in fits):
         reasons = "; ".join(f"{entry.model}: {entry.error}" for entry in fits)
         raise ParameterError(f"no model could be fitted ({reasons})")
@@ -508,5 +526,5 @@ def write_comparison(
             data_label="data",
             dimension=dimension,
         )
-        save_figure(figure, out / "comparison.png")
+        save_figure(figure, out / figure_name)
     return rows

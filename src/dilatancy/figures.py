@@ -45,12 +45,17 @@ def figure_files(
     figure2_wall_phi: float = FIGURE2_WALL_PHI,
     figure2_half_wall_phi: float = FIGURE2_HALF_WALL_PHI,
     figure3_wall_phi: float = FIGURE3_WALL_PHI,
+    figure_format: str = "png",
 ) -> list[str]:
-    """The names of the files :func:`write_figures` writes (nothing solved)."""
+    """The names of the files :func:`write_figures` writes (nothing solved), the figures'
+    in ``figure_format`` (``png``, ``pdf`` or ``svg``)."""
+    from dilatancy.plotting import figure_suffix
+
+    suffix = figure_suffix(figure_format)
     cases = _figure_cases(figure2_wall_phi, figure2_half_wall_phi, figure3_wall_phi)
     return [
         name for figure, keys in cases.items() for name in
-        (*(f"{figure}_{key}.csv" for key in keys), f"{figure}.png")
+        (*(f"{figure}_{key}.csv" for key in keys), f"{figure}{suffix}")
     ]  # fmt: skip
 
 
@@ -60,17 +65,24 @@ def write_figures(
     figure2_half_wall_phi: float = FIGURE2_HALF_WALL_PHI,
     figure3_wall_phi: float = FIGURE3_WALL_PHI,
     points: int = 201,
+    figure_format: str = "png",
 ) -> list[Path]:
     """Solve every case of figures 2 and 3 and of the annular cell
     (:func:`~dilatancy.presets.annular_cases`, with ``figure2_wall_phi``) and write
-    ``figure2.png``, ``figure3.png``, ``annular.png`` and one CSV per case
-    (``figure2_<case>.csv``, ``figure3_<case>.csv``, ``annular_<case>.csv``) into
-    ``output``.
+    ``figure2.png``, ``figure3.png``, ``annular.png`` (or ``.pdf``, ``.svg``: the
+    ``figure_format``) and one CSV per case (``figure2_<case>.csv``, ``figure3_<case>.csv``,
+    ``annular_<case>.csv``) into ``output``.
 
     Returns the paths written.
-    """
-    from dilatancy.plotting import plot_profiles, save_figure
 
+    Raises
+    ------
+    ParameterError
+        For a ``figure_format`` other than ``png``, ``pdf`` or ``svg`` (before any solve).
+    """
+    from dilatancy.plotting import figure_suffix, plot_profiles, save_figure
+
+    suffix = figure_suffix(figure_format)
     out = Path(output)
     written: list[Path] = []
     cases = _figure_cases(figure2_wall_phi, figure2_half_wall_phi, figure3_wall_phi)
@@ -97,5 +109,5 @@ def write_figures(
             written.append(solution.write(out / f"{name}_{key}.csv", points=points))
             profiles[key] = solution.to_dataset(points)
         fig = plot_profiles(profiles, LABELS, title, coordinate=solution.coordinate)
-        written.append(save_figure(fig, out / f"{name}.png"))
+        written.append(save_figure(fig, out / f"{name}{suffix}"))
     return written

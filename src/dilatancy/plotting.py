@@ -31,6 +31,7 @@ __all__ = [
     "FIGURE_FORMATS",
     "VELOCITY_LABELS",
     "figure_format",
+    "figure_suffix",
     "fit_subtitle",
     "fraction_label",
     "plot_calibration",
@@ -101,6 +102,33 @@ def figure_format(path: str | os.PathLike[str], option: str = "--figure") -> str
             f"use one of {', '.join(FIGURE_FORMATS)}"
         )
     return FIGURE_FORMATS[suffix]
+
+
+def figure_suffix(name: str, option: str = "figure_format") -> str:
+    """The suffix of the figure format ``name`` (``png``, ``pdf`` or ``svg``, any case),
+    for a command that names its figures itself.
+
+    Parameters
+    ----------
+    name : str
+        A format of :data:`FIGURE_FORMATS`.
+    option : str
+        The argument or option the format came from, named in the error.
+
+    Returns
+    -------
+    str
+        ``".png"``, ``".pdf"`` or ``".svg"``.
+
+    Raises
+    ------
+    ParameterError
+        For another name, naming ``option`` and the formats allowed.
+    """
+    suffixes = {kind: suffix for suffix, kind in FIGURE_FORMATS.items()}
+    if name.lower() not in suffixes:
+        raise ParameterError(f"{option} {name!r}: unknown format; use one of {', '.join(suffixes)}")
+    return suffixes[name.lower()]
 
 
 def save_figure(fig: Any, path: str | os.PathLike[str], option: str = "--figure") -> Path:

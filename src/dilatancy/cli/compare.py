@@ -47,20 +47,29 @@ def add_arguments(parser: argparse.ArgumentParser, name: str) -> None:
         type=Path,
         required=True,
         metavar="DIR",
-        help="where comparison.csv, .json, .md and .png go (required)",
+        help="where comparison.csv, .json, .md and the figure go (required)",
+    )
+    parser.add_argument(
+        "--format",
+        default="png",
+        metavar="png|pdf|svg",
+        help="the figure's format: comparison.png, .pdf or .svg (default png)",
     )
 
 
 def run(args: argparse.Namespace) -> None:
     """Fit every model, write the table and the figure, print the verdict."""
-    from dilatancy.compare import COMPARISON_FILES, compare_models, verdict, write_comparison
+    from dilatancy.compare import compare_models, comparison_files, verdict, write_comparison
     from dilatancy.fitting import read_profile
     from dilatancy.flows.registry import flow
     from dilatancy.io import check_output_directory, profile_dimension
+    from dilatancy.plotting import figure_suffix
 
+    figure_suffix(args.format, "--format")  # an unknown format: refused before any work
+    files = comparison_files(args.format)
     options = merged_options(args, args.flow)
     options.pop("model", None)
-    check_output_directory(args.output, files=COMPARISON_FILES)
+    check_output_directory(args.output, files=files)
     require_matplotlib("compare")
     data = read_profile(args.profile, flow(args.flow).coordinate)
     models = [name.strip() for name in args.models.split(",") if name.strip()]
@@ -80,6 +89,7 @@ def run(args: argparse.Namespace) -> None:
         args.output,
         args.bin_width,
         dimension=profile_dimension(args.profile),
+        figure_format=args.format,
     )
     for row in rows:
         if row["status"] == "ok":
@@ -91,7 +101,7 @@ def run(args: argparse.Namespace) -> None:
         else:
             print(f"{row['model']:>13s}: fit failed: {row['reason']}")
     print(f"verdict: {verdict(rows)}")
-    print(f"wrote {args.output}/comparison.csv, .json, .md, .png")
+    print(f"wrote {args.output}/comparison.csv, .json, .md, {Path(files[-1]).suffix}")
     failed = [row["model"] for row in rows if row["status"] != "ok"]
     if failed:
         raise DilatancyError(

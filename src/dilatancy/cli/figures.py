@@ -20,7 +20,14 @@ def add_arguments(parser: argparse.ArgumentParser, name: str) -> None:
         type=Path,
         required=True,
         metavar="DIR",
-        help="directory for figure2.png, figure3.png, annular.png and one CSV per curve (required)",
+        help="directory for figure2.png, figure3.png, annular.png (or .pdf, .svg: --format) "
+        "and one CSV per curve (required)",
+    )
+    parser.add_argument(
+        "--format",
+        default="png",
+        metavar="png|pdf|svg",
+        help="the figures' format (default png)",
     )
     parser.add_argument(
         "--figure2-wall-phi",
@@ -70,8 +77,10 @@ def run(args: argparse.Namespace) -> None:
     from dilatancy.dem.figures import dem_figure_files, read_dem_runs, write_dem_figures
     from dilatancy.figures import figure_files, write_figures
     from dilatancy.io import check_output_directory
+    from dilatancy.plotting import figure_suffix
     from dilatancy.rheology.closures import NottJackson1992
 
+    figure_suffix(args.format, "--format")  # an unknown format: refused before any work
     closure = NottJackson1992()
     for name in ("figure2_wall_phi", "figure2_half_wall_phi", "figure3_wall_phi"):
         value = getattr(args, name)
@@ -89,8 +98,10 @@ def run(args: argparse.Namespace) -> None:
     for figure, directories in runs.items():
         if not directories:
             raise ParameterError(f"--dem-{figure} names no run directory")
-    files = figure_files(args.figure2_wall_phi, args.figure2_half_wall_phi, args.figure3_wall_phi)
-    files += dem_figure_files(runs)
+    files = figure_files(
+        args.figure2_wall_phi, args.figure2_half_wall_phi, args.figure3_wall_phi, args.format
+    )
+    files += dem_figure_files(runs, args.format)
     check_output_directory(args.output, files=files)
     require_matplotlib("figures")
     read_dem_runs(runs)  # a directory that is not a run of its figure: refused before any work
@@ -100,8 +111,11 @@ def run(args: argparse.Namespace) -> None:
         args.figure2_half_wall_phi,
         args.figure3_wall_phi,
         args.points,
+        args.format,
     ):
         print(f"wrote {path}")
     if runs:
-        for path in write_dem_figures(args.output, runs, args.points, progress=print):
+        for path in write_dem_figures(
+            args.output, runs, args.points, progress=print, figure_format=args.format
+        ):
             print(f"wrote {path}")

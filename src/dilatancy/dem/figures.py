@@ -18,14 +18,19 @@ __all__ = ["DEM_FIGURES", "dem_figure_files", "read_dem_runs", "write_dem_figure
 DEM_FIGURES = ("figure2", "figure3")
 
 
-def dem_figure_files(runs: Mapping[str, Sequence[str | os.PathLike[str]]]) -> list[str]:
+def dem_figure_files(
+    runs: Mapping[str, Sequence[str | os.PathLike[str]]], figure_format: str = "png"
+) -> list[str]:
     """The names of the files :func:`write_dem_figures` writes for ``runs`` (nothing
-    read)."""
+    read), the figures in ``figure_format`` (``png``, ``pdf`` or ``svg``)."""
+    from dilatancy.plotting import figure_suffix
+
+    figure_kind = figure_suffix(figure_format)
     return [
-        f"{figure}_dem_{Path(run).name}.{suffix}"
+        f"{figure}_dem_{Path(run).name}{suffix}"
         for figure, directories in runs.items()
         for run in directories
-        for suffix in ("png", "json")
+        for suffix in (figure_kind, ".json")
     ]
 
 
@@ -81,6 +86,7 @@ def write_dem_figures(
     runs: Mapping[str, Sequence[str | os.PathLike[str]]],
     points: int = 201,
     progress: Callable[[str], None] | None = None,
+    figure_format: str = "png",
 ) -> list[Path]:
     """DEM profiles beside the model fitted to them, in the layout of the paper's figures
     (phi and u against ``y``).
@@ -88,7 +94,8 @@ def write_dem_figures(
     Parameters
     ----------
     output : path
-        Directory for ``<figure>_dem_<run>.png`` and ``<figure>_dem_<run>.json`` (the fits).
+        Directory for ``<figure>_dem_<run>.png`` (or ``.pdf``, ``.svg``) and
+        ``<figure>_dem_<run>.json`` (the fits).
     runs : mapping
         ``"figure2"`` (fixed gap or stress-controlled, no gravity) and/or ``"figure3"``
         (gravity) -> run directories (:func:`dilatancy.dem.model_fit.read_run`).
@@ -96,6 +103,8 @@ def write_dem_figures(
         Points of each model curve over the gap.
     progress : callable, optional
         Called with a line before each fit.
+    figure_format : str
+        ``png``, ``pdf`` or ``svg``.
 
     Each run is fitted twice (:func:`dilatancy.dem.model_fit.fit_run`): with ``ell = 10``,
     as in the paper, and with ``ell`` free.
@@ -105,12 +114,13 @@ def write_dem_figures(
     Raises
     ------
     ParameterError, DemError
-        As :func:`read_dem_runs`, before any fit.
+        As :func:`read_dem_runs`, or for an unknown ``figure_format``, before any fit.
     """
     from dilatancy.dem.model_fit import fit_run
     from dilatancy.io import write_json
-    from dilatancy.plotting import plot_comparison, save_figure
+    from dilatancy.plotting import figure_suffix, plot_comparison, save_figure
 
+    suffix = figure_suffix(figure_format)
     out = Path(output)
     written: list[Path] = []
     for (figure, name), run in read_dem_runs(runs).items():
@@ -127,7 +137,7 @@ def write_dem_figures(
         title = f"{run.label}; the model fitted to u and phi (bins of {run.bin_width:g} d_p)"
         written.append(
             save_figure(
-                plot_comparison(run.profile, curves, title), out / f"{figure}_dem_{name}.png"
+                plot_comparison(run.profile, curves, title), out / f"{figure}_dem_{name}{suffix}"
             )
         )
         written.append(
