@@ -412,3 +412,46 @@ def test_a_sweep_map_tells_a_failed_case_from_a_value_that_does_not_apply():
     assert fig.get_suptitle() == "s; 1 failed case(s) (grey)"
     fig = plot_sweep(swept, {"shear_decay_length": decay}, np.zeros((2, 2), int), "s")
     assert len(fig.axes[0].collections) == 1  # no failed case: no overlay
+
+
+def test_a_sweep_map_of_a_constant_quantity_is_one_colour_that_states_its_value():
+    """phi at the wall when it is an input: the same in every case to rounding, drawn as
+    one colour with the value written on it, not as a colour bar of rounding noise."""
+    from dilatancy.plotting import plot_sweep
+
+    swept = {"slip": np.array([0.5, 1.0, 2.0]), "friction_ratio": np.array([0.1, 0.3])}
+    rounding = 1e-13 * np.arange(6.0).reshape(3, 2)
+    quantities = {
+        "phi_wall": 0.56 * (1 + rounding),
+        "phi_centre": 0.5912 * (1 + 1e-6 * np.arange(6.0).reshape(3, 2)),  # varies, a little
+        "slip_moving_wall": np.array([[0.06, 0.05], [0.1, 0.08], [0.17, 0.14]]),
+    }
+    fig = plot_sweep(swept, quantities, np.zeros((3, 2), int), "s")
+    constant, small, varying = fig.axes[: len(quantities)]
+    assert constant.collections[0].colorbar is None
+    assert [t.get_text() for t in constant.texts] == ["0.56 in every case"]
+    assert len(set(constant.collections[0].get_cmap().colors)) == 1
+    for ax in (small, varying):
+        assert ax.collections[0].colorbar is not None and not ax.texts
+    # A failed case: grey, and the value is that of the cases that solved.
+    status = np.zeros((3, 2), int)
+    status[0, 1] = 1
+    values = quantities["phi_wall"].copy()
+    values[0, 1] = np.nan
+    ax = plot_sweep(swept, {"phi_wall": values}, status, "s").axes[0]
+    assert [t.get_text() for t in ax.texts] == ["0.56 in every case solved"]
+    assert np.ma.count(ax.collections[1].get_array()) == 1  # the grey overlay
+
+
+def test_a_sweep_map_has_its_ticks_at_the_swept_values():
+    from dilatancy.plotting import plot_sweep
+
+    slip = np.linspace(0.1, 3.0, 13)  # more values than ticks: every second one
+    swept = {"slip": slip, "friction_ratio": np.array([0.1, 0.3, 0.5])}
+    values = np.add.outer(slip, swept["friction_ratio"])
+    ax = plot_sweep(swept, {"slip_moving_wall": values}, np.zeros(values.shape, int), "s").axes[0]
+    np.testing.assert_array_equal(ax.get_xticks(), [0.1, 0.3, 0.5])  # the cells' centres
+    assert [t.get_text() for t in ax.get_xticklabels()] == ["0.1", "0.3", "0.5"]
+    np.testing.assert_array_equal(ax.get_yticks(), slip[::2])
+    labels = [t.get_text() for t in ax.get_yticklabels()]
+    assert labels[:3] == ["0.1", "0.5833", "1.067"] and labels[-1] == "3"

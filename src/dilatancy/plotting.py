@@ -787,6 +787,58 @@ SWEEP_LABELS = {
 }
 
 
+#: A quantity whose values over a sweep's cases differ by no more than this fraction of
+#: their magnitude is constant: its map is one colour with the value written on it.
+_CONSTANT = 1e-9
+
+#: The colour of a constant quantity's map.
+_CONSTANT_COLOUR = "#bcd4e6"
+
+#: At most this many tick labels along the horizontal and the vertical axis of a map.
+_MAP_TICKS = (6, 8)
+
+
+def _constant_value(values: Any, failed: Any) -> float | None:
+    """The value of a quantity that is the same in every case that solved (to relative
+    :data:`_CONSTANT`; cases where it is not defined are left out), else None."""
+    import numpy as np
+
+    v = np.asarray(values, dtype=float)
+    v = v[np.isfinite(v) & ~np.asarray(failed, dtype=bool)]
+    if v.size == 0:
+        return None
+    low, high = float(v.min()), float(v.max())
+    if high - low > _CONSTANT * max(abs(low), abs(high)):
+        return None
+    return float(np.mean(v))
+
+
+def _tick_labels(values: Any) -> list[str]:
+    """Labels of ticks at ``values``: the fewest significant figures (two to six) that
+    give each value to 1e-3 of itself and tell every label from the others."""
+    for digits in range(2, 7):
+        labels = [f"{v:.{digits}g}" for v in values]
+        pairs = zip(labels, values, strict=True)
+        close = all(abs(float(t) - v) <= 1e-3 * abs(v) for t, v in pairs)
+        if close and len(set(labels)) == len(labels):
+            return labels
+    return [f"{v:g}" for v in values]
+
+
+def _swept_ticks(ax: Any, rows: Any, columns: Any) -> None:
+    """Ticks of a map at the swept values (the centres of its cells); every second, third...
+    one when there are more than :data:`_MAP_TICKS`; labels by :func:`_tick_labels`."""
+    import numpy as np
+
+    for values, most, set_ticks in (
+        (columns, _MAP_TICKS[0], ax.set_xticks),
+        (rows, _MAP_TICKS[1], ax.set_yticks),
+    ):
+        values = np.asarray(values, dtype=float)
+        shown = values[:: max(1, math.ceil(values.size / most))]
+        set_ticks(shown, _tick_labels(shown))
+
+
 def plot_sweep(
     swept: Mapping[str, Any],
     quantities: Mapping[str, Any],
@@ -795,7 +847,10 @@ def plot_sweep(
 ) -> Any:
     """A sweep: with one swept parameter, each summary quantity against it (failed
     cases marked on the axis); with two, a map of each quantity over both (failed cases
-    grey).
+    grey), its ticks at the swept values (the centres of the cells); a quantity that is
+    the same in every case that solved (to relative :data:`_CONSTANT`, such as phi at a
+    wall where it is an input) is one colour with its value written on it, without a
+    colour bar.
 
     Parameters
     ----------
@@ -847,8 +902,15 @@ def plot_sweep(
 
             a, b = (np.asarray(swept[k], float) for k in names)
             low, high = _readable_limits(values) or (None, None)
+            constant = _constant_value(values, failed)
             mesh = ax.pcolormesh(
-                b, a, np.ma.masked_invalid(values), shading="nearest", vmin=low, vmax=high
+                b,
+                a,
+                np.ma.masked_invalid(values),
+                shading="nearest",
+                vmin=low,
+                vmax=high,
+                **({} if constant is None else {"cmap": ListedColormap([_CONSTANT_COLOUR])}),
             )
             if failed.any():  # failed cases grey; a value that does not apply stays blank
                 ax.pcolormesh(
@@ -858,7 +920,20 @@ def plot_sweep(
                     shading="nearest",
                     cmap=ListedColormap(["0.6"]),
                 )
-            fig.colorbar(mesh, ax=ax)
+            if constant is None:
+                fig.colorbar(mesh, ax=ax)
+            else:  # one colour, and the value itself instead of a bar of rounding noise
+                ax.text(
+                    0.5,
+                    0.5,
+                    f"{constant:.6g} in every case" + (" solved" if failed.any() else ""),
+                    transform=ax.transAxes,
+                    ha="center",
+                    va="center",
+                    fontsize="small",
+                    bbox={"facecolor": "white", "edgecolor": "0.5", "alpha": 0.9},
+                )
+            _swept_ticks(ax, a, b)
             ax.set(xlabel=label[names[1]], ylabel=label[names[0]])
         blank = len(names) == 2 and bool((~np.isfinite(values) & ~failed).any())
         panel = SWEEP_LABELS.get(name, name) + (" (blank: not defined)" if blank else "")
