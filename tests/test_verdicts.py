@@ -153,3 +153,42 @@ def test_validate_compares_printed_numbers_to_their_last_digit(checker, tmp_path
     assert checker.text_differences("| a | 0.0786 | 9.3 | 1.2e-05 |\n", old, tmp_path) == []
     assert checker.text_differences("| a | 0.0787 | 9.3 | 1.2e-05 |\n", old, tmp_path) != []
     assert checker.text_differences("| b | 0.0785 | 9.3 | 1.2e-05 |\n", old, tmp_path) != []
+
+
+def test_validate_allows_only_the_known_differences_of_a_calibration(checker, tmp_path):
+    import copy
+    import tomllib
+
+    path = ROOT / "docs" / "data" / "calibration" / "closure.toml"
+    old = tomllib.loads(path.read_text())
+    # A refit as today's fit-closure writes it: the threshold chosen, the committed power
+    # law among its fits, the seed recorded as a list, the settings the runs do not share
+    # left out, and a key the committed file does not have.
+    new = copy.deepcopy(old)
+    new["fits"]["threshold"] = {"phi_c": 0.59, "stderr": {"phi_c": 6e-4}, "acceptable": True}
+    new["closure"] = {"form": "threshold", "phi_c": 0.59, "stderr": {"phi_c": 6e-4}}
+    for key in ("seed", "preshear", "phi_tolerance"):
+        del new["calibration"][key]
+    new["calibration"]["seeds"] = [20200217]
+    problems, known, added = checker.record_differences("calibration", new, old, tmp_path)
+    assert problems == [] and len(known) == 4
+    assert known[0] == (
+        "closure choice: committed power-law, a refit chooses threshold "
+        "(see validation.md section 1)"
+    )
+    assert "fits.threshold" in added and "calibration.seeds" in added
+    # Anything else fails: another calibration, a number of the committed form's fit (the
+    # closure in use), another choice, a committed number the refit lacks.
+    assert checker.record_differences("calibration_2d", new, old, tmp_path)[0] != []
+    changed = copy.deepcopy(new)
+    changed["fits"]["power-law"]["alpha"] *= 1 + 1e-5
+    problems = checker.record_differences("calibration", changed, old, tmp_path)[0]
+    assert any(p.startswith("closure (as fits.power-law).alpha") for p in problems)
+    assert any(p.startswith("fits.power-law.alpha") for p in problems)
+    changed = copy.deepcopy(new)
+    changed["closure"]["form"] = "nott-jackson-1992"
+    assert checker.record_differences("calibration", changed, old, tmp_path)[0] != []
+    changed = copy.deepcopy(new)
+    del changed["friction"]["mu_s"]
+    problems = checker.record_differences("calibration", changed, old, tmp_path)[0]
+    assert problems == ["friction.mu_s: committed, not in the refit"]

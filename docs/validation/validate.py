@@ -10,8 +10,14 @@ Usage (from the repository root, after ``make test`` or ``make demo`` made .venv
 What is regenerated, into a scratch directory:
 
 * the closures of ``docs/data/calibration*``: ``dem fit-closure`` on the runs their
-  ``calibration.toml`` names (the committed ``docs/data/calibration_runs/*``), giving
-  ``closure.toml`` and ``calibration.csv``;
+  ``calibration.toml`` names (the committed ``docs/data/calibration_runs/*``), or, for one
+  run's own record that committed runs are fitted with (``calibration_2d``), the fit
+  ``dem calibrate`` ends with on its recorded cases; giving ``closure.toml``,
+  ``calibration.csv`` and ``calibration.toml``, compared on every key the committed file
+  holds (a key only the refit writes is listed as new, not committed).  The differences
+  of :data:`KNOWN_DIFFERENCES` (the closure ``docs/data/calibration`` keeps although a
+  refit chooses another form, and settings its pooling recorded that today's leaves out)
+  are printed as ``known`` lines; any other difference fails;
 * per DEM run ``docs/data/<run>`` with a ``fits.json``: ``analyse.py``'s fits
   (``fits.json``, ``closure.toml``) and ``dilatancy compare`` (``models/comparison.json``,
   ``.csv``, ``.md``) from the committed ``profile.csv`` and ``summary.json``, with the
@@ -58,12 +64,39 @@ RELATIVE = 1e-6
 RELATIVE_ERRORS = 1e-4
 ABSOLUTE = 1e-12
 OF_ERROR = 1e-3
-#: Committed files kept on purpose although today's code gives other numbers, and why.
-KEPT = {
-    "calibration": (
-        "the closure of section 1 (a power law), chosen before the threshold form existed; "
-        "fit-closure on the same runs now chooses the threshold (validation.md section 1), "
-        "and section 3 keeps this file"
+#: Known, documented differences between a committed calibration and its refit, by
+#: calibration and key: (the committed value, the refit's (None: the refit does not write
+#: the key), the line validate prints, why).  Any other difference fails.
+KNOWN_DIFFERENCES: dict[tuple[str, str], tuple[Any, Any, str, str]] = {
+    ("calibration", "closure.form"): (
+        "power-law",
+        "threshold",
+        "closure choice: committed power-law, a refit chooses threshold "
+        "(see validation.md section 1)",
+        "the better of two rejected fits (chi2 22.4 for 2), chosen before the threshold form "
+        "existed; the runs of section 3 were compared with it, so it stays; its numbers are "
+        "checked against the refit's power-law fit",
+    ),
+    ("calibration", "calibration.seed"): (
+        20200217,
+        None,
+        "calibration.seed: committed 20200217, a refit records seeds = [20200217] instead",
+        "fit-closure records the seeds of the runs it pools as a list",
+    ),
+    ("calibration", "calibration.preshear"): (
+        0.0,
+        None,
+        "calibration.preshear: committed 0.0 (calib_quick's), a refit leaves it out "
+        "(calib_dense had 10)",
+        "fit-closure once copied the first run's protocol; it now keeps only what the pooled "
+        "runs share",
+    ),
+    ("calibration", "calibration.phi_tolerance"): (
+        0.002,
+        None,
+        "calibration.phi_tolerance: committed 0.002 (calib_quick's), a refit leaves it out "
+        "(calib_dense had 0.001)",
+        "as preshear",
     ),
 }
 NUMBER = re.compile(r"[-+]?(?:\d+\.\d*|\.\d+|\d+)(?:[eE][-+]?\d+)?")
@@ -220,6 +253,131 @@ def regenerate_calibration(name: str, scratch: Path) -> Path:
     return out
 
 
+def regenerate_record(name: str, scratch: Path) -> Path:
+    """The closure of a committed calibration that is one run's own record (no
+    ``sources``): the fit ``dem calibrate`` ends with, on the cases it recorded."""
+    from dilatancy.dem.calibration.pooling import (
+        _with_seeds,
+        fit_and_write_closure,
+        read_calibration_record,
+    )
+
+    committed = DATA / name
+    calibration, data = read_calibration_record(committed)
+    cases = [_with_seeds(case, calibration, committed) for case in data]
+    out = scratch / name
+    fit_and_write_closure(cases, calibration, out)
+    return out
+
+
+def _known(name: str, path: str, new: Any, old: Any) -> str | None:
+    """The line of a known difference of ``path`` (committed ``old``, refit ``new``)."""
+    entry = KNOWN_DIFFERENCES.get((name, path))
+    if entry is None or entry[0] != old or entry[1] != new:
+        return None
+    return entry[2]
+
+
+def record_differences(name: str, new: Any, old: Any, scratch: Path, where: str = "") -> tuple:
+    """Where a refit calibration file differs from the committed one, on every key the
+    committed file holds; returns (problems, known lines, keys only the refit has)."""
+    problems: list[str] = []
+    known: list[str] = []
+    added: list[str] = []
+    if not (isinstance(new, dict | list) and isinstance(old, dict | list)):
+        return differences(new, old, scratch, where), known, added
+    if isinstance(new, list) or isinstance(old, list):
+        if not (isinstance(new, list) and isinstance(old, list)) or len(new) != len(old):
+            return differences(new, old, scratch, where), known, added
+        items = list(enumerate(zip(new, old, strict=True)))
+        pairs = [(f"{where}[{i}]", a, b) for i, (a, b) in items]
+    else:
+        new, old = dict(new), dict(old)
+        if isinstance(new.get("closure"), dict) and isinstance(old.get("closure"), dict):
+            p, k = _closure_choice(name, new, old, scratch)
+            problems += p
+            known += k
+            new.pop("closure")
+            old.pop("closure")
+        added += [f"{where}.{key}".lstrip(".") for key in new if key not in old]
+        pairs = []
+        for key in old:
+            path = f"{where}.{key}".lstrip(".")
+            if key in new:
+                pairs.append((path, new[key], old[key]))
+            elif (line := _known(name, path, None, old[key])) is not None:
+                known.append(line)
+            else:
+                problems.append(f"{path}: committed, not in the refit")
+    for path, a, b in pairs:
+        if isinstance(a, dict | list) and isinstance(b, dict | list):
+            p, k, n = record_differences(name, a, b, scratch, path)
+            problems, known, added = problems + p, known + k, added + n
+        elif a != b and (line := _known(name, path, a, b)) is not None:
+            known.append(line)
+        else:
+            problems += differences(a, b, scratch, path)
+    return problems, known, added
+
+
+def _closure_choice(name: str, new: dict, old: dict, scratch: Path) -> tuple[list, list]:
+    """The ``[closure]`` tables: compared as they are when the refit chooses the committed
+    form; when a known difference says it chooses another, the committed closure is
+    compared with the refit's fit of the committed form instead."""
+    old_form, new_form = old["closure"].get("form"), new["closure"].get("form")
+    if old_form == new_form:
+        problems, known, _ = record_differences(name, new["closure"], old["closure"], scratch)
+        return [f"closure.{p}" for p in problems], known
+    line = _known(name, "closure.form", new_form, old_form)
+    if line is None:
+        return [f"closure.form: {new_form!r} != {old_form!r}"], []
+    fit = new.get("fits", {}).get(old_form)
+    if not isinstance(fit, dict):
+        return [f"closure.form: the refit has no {old_form} fit"], [line]
+    committed = {k: v for k, v in old["closure"].items() if k != "form"}
+    problems, known, _ = record_differences(name, fit, committed, scratch)
+    return [f"closure (as fits.{old_form}).{p}" for p in problems], [line, *known]
+
+
+def _csv_rows(path: Path) -> list[dict[str, Any]]:
+    header, *rows = _read(path)
+    return [{k: _cell(v) for k, v in zip(header, row, strict=True)} for row in rows]
+
+
+def check_calibration(name: str, out: Path, update: bool) -> int:
+    """Compare (or, with ``update``, copy) a refit calibration in ``out`` with the
+    committed one, one line per file; returns the number of files that differ."""
+    failures = 0
+    for item in ("closure.toml", "calibration.csv", "calibration.toml"):
+        label = f"docs/data/{name}/{item}"
+        committed, new = DATA / name / item, out / item
+        if not committed.exists() or not new.exists():
+            failures += 1
+            print(f"DIFFERS {label}: {'not committed' if new.exists() else 'not regenerated'}")
+            continue
+        read, where = (_csv_rows, "row") if item.endswith(".csv") else (_read, "")
+        found = record_differences(name, read(new), read(committed), out, where)
+        problems, known, added = found
+        if update and not known:
+            shutil.copy2(new, committed)
+            print(f"updated {label}", flush=True)
+            continue
+        for line in known:
+            print(f"known   {label}: {line}", flush=True)
+        if update:
+            print(f"kept    {label}: it has known differences from the refit", flush=True)
+            continue
+        shown = list(dict.fromkeys(re.sub(r"\[\d+\]", "[]", key) for key in added))
+        extra = f" (new, not committed: {', '.join(shown)})" if shown else ""
+        if problems:
+            failures += 1
+            more = " ..." if len(problems) > 3 else ""
+            print(f"DIFFERS {label}: {'; '.join(problems[:3])}{more}", flush=True)
+        else:
+            print(f"ok      {label}{extra}", flush=True)
+    return failures
+
+
 def stage_calibration(name: str, scratch: Path) -> Path:
     """The committed calibration a run is fitted with, copied once into ``scratch`` (in the
     main process, before the runs are regenerated in parallel: two workers creating it at
@@ -258,7 +416,6 @@ RUN_FILES = (
     "models/comparison.csv",
     "models/comparison.md",
 )
-CALIBRATION_FILES = ("closure.toml", "calibration.csv")
 FIGURES = ("comparison.png", "models/comparison.png")
 
 
@@ -273,10 +430,13 @@ def committed_runs() -> list[str]:
 
 
 def committed_calibrations() -> list[str]:
+    """The committed calibrations: pooled outputs (``sources``) and the one-run records
+    committed runs are fitted with."""
+    used = {calibration_of(DATA / run) for run in committed_runs()}
     return sorted(
         p.parent.name
         for p in DATA.glob("calibration*/calibration.toml")
-        if "sources" in tomllib.loads(p.read_text()).get("calibration", {})
+        if "sources" in tomllib.loads(p.read_text()).get("calibration", {}) or p.parent.name in used
     )
 
 
@@ -308,17 +468,13 @@ def main(argv: list[str] | None = None) -> int:
                 print(f"ok      {label}", flush=True)
 
         for name in calibrations:
-            if name in KEPT:
-                print(f"kept    docs/data/{name}: {KEPT[name]}", flush=True)
-                continue
-            out = regenerate_calibration(name, scratch / "fit-closure")
-            for item in CALIBRATION_FILES:
-                label = f"docs/data/{name}/{item}"
-                if args.update:
-                    shutil.copy2(out / item, DATA / name / item)
-                    print(f"updated {label}", flush=True)
-                else:
-                    report(label, compare_file(out / item, DATA / name / item, out))
+            if "sources" in tomllib.loads((DATA / name / "calibration.toml").read_text()).get(
+                "calibration", {}
+            ):
+                out = regenerate_calibration(name, scratch / "fit-closure")
+            else:
+                out = regenerate_record(name, scratch / "fit-closure")
+            failures += check_calibration(name, out, args.update)
         for name in runs:
             stage_calibration(name, scratch)
         with ProcessPoolExecutor(max(1, args.jobs)) as pool:
