@@ -1,22 +1,26 @@
 """Redraw the ``calibration.png`` of a committed calibration with today's plotting code,
-from its committed data and with the closure forms its ``closure.toml`` records.
+from its committed data, with the closure forms its ``closure.toml`` records and the one
+a refit chooses, the committed closure marked as the one in use.
 
 Usage (from the repository root)::
 
     .venv/bin/python docs/validation/calibration_figure.py calibration_2d
 
-``dem fit-closure`` is run again on the runs the calibration names (its ``sources``, or
-the committed directory itself when it is one run's record) into a scratch directory,
-fitting only the forms of the committed ``[fits]`` (a closure written before a form
-existed was chosen among the others).  Every number the committed ``closure.toml`` holds
-must come back (as ``validate.py`` compares them; keys added to the file since are left
-out), else nothing is written and the exit status is 1.  The line printed last says which
-form today's ``fit-closure``, with every form, would choose.
+The closure is refitted as ``validate.py`` does (``dem fit-closure`` on the runs the
+calibration names, or the fit ``dem calibrate`` ends with when it is one run's own
+record) into a scratch directory, first with every form (which one a refit chooses),
+then with the forms of the committed ``[fits]`` and that one.  Every number the
+committed files hold must come back, as ``validate.py`` checks them (its known
+differences printed), else nothing is written and the exit status is 1.  When a refit
+chooses another form than the committed closure (a closure written before that form
+existed), the figure still marks the committed one as the closure in use, and its title
+and legend say which form a refit would choose.
 """
 
 from __future__ import annotations
 
 import argparse
+import math
 import shutil
 import sys
 import tempfile
@@ -29,45 +33,73 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 import validate
 
 
-def _shared(new: Any, old: Any) -> tuple[Any, Any]:
-    """``new`` and ``old`` cut to the keys both have, at every depth."""
-    if isinstance(new, dict) and isinstance(old, dict):
-        keys = [k for k in old if k in new]
-        pairs = {k: _shared(new[k], old[k]) for k in keys}
-        return {k: a for k, (a, _) in pairs.items()}, {k: b for k, (_, b) in pairs.items()}
-    if isinstance(new, list) and isinstance(old, list) and len(new) == len(old):
-        pairs = [_shared(a, b) for a, b in zip(new, old, strict=True)]
-        return [a for a, _ in pairs], [b for _, b in pairs]
-    return new, old
+def _refit(name: str, scratch: Path) -> Path:
+    """The refit of ``docs/data/<name>`` into ``scratch``, as validate makes it."""
+    record = tomllib.loads((validate.DATA / name / "calibration.toml").read_text())
+    if "sources" in record["calibration"]:
+        return validate.regenerate_calibration(name, scratch)
+    return validate.regenerate_record(name, scratch)
+
+
+def _marking(plot: Any, committed: str, acceptable: bool) -> Any:
+    """``plot_calibration`` that marks the ``committed`` form as the closure in use, and
+    names the form the refit chose when it is another."""
+
+    def draw(*args: Any, chosen: str | None = None, **kwargs: Any) -> Any:
+        figure = plot(*args, chosen=committed, **kwargs)
+        if chosen in (None, committed):
+            return figure
+        axes = figure.axes[0]
+        for line in axes.get_lines():
+            label = line.get_label()
+            if label.startswith(f"{committed} (chosen):"):
+                line.set_label(label.replace("(chosen)", "(committed: in use)", 1))
+            elif label.startswith(f"{chosen}:"):
+                line.set_label(label.replace(":", " (a refit today would choose it):", 1))
+        axes.legend(fontsize=7)
+        fits = args[2] if len(args) > 2 else kwargs["fits"]
+        loose = [k for k, e in fits[chosen].stderr.items() if not math.isfinite(e)]
+        figure.suptitle(
+            f"closure in use: the committed {committed}"
+            f"{'' if acceptable else ' (not acceptable)'}; "
+            f"a refit today would choose the {chosen} form"
+            + (f" ({', '.join(loose)} not determined by the data)" if loose else ""),
+            fontsize=9,
+        )
+        return figure
+
+    return draw
 
 
 def redraw(name: str) -> int:
-    """Refit ``docs/data/<name>`` with its recorded forms; on agreement, copy the figure."""
+    """Refit ``docs/data/<name>``; when every number comes back, copy the figure."""
+    import dilatancy.plotting as plotting
     from dilatancy.dem.calibration import pooling
 
     committed = validate.DATA / name
     closure = tomllib.loads((committed / "closure.toml").read_text())
-    record = tomllib.loads((committed / "calibration.toml").read_text())["calibration"]
-    sources = [validate.ROOT / s for s in record.get("sources", [])] or [committed]
-    recorded = tuple(form for form in pooling.CLOSURE_PREFERENCE if form in closure["fits"])
+    form = closure["closure"]["form"]
     with tempfile.TemporaryDirectory(prefix="dilatancy-calibration-") as tmp:
-        every_form = pooling.pool_calibrations(sources, Path(tmp) / "every")["closure"]["form"]
-        preference = pooling.CLOSURE_PREFERENCE
-        pooling.CLOSURE_PREFERENCE = recorded
+        every = _refit(name, Path(tmp) / "every")
+        every_form = tomllib.loads((every / "closure.toml").read_text())["closure"]["form"]
+        drawn = tuple(
+            f for f in pooling.CLOSURE_PREFERENCE if f in closure["fits"] or f == every_form
+        )
+        preference, plot = pooling.CLOSURE_PREFERENCE, plotting.plot_calibration
+        pooling.CLOSURE_PREFERENCE = drawn
+        acceptable = bool(closure["fits"][form].get("acceptable", True))
+        plotting.plot_calibration = _marking(plot, form, acceptable)
         try:
-            out = Path(tmp) / "recorded"
-            pooling.pool_calibrations(sources, out)
+            out = _refit(name, Path(tmp) / "drawn")
         finally:
-            pooling.CLOSURE_PREFERENCE = preference
-        new, old = _shared(tomllib.loads((out / "closure.toml").read_text()), closure)
-        problems = validate.differences(new, old, out)
-        if problems:
-            print(f"DIFFERS docs/data/{name}/closure.toml: {'; '.join(problems[:3])}")
+            pooling.CLOSURE_PREFERENCE, plotting.plot_calibration = preference, plot
+        if validate.check_calibration(name, out, update=False):
+            print(f"not redrawn docs/data/{name}/calibration.png: the refit differs")
             return 1
         shutil.copy2(out / "calibration.png", committed / "calibration.png")
     print(
-        f"redrawn docs/data/{name}/calibration.png: the refit with {', '.join(recorded)} "
-        f"gives the committed closure ({closure['closure']['form']})"
+        f"redrawn docs/data/{name}/calibration.png: {', '.join(drawn)} refitted, the "
+        f"committed closure ({form}) marked as the one in use"
     )
     print(f"        fit-closure with every form would choose {every_form}")
     return 0
