@@ -346,8 +346,10 @@ def _csv_rows(path: Path) -> list[dict[str, Any]]:
 
 def check_calibration(name: str, out: Path, update: bool) -> int:
     """Compare (or, with ``update``, copy) a refit calibration in ``out`` with the
-    committed one, one line per file; returns the number of files that differ."""
+    committed one, one line per file; returns the number of files that differ.  A
+    calibration with known differences is never rewritten: its files are compared."""
     failures = 0
+    keep = update and any(key[0] == name for key in KNOWN_DIFFERENCES)
     for item in ("closure.toml", "calibration.csv", "calibration.toml"):
         label = f"docs/data/{name}/{item}"
         committed, new = DATA / name / item, out / item
@@ -358,15 +360,12 @@ def check_calibration(name: str, out: Path, update: bool) -> int:
         read, where = (_csv_rows, "row") if item.endswith(".csv") else (_read, "")
         found = record_differences(name, read(new), read(committed), out, where)
         problems, known, added = found
-        if update and not known:
+        if update and not keep:
             shutil.copy2(new, committed)
             print(f"updated {label}", flush=True)
             continue
         for line in known:
             print(f"known   {label}: {line}", flush=True)
-        if update:
-            print(f"kept    {label}: it has known differences from the refit", flush=True)
-            continue
         shown = list(dict.fromkeys(re.sub(r"\[\d+\]", "[]", key) for key in added))
         extra = f" (new, not committed: {', '.join(shown)})" if shown else ""
         if problems:
@@ -375,6 +374,8 @@ def check_calibration(name: str, out: Path, update: bool) -> int:
             print(f"DIFFERS {label}: {'; '.join(problems[:3])}{more}", flush=True)
         else:
             print(f"ok      {label}{extra}", flush=True)
+    if keep:
+        print(f"kept    docs/data/{name}: it has known differences from the refit", flush=True)
     return failures
 
 
