@@ -99,6 +99,8 @@ KNOWN_DIFFERENCES: dict[tuple[str, str], tuple[Any, Any, str, str]] = {
         "as preshear",
     ),
 }
+#: The known differences a run of validate met (the summary counts them).
+KNOWN_SEEN: list[str] = []
 NUMBER = re.compile(r"[-+]?(?:\d+\.\d*|\.\d+|\d+)(?:[eE][-+]?\d+)?")
 BLOCK = re.compile(r"<!-- validate: (?P<name>[^>]+?) -->\n(?P<body>.*?)<!-- /validate -->", re.S)
 
@@ -366,6 +368,7 @@ def check_calibration(name: str, out: Path, update: bool) -> int:
             continue
         for line in known:
             print(f"known   {label}: {line}", flush=True)
+        KNOWN_SEEN.extend(f"{label}: {line}" for line in known)
         shown = list(dict.fromkeys(re.sub(r"\[\d+\]", "[]", key) for key in added))
         extra = f" (new, not committed: {', '.join(shown)})" if shown else ""
         if problems:
@@ -546,7 +549,8 @@ def main(argv: list[str] | None = None) -> int:
     if failures:
         print(f"validate: {failures} file(s) differ from what the committed data give")
         return 1
-    print("validate: every checked number comes back from the committed data")
+    known = f" ({len(KNOWN_SEEN)} known differences, listed above)" if KNOWN_SEEN else ""
+    print(f"validate: every checked number comes back from the committed data{known}")
     return 0
 
 
