@@ -82,6 +82,58 @@ def test_fit_plot_takes_svg_and_pdf(tmp_path, capsys):
     assert not (tmp_path / "g.json").exists()
 
 
+def test_figures_and_compare_take_the_format_of_their_figures(tmp_path, capsys):
+    out = tmp_path / "figures"
+    assert main(["figures", "--output", str(out), "--points", "5", "--format", "svg"]) == 0
+    for name in ("figure2", "figure3", "annular"):
+        assert (out / f"{name}.svg").read_bytes()[:5] == MAGIC[".svg"]
+    assert not list(out.glob("*.png"))
+    y = np.linspace(0.5, 39.5, 20)
+    profile = tmp_path / "dem.csv"
+    profile.write_text("y,u,phi\n" + "".join(f"{a},{1 - a / 40},0.58\n" for a in y))
+    args = ["compare", str(profile), "--gap", "40", "--models", "constant-phi"]
+    assert main([*args, "--output", str(tmp_path / "cmp"), "--format", "PDF"]) == 0
+    assert (tmp_path / "cmp" / "comparison.pdf").read_bytes()[:5] == MAGIC[".pdf"]
+    assert not (tmp_path / "cmp" / "comparison.png").exists()
+    assert "comparison.csv, .json, .md, .pdf" in capsys.readouterr().out
+
+
+@pytest.mark.parametrize(
+    "command",
+    [
+        ["figures", "--points", "5"],
+        ["compare", "missing.csv", "--gap", "40", "--models", "constant-phi"],
+    ],
+)
+def test_an_unknown_figure_format_is_refused_before_any_work(tmp_path, capsys, command):
+    out = tmp_path / "out"
+    assert main([*command, "--output", str(out), "--format", "jpg"]) == 1
+    err = capsys.readouterr().err
+    assert err == "dilatancy: error: --format 'jpg': unknown format; use one of png, pdf, svg\n"
+    assert not out.exists()  # nothing solved, read or written
+
+
+def test_the_library_names_the_figure_format_it_refuses(tmp_path):
+    from dilatancy.compare import comparison_files
+    from dilatancy.dem.figures import dem_figure_files
+    from dilatancy.figures import figure_files, write_figures
+
+    assert comparison_files("svg")[-1] == "comparison.svg"
+    assert dem_figure_files({"figure2": ["runs/a"]}, "pdf") == [
+        "figure2_dem_a.pdf",
+        "figure2_dem_a.json",
+    ]
+    assert "figure3.png" in figure_files()
+    message = r"^figure_format 'tiff': unknown format; use one of png, pdf, svg$"
+    for call in (
+        lambda: comparison_files("tiff"),
+        lambda: write_figures(tmp_path, points=5, figure_format="tiff"),
+    ):
+        with pytest.raises(ParameterError, match=message):
+            call()
+    assert list(tmp_path.iterdir()) == []
+
+
 def test_value_with_error_keeps_the_digits_the_error_allows():
     assert plotting.value_with_error(1.23456, 0.0234) == "1.235 ± 0.023"
     assert plotting.value_with_error(0.00693, 0.38) == "0.01 ± 0.38"
@@ -360,3 +412,46 @@ def test_a_sweep_map_tells_a_failed_case_from_a_value_that_does_not_apply():
     assert fig.get_suptitle() == "s; 1 failed case(s) (grey)"
     fig = plot_sweep(swept, {"shear_decay_length": decay}, np.zeros((2, 2), int), "s")
     assert len(fig.axes[0].collections) == 1  # no failed case: no overlay
+
+
+def test_a_sweep_map_of_a_constant_quantity_is_one_colour_that_states_its_value():
+    """phi at the wall when it is an input: the same in every case to rounding, drawn as
+    one colour with the value written on it, not as a colour bar of rounding noise."""
+    from dilatancy.plotting import plot_sweep
+
+    swept = {"slip": np.array([0.5, 1.0, 2.0]), "friction_ratio": np.array([0.1, 0.3])}
+    rounding = 1e-13 * np.arange(6.0).reshape(3, 2)
+    quantities = {
+        "phi_wall": 0.56 * (1 + rounding),
+        "phi_centre": 0.5912 * (1 + 1e-6 * np.arange(6.0).reshape(3, 2)),  # varies, a little
+        "slip_moving_wall": np.array([[0.06, 0.05], [0.1, 0.08], [0.17, 0.14]]),
+    }
+    fig = plot_sweep(swept, quantities, np.zeros((3, 2), int), "s")
+    constant, small, varying = fig.axes[: len(quantities)]
+    assert constant.collections[0].colorbar is None
+    assert [t.get_text() for t in constant.texts] == ["0.56 in every case"]
+    assert len(set(constant.collections[0].get_cmap().colors)) == 1
+    for ax in (small, varying):
+        assert ax.collections[0].colorbar is not None and not ax.texts
+    # A failed case: grey, and the value is that of the cases that solved.
+    status = np.zeros((3, 2), int)
+    status[0, 1] = 1
+    values = quantities["phi_wall"].copy()
+    values[0, 1] = np.nan
+    ax = plot_sweep(swept, {"phi_wall": values}, status, "s").axes[0]
+    assert [t.get_text() for t in ax.texts] == ["0.56 in every case solved"]
+    assert np.ma.count(ax.collections[1].get_array()) == 1  # the grey overlay
+
+
+def test_a_sweep_map_has_its_ticks_at_the_swept_values():
+    from dilatancy.plotting import plot_sweep
+
+    slip = np.linspace(0.1, 3.0, 13)  # more values than ticks: every second one
+    swept = {"slip": slip, "friction_ratio": np.array([0.1, 0.3, 0.5])}
+    values = np.add.outer(slip, swept["friction_ratio"])
+    ax = plot_sweep(swept, {"slip_moving_wall": values}, np.zeros(values.shape, int), "s").axes[0]
+    np.testing.assert_array_equal(ax.get_xticks(), [0.1, 0.3, 0.5])  # the cells' centres
+    assert [t.get_text() for t in ax.get_xticklabels()] == ["0.1", "0.3", "0.5"]
+    np.testing.assert_array_equal(ax.get_yticks(), slip[::2])
+    labels = [t.get_text() for t in ax.get_yticklabels()]
+    assert labels[:3] == ["0.1", "0.5833", "1.067"] and labels[-1] == "3"
