@@ -19,6 +19,8 @@ Run: .venv/bin/python docs/couette_cell_secondary.py NR ORDER [options]
                      loads, else umfpack
   --no-condense      no static condensation of the element-interior dofs
   --steps N          continuation steps in stage B (default 2)
+  --eps E            regularisation of gdot relative to u_w / d_p (default 1e-8)
+  --z-factor F       F times as many elements in z (default 1: about square at mid-gap)
   --json FILE        append a one-line JSON summary
   --svd              the smallest singular values of the Jacobian at the start, and their fields
 """
@@ -47,6 +49,9 @@ K, RATIO, ELL, N = 1.65, 0.33, 10.0, 23.0
 MU, YIELD_EXPONENT = 0.36, 1.1  # the start-up solver's defaults
 MU_B = (YIELD_EXPONENT - 1) / (YIELD_EXPONENT * MU)
 PHI_BAR = 0.6
+#: The regularisation of gdot (relative to u_w / d_p) and the elements in z per element
+#: across the gap, times H / G (set by run()).
+SETTINGS = {"eps": 1e-8, "z_factor": 1.0}
 CLOSURE = NottJackson1992()
 FIELDS = [*"ur ut uz srr stt srt srz stz lrr ltt lrt lrz ltz th p phi pc".split(), "m_i", "m_o"]
 FIELDS.append("lam_M")
@@ -137,7 +142,7 @@ def build(mesh, order, phi_wall, phi_bc, condense):
     Psi = tensor(brr, btt, brt, brz, btz)
     Pi, dPi, d2Pi = closure_expressions(CLOSURE, phi)
     grad_Pi = dPi * ng.grad(phi)
-    eps = ng.Parameter(1e-8)
+    eps = ng.Parameter(SETTINGS["eps"])
     gdot = ng.sqrt(2 * dot(S, S) + eps**2)
     Du, div_u = strain(ur, ut, uz, r)
     Dv, div_v = strain(vr, vt, vz, r)
@@ -228,6 +233,8 @@ class Solver:
         self.solve_linear(F, rhs, du)
         du.FV().NumPy()[~mask] = 0.0
         state.vec.data -= du
+        if F.condense:  # the element interiors' response to the new wall data
+            state.vec.data += F.harmonic_extension * jump
 
     def newton(self, F, state, label, max_iterations=25, tol=1e-10, floor=1e-7):
         X = F.space
@@ -266,7 +273,7 @@ def radial_nodes(nr, grading):
 
 
 def make_mesh(nr, grading):
-    nz = max(1, math.ceil(nr * H / (R_O - R_I)))
+    nz = max(1, math.ceil(SETTINGS["z_factor"] * nr * H / (R_O - R_I) - 1e-9))
     nodes = radial_nodes(nr, grading)
     grid = np.linspace(0.0, 1.0, nr + 1)
 
@@ -388,10 +395,13 @@ def run(
     steps: int = 2,
     log=print,
     svd: bool = False,
+    eps: float = 1e-8,
+    z_factor: float = 1.0,
 ) -> dict:
     """Stage A and stage B on an ``nr`` x ``ceil(nr H / G)`` mesh of order ``order``
     (``phi`` and ``p``, ``p_c``, ``th`` one lower), radial nodes ``R_i + G s^grading``;
     returns the summary (vortex strength, torque, mass defect, timings)."""
+    SETTINGS.update(eps=eps, z_factor=z_factor)
     solver = Solver(solver or default_solver(), log)
     ng.SetNumThreads(2)
     wall = time.perf_counter()
@@ -466,6 +476,7 @@ def run(
             "solver": solver.name,
             "condense": condense,
             "ndof": X.ndof,
+            "eps": eps,
             "stage_a_zero": zero,
             "stage_a_steps": its,
             "stage_a_torque": torque_a,
@@ -492,6 +503,8 @@ def main() -> None:
         condense="--no-condense" not in sys.argv,
         steps=option("--steps", 2, int),
         svd="--svd" in sys.argv,
+        eps=option("--eps", 1e-8, float),
+        z_factor=option("--z-factor", 1.0, float),
     )
     print(json.dumps(summary))
     if "--json" in sys.argv:
@@ -499,7 +512,16 @@ def main() -> None:
             out.write(json.dumps(summary) + "\n")
 
 
-OPTIONS_WITH_VALUE = ("--grading", "--phi-bc", "--phi-0", "--solver", "--steps", "--json")
+OPTIONS_WITH_VALUE = (
+    "--grading",
+    "--phi-bc",
+    "--phi-0",
+    "--solver",
+    "--steps",
+    "--json",
+    "--eps",
+    "--z-factor",
+)
 
 
 def stage_b(mesh, order, state_a, phi_0, phi_bc, condense, solver, steps, nodes, nz):
@@ -526,14 +548,14 @@ def stage_b(mesh, order, state_a, phi_0, phi_bc, condense, solver, steps, nodes,
         try:
             its = solver.newton(F, state, f"stage B t={target:.4g}", max_iterations=15)
         except RuntimeError as exc:
-            print(f"  t = {target:.4g} failed: {exc}")
+            solver.log(f"  t = {target:.4g} failed: {exc}")
             state.vec.data = saved
             stride *= 0.5
             if stride < 1 / 256:
                 raise RuntimeError("stage B: continuation stalled") from None
             continue
         done = target
-        print(f"  t = {target:.4g}: {its} steps")
+        solver.log(f"  t = {target:.4g}: {its} steps")
     seconds_b = time.perf_counter() - t0
     psi = Streamfunction(mesh, state, nodes)
     value, where, defect = psi.extremum()
@@ -588,7 +610,7 @@ def stage_b(mesh, order, state_a, phi_0, phi_bc, condense, solver, steps, nodes,
         "phi_min": float(np.min(phi)),
         "seconds_b": round(seconds_b, 1),
     }
-    print(
+    solver.log(
         f"  psi: extremum {value:.6e} at r, z = {where[0]:.3f}, {where[1]:.3f}; "
         f"max |psi(R_o, z)| {defect:.2e}; torque {torque:.8g}; phi at R_i off by "
         f"{out['phi_wall_error']:.2e}, min phi {out['phi_min']:.5f}; mid-height flux "
