@@ -103,7 +103,7 @@ def test_observed_order_helper():
 
 @pytest.mark.slow
 def test_mesh_convergence(experiment):
-    """Order 3 (phi of order 2) on 8 x 4, 16 x 8, 24 x 12 graded meshes (about 10 min on 2
+    """Order 3 (phi of order 2) on 8 x 4, 16 x 8, 24 x 12 graded meshes (about 6 min on 2
     cores): the torque, the mid-height flux and the rms meridional speed converge at an
     observed order of at least 2.5, and the slice mass defect falls with the mesh."""
     sizes = (8, 16, 24)
