@@ -441,6 +441,14 @@ def test_a_sweep_map_of_a_constant_quantity_is_one_colour_that_states_its_value(
     ax = plot_sweep(swept, {"phi_wall": values}, status, "s").axes[0]
     assert [t.get_text() for t in ax.texts] == ["0.56 in every case solved"]
     assert np.ma.count(ax.collections[1].get_array()) == 1  # the grey overlay
+    # One swept parameter: the flat line's value is written on its panel; a varying one
+    # has no such text.
+    line = {"slip": swept["slip"]}
+    fig = plot_sweep(line, {"phi_wall": quantities["phi_wall"][:, 0],
+                            "slip_moving_wall": quantities["slip_moving_wall"][:, 0]},
+                     np.zeros(3, int), "s")  # fmt: skip
+    assert [t.get_text() for t in fig.axes[0].texts] == ["0.56 in every case"]
+    assert not fig.axes[1].texts
 
 
 def test_a_sweep_map_has_its_ticks_at_the_swept_values():

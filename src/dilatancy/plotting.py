@@ -839,6 +839,11 @@ def _swept_ticks(ax: Any, rows: Any, columns: Any) -> None:
         set_ticks(shown, _tick_labels(shown))
 
 
+def _constant_text(value: float, failed: Any) -> str:
+    """What a panel of a quantity constant over the sweep says instead of its scale."""
+    return f"{value:.6g} in every case" + (" solved" if failed.any() else "")
+
+
 def plot_sweep(
     swept: Mapping[str, Any],
     quantities: Mapping[str, Any],
@@ -849,8 +854,8 @@ def plot_sweep(
     cases marked on the axis); with two, a map of each quantity over both (failed cases
     grey), its ticks at the swept values (the centres of the cells); a quantity that is
     the same in every case that solved (to relative :data:`_CONSTANT`, such as phi at a
-    wall where it is an input) is one colour with its value written on it, without a
-    colour bar.
+    wall where it is an input) has its value written on its panel (a map is then one
+    colour, without a colour bar).
 
     Parameters
     ----------
@@ -892,6 +897,17 @@ def plot_sweep(
             x = np.asarray(swept[names[0]], float)
             ax.plot(x, values, "o-", ms=3, color="tab:blue")
             _readable_range(ax, values)
+            constant = _constant_value(values, failed)
+            if constant is not None:  # a flat line: say its value, not its rounding
+                ax.text(
+                    0.5,
+                    0.85,
+                    _constant_text(constant, failed),
+                    transform=ax.transAxes,
+                    ha="center",
+                    fontsize="small",
+                    bbox={"facecolor": "white", "edgecolor": "0.5", "alpha": 0.9},
+                )
             if failed.any():
                 low = np.nanmin(values) if np.isfinite(values).any() else 0.0
                 ax.plot(x[failed], np.full(failed.sum(), low), "x", color="tab:red", label="failed")
@@ -926,7 +942,7 @@ def plot_sweep(
                 ax.text(
                     0.5,
                     0.5,
-                    f"{constant:.6g} in every case" + (" solved" if failed.any() else ""),
+                    _constant_text(constant, failed),
                     transform=ax.transAxes,
                     ha="center",
                     va="center",
