@@ -482,6 +482,30 @@ def test_ctrl_c_while_a_command_starts_is_exit_130_without_a_traceback(tmp_path,
     assert err.strip().splitlines()[-1] == "dilatancy: error: interrupted"
 
 
+def test_ctrl_c_inside_an_extension_module_import_is_an_interrupt(monkeypatch, capsys):
+    """numpy turns a SIGINT during its initialisation into ``ImportError("initialization
+    failed")`` raised from the KeyboardInterrupt (seen on a loaded machine): exit 130
+    and one line, as any interrupt; another ImportError is not an interrupt."""
+    from dilatancy.cli import program
+
+    def interrupted_import(name):
+        try:
+            raise KeyboardInterrupt
+        except KeyboardInterrupt as exc:
+            raise ImportError("initialization failed") from exc
+
+    monkeypatch.setattr(program, "import_module", interrupted_import)
+    assert program.main(["figures", "--output", "out"]) == 130
+    assert capsys.readouterr().err == "dilatancy: error: interrupted\n"
+
+    def missing(name):
+        raise ImportError("no module named x")
+
+    monkeypatch.setattr(program, "import_module", missing)
+    with pytest.raises(ImportError, match="no module named x"):
+        program.main(["figures", "--output", "out"])
+
+
 def test_the_python_api_validates_its_domain():
     from dilatancy import ParameterError, PlaneShear, solve_plane_shear
 

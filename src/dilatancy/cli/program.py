@@ -154,4 +154,11 @@ def main(argv: Sequence[str] | None = None) -> int:
         # (DEM segments, restart files) is kept for --resume.
         print("dilatancy: error: interrupted", file=sys.stderr)
         return EXIT_INTERRUPTED
+    except ImportError as exc:
+        # Ctrl-C while an extension module initialises: numpy reports it as an ImportError
+        # raised from the KeyboardInterrupt.
+        if not isinstance(exc.__cause__ or exc.__context__, KeyboardInterrupt):
+            raise
+        print("dilatancy: error: interrupted", file=sys.stderr)
+        return EXIT_INTERRUPTED
     return 0
