@@ -6,8 +6,8 @@ The command line turns either into a one-line message and a non-zero exit status
 
 A message names a parameter by its Python name (``mean_phi``), so that the command line
 can show it as its option (``--mean-phi``) and nothing else: a name with an underscore as
-it is, a one-word name as the message's first word or in backquotes (`` `slip` ``,
-:func:`named`).  A name in single quotes (``'friction_ratio'``) is a value typed by the
+it is, a one-word name as the message's first word or between two backquote characters
+(:func:`named`).  A name in single quotes (``'friction_ratio'``) is a value typed by the
 user or a key of a file, and is shown as written.
 """
 
@@ -26,8 +26,9 @@ __all__ = [
 
 
 def named(name: str) -> str:
-    """A parameter as a message names it: ``mean_phi`` as it is, ``slip`` as `` `slip` ``
-    (a one-word name is marked, so that it is not taken for a word of the prose)."""
+    """A parameter as a message names it: ``mean_phi`` as it is, ``slip`` between two
+    backquote characters (a one-word name is marked, so that it is not taken for a word of
+    the prose)."""
     return name if "_" in name else f"`{name}`"
 
 

@@ -2,8 +2,8 @@
 Python spelling (``mean_phi``) is shown as its option (``--mean-phi``).
 
 The library names parameters in its messages by one convention
-(:mod:`dilatancy.errors`): a name with an underscore as it is, a one-word name in
-backquotes (`` `slip` ``) or as the message's first word.  This module renames exactly
+(:mod:`dilatancy.errors`): a name with an underscore as it is, a one-word name between
+two backquote characters or as the message's first word.  This module renames exactly
 those, and only names that are parameters of a command; a name in single quotes is a key
 of a file or a value typed by the user and stays as written.  Only the command line
 imports this module (when it prints an error); the table of names is built then from
