@@ -839,9 +839,19 @@ def _swept_ticks(ax: Any, rows: Any, columns: Any) -> None:
         set_ticks(shown, _tick_labels(shown))
 
 
-def _constant_text(value: float, failed: Any) -> str:
-    """What a panel of a quantity constant over the sweep says instead of its scale."""
-    return f"{value:.6g} in every case" + (" solved" if failed.any() else "")
+def _state_constant(ax: Any, value: float, failed: Any, height: float) -> None:
+    """Write on a panel the value of a quantity constant over the sweep (instead of its
+    scale), centred at ``height`` of the axes."""
+    ax.text(
+        0.5,
+        height,
+        f"{value:.6g} in every case" + (" solved" if failed.any() else ""),
+        transform=ax.transAxes,
+        ha="center",
+        va="center",
+        fontsize="small",
+        bbox={"facecolor": "white", "edgecolor": "0.5", "alpha": 0.9},
+    )
 
 
 def plot_sweep(
@@ -899,15 +909,7 @@ def plot_sweep(
             _readable_range(ax, values)
             constant = _constant_value(values, failed)
             if constant is not None:  # a flat line: say its value, not its rounding
-                ax.text(
-                    0.5,
-                    0.85,
-                    _constant_text(constant, failed),
-                    transform=ax.transAxes,
-                    ha="center",
-                    fontsize="small",
-                    bbox={"facecolor": "white", "edgecolor": "0.5", "alpha": 0.9},
-                )
+                _state_constant(ax, constant, failed, height=0.85)
             if failed.any():
                 low = np.nanmin(values) if np.isfinite(values).any() else 0.0
                 ax.plot(x[failed], np.full(failed.sum(), low), "x", color="tab:red", label="failed")
@@ -939,16 +941,7 @@ def plot_sweep(
             if constant is None:
                 fig.colorbar(mesh, ax=ax)
             else:  # one colour, and the value itself instead of a bar of rounding noise
-                ax.text(
-                    0.5,
-                    0.5,
-                    _constant_text(constant, failed),
-                    transform=ax.transAxes,
-                    ha="center",
-                    va="center",
-                    fontsize="small",
-                    bbox={"facecolor": "white", "edgecolor": "0.5", "alpha": 0.9},
-                )
+                _state_constant(ax, constant, failed, height=0.5)
             _swept_ticks(ax, a, b)
             ax.set(xlabel=label[names[1]], ylabel=label[names[0]])
         blank = len(names) == 2 and bool((~np.isfinite(values) & ~failed).any())
