@@ -23,6 +23,12 @@ Run: .venv/bin/python docs/couette_cell_secondary.py NR ORDER [options]
   --z-factor F       F times as many elements in z (default 1: about square at mid-gap)
   --json FILE        append a one-line JSON summary
   --svd              the smallest singular values of the Jacobian at the start, and their fields
+  --mass             (default) the total mass fixed, that of stage A's start
+  --load             the loaded lid instead: the lid stays at z = H (the steady state of a lid
+                     that moved until its load balanced), the mass is free, and the global
+                     multiplier enforces int_lid (-sigma_zz - N) r dr = 0, -sigma_zz = p -
+                     sigma'_zz = p + mu (Lam_rr + Lam_tt), the whole normal traction the medium
+                     puts on the lid
 """
 
 from __future__ import annotations
@@ -61,6 +67,24 @@ def option(name, default, kind=str):
     if name in sys.argv:
         return kind(sys.argv[sys.argv.index(name) + 1])
     return default
+
+
+def lid_stress(U):
+    """-sigma_zz = p - sigma'_zz = p + mu (Lam_rr + Lam_tt): the normal stress the medium puts
+    on the lid (sigma = -p I + mu Lam, Lam traceless, as in E_u)."""
+    return U[14] + MU * (U[8] + U[9])
+
+
+def level(F, U, V, constraint, mass):
+    """The row of the global multiplier lam_M (whose column is the uniform source in the
+    mass equation): the total mass (``constraint == "mass"``: mean phi = ``mass``) or the load
+    on the lid (``"load"``: int_lid (-sigma_zz - N) r dr = 0)."""
+    if constraint == "mass":
+        F += (U[15] - mass) * V[19] * ng.x * ng.dx
+    elif constraint == "load":
+        F += (lid_stress(U) - N) * V[19] * ng.x * ng.ds("top")
+    else:
+        raise ValueError(f"constraint must be 'mass' or 'load', got {constraint!r}")
 
 
 def tensor(rr, tt, rt, rz, tz):
@@ -360,6 +384,33 @@ class Streamfunction:
         return sign * -best.fun, best.x, defect
 
 
+def slice_means(mesh, state, nodes, z):
+    """Means over the horizontal slice at height z, weighted by r (int f r dr / int r dr),
+    by Gauss quadrature per element of point values (not the form's expression): p and
+    -sigma_zz = p + mu (Lam_rr + Lam_tt)."""
+    xs, ws = zip(*(gauss(a, b) for a, b in itertools.pairwise(nodes)), strict=True)
+    r, w = np.concatenate(xs), np.concatenate(ws) * np.concatenate(xs)
+    pts = mesh(r, np.full_like(r, z))
+    c = state.components
+    p = c[14](pts).ravel()
+    normal = p + MU * (c[8](pts).ravel() + c[9](pts).ravel())
+    return {"p": float(np.sum(p * w) / np.sum(w)), "normal": float(np.sum(normal * w) / np.sum(w))}
+
+
+def levels(mesh, state, nodes):
+    """The quantities that set the level: the mean phi (the mass over the volume), the mean
+    p and -sigma_zz on the lid, the mean p at mid-height."""
+    phi = state.components[15]
+    mean_phi = ng.Integrate(phi * ng.x, mesh, order=8) / ng.Integrate(ng.x, mesh)
+    lid = slice_means(mesh, state, nodes, H)
+    return {
+        "mean_phi": float(mean_phi),
+        "lid_p": lid["p"],
+        "lid_normal": lid["normal"],
+        "p_mid": slice_means(mesh, state, nodes, 0.5 * H)["p"],
+    }
+
+
 def inner_torque(mesh, state, nz):
     """Torque / (2 pi) on the inner cylinder over the height: int mu_w p R_i^2 dz (friction
     (3.2b) with N_n = p, as the form has it), in rho_p g d_p^3 units; Gauss per element."""
@@ -397,10 +448,12 @@ def run(
     svd: bool = False,
     eps: float = 1e-8,
     z_factor: float = 1.0,
+    constraint: str = "mass",
 ) -> dict:
     """Stage A and stage B on an ``nr`` x ``ceil(nr H / G)`` mesh of order ``order``
     (``phi`` and ``p``, ``p_c``, ``th`` one lower), radial nodes ``R_i + G s^grading``;
-    returns the summary (vortex strength, torque, mass defect, timings)."""
+    returns the summary (vortex strength, torque, mass defect, timings).  ``constraint``:
+    "mass" (the total mass fixed, that of the start) or "load" (the lid's load N)."""
     SETTINGS.update(eps=eps, z_factor=z_factor)
     solver = Solver(solver or default_solver(), log)
     ng.SetNumThreads(2)
@@ -410,7 +463,7 @@ def run(
     log(
         f"mesh {nr} x {nz}, order {order}, grading s^{grading}, first element "
         f"{nodes[1] - nodes[0]:.3g} d_p, phi bc {phi_bc}, solver {solver.name}, "
-        f"condense {condense}"
+        f"condense {condense}, constraint {constraint}"
     )
     # start: the swirl of the uniform-phi cell on this mesh (the library's swirl block),
     # phi = Pi^-1(p(z))
@@ -442,7 +495,7 @@ def run(
         phi_z = CLOSURE.volume_fraction(N + PHI_BAR * (H - z))
         phi_cf = ng.VoxelCoefficient((R_I, 0.0), (R_O, H), np.column_stack([phi_z, phi_z]), True)
         mass = ng.Integrate(phi_cf * ng.x, mesh) / M_total
-        F += (U[15] - mass) * V[19] * ng.x * ng.dx
+        level(F, U, V, constraint, mass)
         state = ng.GridFunction(X)
         comp = {n: state.components[i] for i, n in enumerate(FIELDS)}
         sw = sw_state.components
@@ -466,6 +519,8 @@ def run(
         phi_a = comp["phi"](pts).reshape(R.shape)
         zero["phi_r"] = float(np.max(np.abs(phi_a - phi_a[:, :1])))
         log("  stage A structural zero: " + str({k: f"{v:.2e}" for k, v in zero.items()}))
+        levels_a = levels(mesh, state, nodes)
+        log("  stage A levels: " + str({k: f"{v:.10g}" for k, v in levels_a.items()}))
         summary = {
             "nr": nr,
             "nz": nz,
@@ -480,9 +535,14 @@ def run(
             "stage_a_zero": zero,
             "stage_a_steps": its,
             "stage_a_torque": torque_a,
+            "stage_a_torque_over_mu": torque_a / MU,
+            "constraint": constraint,
+            "stage_a_levels": levels_a,
         }
         summary.update(
-            stage_b(mesh, order, state, phi_0, phi_bc, condense, solver, steps, nodes, nz)
+            stage_b(
+                mesh, order, state, phi_0, phi_bc, condense, solver, steps, nodes, nz, constraint
+            )
         )
     summary["seconds"] = round(time.perf_counter() - wall, 1)
     summary["newton_steps"] = solver.steps
@@ -505,6 +565,7 @@ def main() -> None:
         svd="--svd" in sys.argv,
         eps=option("--eps", 1e-8, float),
         z_factor=option("--z-factor", 1.0, float),
+        constraint="load" if "--load" in sys.argv else "mass",
     )
     print(json.dumps(summary))
     if "--json" in sys.argv:
@@ -524,15 +585,16 @@ OPTIONS_WITH_VALUE = (
 )
 
 
-def stage_b(mesh, order, state_a, phi_0, phi_bc, condense, solver, steps, nodes, nz):
-    """Continuation t = 0 .. 1 of phi at the inner cylinder, from its stage-A trace."""
+def stage_b(mesh, order, state_a, phi_0, phi_bc, condense, solver, steps, nodes, nz, constraint):
+    """Continuation t = 0 .. 1 of phi at the inner cylinder, from its stage-A trace; the mass
+    that of stage A or the lid's load N (``constraint``)."""
     trace = ng.GridFunction(state_a.components[15].space)
     trace.vec.data = state_a.components[15].vec
     t = ng.Parameter(0.0)
     wall_value = (1 - t) * trace + t * phi_0
     X, F, U, V = build(mesh, order, wall_value, phi_bc, condense)
     mass = ng.Integrate(trace * ng.x, mesh) / ng.Integrate(ng.x, mesh)
-    F += (U[15] - mass) * V[19] * ng.x * ng.dx
+    level(F, U, V, constraint, mass)
     state = ng.GridFunction(X)
     for i in range(20):
         state.components[i].vec.data = state_a.components[i].vec
@@ -604,17 +666,21 @@ def stage_b(mesh, order, state_a, phi_0, phi_bc, condense, solver, steps, nodes,
         "psi_at": [round(float(x), 4) for x in where],
         "psi_Ro_defect": defect,
         "torque": torque,
+        "torque_over_mu": torque / MU,
         "uz_max": float(np.max(np.abs(uz))),
         "ur_lid": float(ur[-1, np.argmax(np.abs(ur[-1]))]),
         "phi_wall_error": float(np.max(np.abs(phi_w - phi_0))),
         "phi_min": float(np.min(phi)),
         "seconds_b": round(seconds_b, 1),
+        **levels(mesh, state, nodes),
     }
     solver.log(
         f"  psi: extremum {value:.6e} at r, z = {where[0]:.3f}, {where[1]:.3f}; "
         f"max |psi(R_o, z)| {defect:.2e}; torque {torque:.8g}; phi at R_i off by "
         f"{out['phi_wall_error']:.2e}, min phi {out['phi_min']:.5f}; mid-height flux "
-        f"{flux_mid:.8e} at r = {best.x:.4f}; rms speed {speed_rms:.8e}"
+        f"{flux_mid:.8e} at r = {best.x:.4f}; rms speed {speed_rms:.8e}; mean phi "
+        f"{out['mean_phi']:.10g}, lid p {out['lid_p']:.10g}, lid -sigma_zz "
+        f"{out['lid_normal']:.10g}, mid-height p {out['p_mid']:.10g}"
     )
     return out
 
