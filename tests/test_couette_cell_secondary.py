@@ -1,7 +1,8 @@
 """The coupled secondary-flow experiment (docs/couette_cell_secondary.py, MODEL.md 10.3, not
 yet in the library): the structural zero of stage A (phi natural at every wall: a pure
-swirl), phi held at its wall value, the sense of the vortex, the slice mass balance, and
-(slow) the mesh convergence of the vortex strength and the torque on graded meshes."""
+swirl), phi held at its wall value, the sense of the vortex, the slice mass balance, the
+loaded lid's load condition, and (slow) the mesh convergence of the vortex strength and the
+torque on graded meshes."""
 
 import importlib.util
 import math
@@ -74,6 +75,52 @@ def test_pressure_follows_the_critical_state(coarse):
     order; p and p_c are separate fields of the discrete system."""
     p, pc = coarse["mid_height"]["p"], coarse["mid_height"]["pc"]
     assert max(abs(a - b) / b for a, b in zip(p, pc, strict=True)) < 1e-5
+
+
+@pytest.fixture(scope="module")
+def loaded(experiment):
+    """The same mesh with the loaded lid (``constraint="load"``): the mass free, the mean
+    normal stress on the lid held at N; 4 steps of the continuation (2 halve once)."""
+    return experiment.run(6, 3, steps=4, constraint="load", log=lambda line: None)
+
+
+def test_loaded_lid_carries_n(experiment, coarse, loaded):
+    """The load condition: the mean of -sigma_zz = p - sigma'_zz over the lid (weighted by
+    r; point values by quadrature, not the form's row) is N in stage A and in stage B, to the
+    solver's tolerance.  The fixed-mass cell is not loaded at N: its lid carries about 57,
+    and p alone on the lid is not -sigma_zz once the meridional flow runs."""
+    n = experiment.N
+    assert abs(loaded["stage_a_levels"]["lid_normal"] - n) < 1e-9 * n
+    assert abs(loaded["lid_normal"] - n) < 1e-9 * n
+    assert coarse["lid_normal"] > 2 * n
+    assert abs(loaded["lid_p"] - loaded["lid_normal"]) > 1e-3 * n
+
+
+def test_loaded_lid_frees_the_mass(coarse, loaded):
+    """Fixed mass: the mean phi of stage B is stage A's to round-off.  Loaded lid: the mass
+    taken out of the dilated wall layer leaves the cell, and p at mid-height stays near its
+    hydrostatic value N + phi (H - z) instead of doubling."""
+    assert abs(coarse["mean_phi"] - coarse["stage_a_levels"]["mean_phi"]) < 1e-12
+    assert loaded["mean_phi"] < loaded["stage_a_levels"]["mean_phi"] - 1e-3
+    assert abs(loaded["p_mid"] / loaded["stage_a_levels"]["p_mid"] - 1) < 0.02
+    assert coarse["p_mid"] / coarse["stage_a_levels"]["p_mid"] > 2
+
+
+def test_loaded_stage_a_is_a_pure_swirl(loaded):
+    """The load condition keeps the structural zero of stage A (MODEL.md 10.1)."""
+    zero = loaded["stage_a_zero"]
+    assert zero["ur"] < 1e-9
+    assert zero["uz"] < 1e-9
+    assert zero["th"] < 1e-12
+    assert zero["phi_r"] < 1e-10
+
+
+def test_loaded_vortex_sense(loaded):
+    """The loaded lid's vortex turns the same way as the fixed-mass one."""
+    assert loaded["psi_max"] > 0
+    assert loaded["flux_mid"] > 0
+    assert loaded["ur_lid"] > 0
+    assert loaded["psi_Ro_defect"] < 0.02 * loaded["psi_max"]
 
 
 def observed_order(values, sizes):
