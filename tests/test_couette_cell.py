@@ -1,7 +1,7 @@
 """The Couette cell (NGSolve, MODEL.md section 10): its 1-D limits against the Bessel closed
 form and the Chebyshev solver, with observed convergence; the depth-independent swirl under
 gravity below a lid over a frictionless base (exact, 10.7), torque balance per slice, rate
-independence, the rigid base, the refused secondary flow, the output and every error path."""
+independence, the rigid base, the secondary-flow case's inputs, the output and every error path."""
 
 import math
 import sys
@@ -261,9 +261,15 @@ def test_with_a_rigid_base_the_outer_wall_and_the_base_together_balance_the_inne
 
 
 # ---------------------------------------------------------------- what is refused
-def test_gravity_with_variable_phi_is_refused_rather_than_solved_without_its_secondary_flow():
-    with pytest.raises(ParameterError, match="secondary flow"):
-        gravity_cell(constant_phi=False)
+def test_gravity_with_variable_phi_is_the_secondary_flow_case():
+    """Gravity with variable phi is accepted and marked for the coupled solver
+    (tests/test_couette_cell_secondary.py); the other cases are swirl-only."""
+    assert gravity_cell(constant_phi=False).secondary_flow
+    assert not gravity_cell().secondary_flow
+    with pytest.raises(ParameterError, match="friction must be > 0"):
+        gravity_cell(constant_phi=False, friction=0.0)
+    with pytest.raises(ParameterError, match="yield_exponent must be > 1"):
+        gravity_cell(constant_phi=False, yield_exponent=1.0)
 
 
 @pytest.mark.parametrize(
@@ -402,7 +408,7 @@ def test_the_command_writes_the_grid_and_the_figure(tmp_path, capsys):
 @pytest.mark.parametrize(
     ("extra", "reason"),
     [
-        (["--wall-phi", "0.6", "--normal-stress", "23"], "secondary flow"),
+        (["--wall-phi", "0.6", "--normal-stress", "23", "--friction", "0"], "--friction must be"),
         (["--wall-phi", "0.6", "--constant-phi"], "--normal-stress must be > 0"),
         (["--no-gravity", "--wall-phi", "0.6"], "--mean-phi is required without gravity"),
         (["--no-gravity", "--mean-phi", "0.6", "--constant-phi", "--order", "9"], "--order"),
@@ -428,9 +434,9 @@ def test_the_slip_direction_is_checked(gravity_solution):
     from dilatancy.fem.swirl import _check_slip_direction
 
     mesh, state = gravity_solution.mesh, gravity_solution.state
-    _check_slip_direction(gravity_cell(wall_velocity=0.8), mesh, state)
+    _check_slip_direction(gravity_cell(wall_velocity=0.8), mesh, state.components[0])
     with pytest.raises(InadmissibleError, match=r"u_theta\(R_i\) = 0.77"):
-        _check_slip_direction(gravity_cell(wall_velocity=0.7), mesh, state)
+        _check_slip_direction(gravity_cell(wall_velocity=0.7), mesh, state.components[0])
 
 
 @pytest.mark.slow

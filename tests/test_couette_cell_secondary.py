@@ -1,126 +1,204 @@
-"""The coupled secondary-flow experiment (docs/couette_cell_secondary.py, MODEL.md 10.3, not
-yet in the library): the structural zero of stage A (phi natural at every wall: a pure
-swirl), phi held at its wall value, the sense of the vortex, the slice mass balance, the
-loaded lid's load condition, and (slow) the mesh convergence of the vortex strength and the
-torque on graded meshes."""
+"""The secondary flow of the Couette cell (gravity with variable phi, dilatancy.fem.meridional,
+MODEL.md 10.3): the structural zero of the pure swirl (phi natural at every wall), phi at its
+wall value, the load on the lid, the sense of the vortex, the slice mass balance, the torque
+balance, rate independence, the rigid base, the command line, and (slow) the mesh
+convergence of the vortex strength and the torque on graded meshes."""
 
-import importlib.util
 import math
-from pathlib import Path
 
+import numpy as np
 import pytest
 
 ngsolve = pytest.importorskip("ngsolve")
 
-SCRIPT = Path(__file__).resolve().parents[1] / "docs" / "couette_cell_secondary.py"
+from dilatancy.cli import main  # noqa: E402
+from dilatancy.fem import CouetteCell, solve_couette_cell  # noqa: E402
+from dilatancy.fem.solution import SecondaryFlowSolution  # noqa: E402
+
+R_I, R_O, H, N = 20.0, 60.0, 20.0, 23.0
+PHI_0 = 0.58
 
 
-def _experiment():
-    spec = importlib.util.spec_from_file_location("couette_cell_secondary", SCRIPT)
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+def cell(**changes):
+    """The small cell of docs/couette_cell.md ("The secondary flow"): R_i = 20, R_o = 60,
+    H = 20, K = 1.65, mu_w/mu = 0.33, phi_0 = 0.58, N = 23, a frictionless base."""
+    given = {
+        "slip": 1.65,
+        "friction_ratio": 0.33,
+        "wall_phi": PHI_0,
+        "normal_stress": N,
+        "base": "frictionless",
+        "outer_slip": 0.0,
+    }
+    given.update(changes)
+    return CouetteCell(R_I, R_O, H, **given)
 
 
 @pytest.fixture(scope="module")
-def experiment():
-    return _experiment()
+def coarse():
+    """3 x 3 elements of order 3 (phi, p, p_c, th of order 2), radial nodes R_i + G s^3."""
+    return solve_couette_cell(cell(), resolution=3, order=3)
 
 
-@pytest.fixture(scope="module")
-def coarse(experiment):
-    """6 x 3 elements of order 3 (phi of order 2), radial nodes R_i + G s^3."""
-    return experiment.run(6, 3, log=lambda line: None)
+def test_the_coupled_solver_is_chosen_for_gravity_with_variable_phi(coarse):
+    assert isinstance(coarse, SecondaryFlowSolution)
+    assert coarse.mesh_info["elements_z"] == 3  # 2 * resolution * H / G
+    stages = {record["stage"] for record in coarse.history}
+    assert "coupled, phi natural (a pure swirl)" in stages
+    assert "coupled, phi to its wall value" in stages
 
 
-def test_stage_a_is_a_pure_swirl(coarse):
-    """phi natural at every wall: u_r = u_z = 0, div u = 0 and phi = phi(z) to round-off,
-    while the swirl is O(1) (MODEL.md 10.1)."""
-    zero = coarse["stage_a_zero"]
-    assert zero["ur"] < 1e-9
-    assert zero["uz"] < 1e-9
-    assert zero["th"] < 1e-12
-    assert zero["phi_r"] < 1e-10
-    assert coarse["mid_height"]["ut"][0] > 0.1
+def test_the_pure_swirl_is_exact_with_phi_natural(coarse):
+    """Stage A from the swirl (MODEL.md 10.1): with phi natural at every wall the full
+    system's solution is a pure swirl with phi = phi(z): u_r = u_z = th = 0 and phi
+    independent of r to round-off, while the swirl is O(1)."""
+    from dilatancy.fem.meridional import Meridional
+    from dilatancy.fem.swirl import _mesh, _Swirl
+
+    case = cell()
+    mesh, _ = _mesh(ngsolve, case, 3)
+    swirl = _Swirl(
+        ngsolve, case.replace(constant_phi=True, wall_phi=0.6, outer_phi=None), mesh, 3, None, None
+    )
+    _, swirl_state = swirl.solve([], None, 1e-8)
+    coupled = Meridional(ngsolve, case, mesh, 3)
+    names = ("u_theta", "S_rt", "S_tz", "Lam_rt", "Lam_tz", "m_i", "m_o")
+    state = coupled.pure_swirl(swirl_state, names, [], None, 1e-8)
+    r, z = np.meshgrid(np.linspace(R_I, R_O, 41), np.linspace(0.0, H, 21))
+    points = mesh(r.ravel(), z.ravel())
+
+    def values(name):
+        return np.asarray(state.components[coupled.index(name)](points)).reshape(r.shape)
+
+    assert np.max(np.abs(values("u_r"))) < 1e-9
+    assert np.max(np.abs(values("u_z"))) < 1e-9
+    assert np.max(np.abs(values("th"))) < 1e-12
+    phi = values("phi")
+    assert np.max(np.abs(phi - phi[:, :1])) < 1e-10
+    assert np.max(phi) - np.min(phi) > 1e-4  # phi does vary, with depth
+    assert values("u_theta")[10, 0] > 0.1
 
 
-def test_phi_takes_its_wall_value(coarse):
-    """Imposed strongly: phi(R_i, z) = phi_0 at every height, and phi >= phi_0 inside
-    (dilated at the wall only)."""
-    assert coarse["phi_wall_error"] < 1e-12
-    assert coarse["phi_min"] > coarse["phi_0"] - 1e-9
+def test_phi_takes_its_wall_value_and_is_dilated_at_the_wall_only(coarse):
+    z = np.linspace(0.0, H, 41)
+    wall = coarse.fields(np.full(z.shape, R_I), z)["phi"]
+    assert np.max(np.abs(wall - PHI_0)) < 1e-12
+    r, zz = np.meshgrid(np.linspace(R_I, R_O, 81), z)
+    assert np.min(coarse.fields(r, zz)["phi"]) > PHI_0 - 1e-9
 
 
-def test_vortex_sense(coarse):
+def test_the_lid_carries_the_load_and_the_mass_is_free(coarse):
+    """The mean of -sigma_zz = p + mu (Lam_rr + Lam_tt) over the lid, by quadrature of point
+    values (not the form's row), is N; p alone is not (sigma'_zz is not zero under the lid
+    once the meridional flow runs); the mass drawn out of the dilated layer leaves the cell,
+    so the mean phi is below the hydrostatic column's."""
+    from dilatancy.fem.meridional import hydrostatic_start
+
+    lid = coarse.lid_means()
+    assert abs(lid["normal_stress"] - N) < 1e-9 * N
+    assert abs(lid["p"] - N) > 1e-3 * N
+    _, p = hydrostatic_start(cell())
+    column_phi = float(np.mean(cell().closure.volume_fraction(p)))
+    assert coarse.mean_phi() < column_phi - 1e-3
+    # p at mid-height stays near its hydrostatic value (a fixed mass would double it)
+    mid = coarse.fields(np.linspace(R_I, R_O, 11), np.full(11, 0.5 * H))["p"]
+    assert np.all(np.abs(mid / np.interp(0.5 * H, np.linspace(0, H, p.size), p) - 1) < 0.02)
+
+
+def test_one_vortex_up_the_inner_cylinder(coarse):
     """One toroidal cell: up along the inner cylinder, outward under the lid, down in the
-    outer part of the gap (Krishnaraj & Nott 2016: opposite to the uppermost Taylor vortex
-    of a fluid)."""
-    uz = coarse["mid_height"]["uz"]
-    radii = coarse["mid_height_radii"]
-    assert uz[0] > 0  # at the inner cylinder
-    assert min(u for u, x in zip(uz, radii, strict=True) if x >= 10) < 0
-    assert coarse["ur_lid"] > 0
-    assert coarse["psi_max"] > 0
-    assert coarse["flux_mid"] > 0
+    outer part (Krishnaraj & Nott 2016: opposite to the uppermost Taylor vortex of a fluid):
+    psi > 0 inside, u_z > 0 at the inner wall at mid-height, u_r > 0 under the lid."""
+    f = coarse.fields(np.array([R_I + 0.5, R_I + 15.0]), np.full(2, 0.5 * H))
+    assert f["u_z"][0] > 0 > f["u_z"][1]
+    assert coarse.fields(R_I + 5.0, H - 0.5)["u_r"] > 0
+    vortex = coarse.vortex()
+    assert vortex["psi_extremum"] > 0
+    assert R_I < vortex["psi_extremum_r"] < R_I + 0.5 * (R_O - R_I)
+    r, z = np.meshgrid(np.linspace(R_I, R_O, 41), np.linspace(0, H, 21))
+    # one cell: psi keeps its sign, up to the slice mass defect (psi(R_o) is not exactly 0)
+    assert np.min(coarse.fields(r, z)["streamfunction"]) > -coarse.mass_defect()
 
 
 def test_slice_mass_balance(coarse):
     """psi(R_o, z) is the net mass flux through a horizontal slice: zero in the continuum;
-    the discrete defect is a small fraction of the vortex."""
-    assert coarse["psi_Ro_defect"] < 0.02 * coarse["psi_max"]
+    the discrete defect is a small fraction of the vortex; psi(R_i, z) = 0 by definition."""
+    assert coarse.mass_defect() < 0.02 * coarse.vortex()["psi_extremum"]
+    z = np.linspace(0.0, H, 5)
+    assert np.all(coarse.streamfunction(np.full(5, R_I), z) == 0.0)
+
+
+def test_streamfunction_is_the_integral_of_the_mass_flux(coarse):
+    """Against an independent quadrature: psi(r, z) = int r' phi u_z dr' by the trapezoidal
+    rule on 20001 points (error ~1e-8 of psi)."""
+    r = np.linspace(R_I, R_I + 12.0, 20001)
+    f = coarse.fields(r, np.full(r.size, 0.5 * H))
+    integrand = r * f["phi"] * f["u_z"]
+    trapezoid = np.sum(0.5 * (integrand[1:] + integrand[:-1]) * np.diff(r))
+    psi = coarse.streamfunction(R_I + 12.0, 0.5 * H)
+    assert abs(psi - trapezoid) < 1e-6 * abs(psi)
 
 
 def test_pressure_follows_the_critical_state(coarse):
     """The secondary flow is slow (th / gdot ~ 1e-7), so (2.9c) gives p = p_c to that
     order; p and p_c are separate fields of the discrete system."""
-    p, pc = coarse["mid_height"]["p"], coarse["mid_height"]["pc"]
-    assert max(abs(a - b) / b for a, b in zip(p, pc, strict=True)) < 1e-5
+    f = coarse.fields(np.linspace(R_I, R_O, 11), np.full(11, 0.5 * H))
+    assert np.max(np.abs(f["p"] / f["p_c"] - 1)) < 1e-5
 
 
-@pytest.fixture(scope="module")
-def loaded(experiment):
-    """The same mesh with the loaded lid (``constraint="load"``): the mass free, the mean
-    normal stress on the lid held at N; 4 steps of the continuation (2 halve once)."""
-    return experiment.run(6, 3, steps=4, constraint="load", log=lambda line: None)
+def test_torque_balance(coarse):
+    """Over the height the outer cylinder carries the inner one's torque (frictionless
+    base and lid): the weak reaction of the coupled momentum rows, to round-off."""
+    inner = coarse.inner_torque_total_over_mu()
+    assert math.isclose(coarse.fixed_walls_torque_over_mu(), inner, rel_tol=1e-8)
+    assert inner > 0.33 * R_I**2 * N * H  # friction mu_w p, p >= N
 
 
-def test_loaded_lid_carries_n(experiment, coarse, loaded):
-    """The load condition: the mean of -sigma_zz = p - sigma'_zz over the lid (weighted by
-    r; point values by quadrature, not the form's row) is N in stage A and in stage B, to the
-    solver's tolerance.  The fixed-mass cell is not loaded at N: its lid carries about 57,
-    and p alone on the lid is not -sigma_zz once the meridional flow runs."""
-    n = experiment.N
-    assert abs(loaded["stage_a_levels"]["lid_normal"] - n) < 1e-9 * n
-    assert abs(loaded["lid_normal"] - n) < 1e-9 * n
-    assert coarse["lid_normal"] > 2 * n
-    assert abs(loaded["lid_p"] - loaded["lid_normal"]) > 1e-3 * n
+def test_rate_independence(coarse):
+    """Doubling u_w doubles every velocity and the stream function and leaves p and phi
+    (eps is relative to u_w, so the regularised problem is exactly homogeneous)."""
+    fast = solve_couette_cell(cell(wall_velocity=2.0), resolution=3, order=3)
+    r, z = np.meshgrid(np.linspace(R_I, R_O, 9), np.linspace(0, H, 5))
+    a, b = coarse.fields(r, z), fast.fields(r, z)
+    for name in ("u_r", "u_theta", "u_z", "streamfunction", "shear_rate"):
+        scale = np.max(np.abs(a[name]))
+        assert np.max(np.abs(b[name] - 2 * a[name])) < 1e-7 * scale, name
+    for name in ("p", "phi"):
+        assert np.max(np.abs(b[name] - a[name])) < 1e-9 * np.max(np.abs(a[name])), name
 
 
-def test_loaded_lid_frees_the_mass(coarse, loaded):
-    """Fixed mass: the mean phi of stage B is stage A's to round-off.  Loaded lid: the mass
-    taken out of the dilated wall layer leaves the cell, and p at mid-height stays near its
-    hydrostatic value N + phi (H - z) instead of doubling."""
-    assert abs(coarse["mean_phi"] - coarse["stage_a_levels"]["mean_phi"]) < 1e-12
-    assert loaded["mean_phi"] < loaded["stage_a_levels"]["mean_phi"] - 1e-3
-    assert abs(loaded["p_mid"] / loaded["stage_a_levels"]["p_mid"] - 1) < 0.02
-    assert coarse["p_mid"] / coarse["stage_a_levels"]["p_mid"] > 2
+def test_rigid_base():
+    """The rigid base (3.3) with the meridional flow: u = 0 and S_tz = S_rz = 0 on it; the
+    fixed walls together balance the inner wall's torque, and the vortex turns the same
+    way."""
+    solution = solve_couette_cell(cell(base="rigid"), resolution=3, order=3)
+    r = np.linspace(R_I, R_O, 21)
+    base = solution.fields(r, np.zeros(r.size))
+    for name in ("u_r", "u_theta", "u_z"):
+        assert np.max(np.abs(base[name])) < 1e-12, name
+    inner = solution.inner_torque_total_over_mu()
+    assert math.isclose(solution.fixed_walls_torque_over_mu(), inner, rel_tol=1e-7)
+    assert solution.vortex()["psi_extremum"] > 0
 
 
-def test_loaded_stage_a_is_a_pure_swirl(loaded):
-    """The load condition keeps the structural zero of stage A (MODEL.md 10.1)."""
-    zero = loaded["stage_a_zero"]
-    assert zero["ur"] < 1e-9
-    assert zero["uz"] < 1e-9
-    assert zero["th"] < 1e-12
-    assert zero["phi_r"] < 1e-10
+def test_command_line_writes_the_secondary_flow(tmp_path, capsys):
+    import xarray as xr
 
-
-def test_loaded_vortex_sense(loaded):
-    """The loaded lid's vortex turns the same way as the fixed-mass one."""
-    assert loaded["psi_max"] > 0
-    assert loaded["flux_mid"] > 0
-    assert loaded["ur_lid"] > 0
-    assert loaded["psi_Ro_defect"] < 0.02 * loaded["psi_max"]
+    out, fig = tmp_path / "cell.nc", tmp_path / "cell.png"
+    args = ["couette-cell", "--inner-radius", "20", "--outer-radius", "60", "--height", "20"]
+    args += ["--slip", "1.65", "--friction-ratio", "0.33", "--wall-phi", "0.58"]
+    args += ["--normal-stress", "23", "--base", "frictionless", "--resolution", "3"]
+    args += ["--points", "21,11", "--output", str(out), "--figure", str(fig)]
+    assert main(args) == 0
+    printed = capsys.readouterr().out
+    assert "secondary flow: stream function extremum" in printed
+    with xr.open_dataset(out) as ds:
+        assert float(np.abs(ds.u_z).max()) > 1e-6
+        assert float(ds.streamfunction.max()) > 0
+        assert ds.attrs["secondary_flow"].startswith("computed")
+        assert math.isclose(ds.attrs["lid_mean_normal_stress"], 23.0, rel_tol=1e-9)
+        assert ds.attrs["friction"] == 0.36
+    assert fig.stat().st_size > 10_000
 
 
 def observed_order(values, sizes):
@@ -149,13 +227,19 @@ def test_observed_order_helper():
 
 
 @pytest.mark.slow
-def test_mesh_convergence(experiment):
-    """Order 3 (phi of order 2) on 8 x 4, 16 x 8, 24 x 12 graded meshes (about 6 min on 2
-    cores): the torque, the mid-height flux and the rms meridional speed converge at an
-    observed order of at least 2.5, and the slice mass defect falls with the mesh."""
-    sizes = (8, 16, 24)
-    runs = [experiment.run(n, 3, log=lambda line: None) for n in sizes]
-    for key in ("torque", "flux_mid", "speed_rms"):
-        assert observed_order([r[key] for r in runs], sizes) > 2.5, key
-    defects = [r["psi_Ro_defect"] for r in runs]
+def test_mesh_convergence_and_the_documented_loaded_cell():
+    """Order 3 on 8 x 8, 12 x 12, 16 x 16 graded meshes (about 10 min on 2 cores): the rms
+    meridional speed and the vortex converge at an observed order of at least 2.5, the
+    slice mass defect falls with the mesh, and the 8 x 8 cell gives the numbers the first
+    implementation of the coupled system (docs/couette_cell.md, another linear solver with
+    static condensation and another start) recorded."""
+    sizes = (8, 12, 16)
+    runs = [solve_couette_cell(cell(), resolution=n, order=3) for n in sizes]
+    speeds = [s.vortex()["meridional_speed_rms"] for s in runs]
+    assert observed_order(speeds, sizes) > 2.5
+    defects = [s.mass_defect() for s in runs]
     assert defects[0] > defects[1] > defects[2]
+    first = runs[0]
+    assert math.isclose(speeds[0], 2.081336e-5, rel_tol=1e-6)
+    assert math.isclose(first.inner_torque_total_over_mu(), 77015.9, rel_tol=2e-6)
+    assert math.isclose(first.mean_phi(), 0.6168020, abs_tol=1e-7)

@@ -116,5 +116,18 @@ def run(args: argparse.Namespace) -> None:
         f"{info['elements_r']} x {info['elements_z']} elements of order {info['order']}, "
         f"{info['ndof']} dofs, {solution.newton_steps()} Newton steps, "
         f"{solution.seconds:.1f} s; u_theta(R_i) {float(wall.isel(z=-1)):.6f} at the lid, "
-        f"{float(wall.max()):.6f} at most; no secondary flow (exact for this case)"
+        f"{float(wall.max()):.6f} at most; {_secondary_flow_summary(dataset)}"
+    )
+
+
+def _secondary_flow_summary(dataset: object) -> str:
+    """The vortex in words, or that there is none (exact for the case)."""
+    attrs = dataset.attrs  # type: ignore[attr-defined]
+    if "psi_extremum" not in attrs:
+        return "no secondary flow (exact for this case)"
+    return (
+        f"secondary flow: stream function extremum {attrs['psi_extremum']:.4g} u_w d_p^2 at "
+        f"r, z = {attrs['psi_extremum_r']:.3g}, {attrs['psi_extremum_z']:.3g} d_p, rms "
+        f"meridional speed {attrs['meridional_speed_rms']:.3g} u_w, mean phi "
+        f"{attrs['mean_phi_solved']:.6f}"
     )

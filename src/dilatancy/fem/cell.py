@@ -13,9 +13,10 @@ from dataclasses import dataclass, fields
 
 from dilatancy.errors import ParameterError
 from dilatancy.flows.base import FlowCase, rheology_of
+from dilatancy.flows.start_up import DEFAULT_FRICTION, DEFAULT_YIELD_EXPONENT
 from dilatancy.parameters import RHEOLOGY_OPTIONS
 from dilatancy.rheology.closures import CriticalStateClosure
-from dilatancy.rheology.dsouza_nott import DsouzaNott
+from dilatancy.rheology.dsouza_nott import DsouzaNott, bulk_plastic_modulus
 from dilatancy.rheology.walls import check_friction_ratio, check_slip
 from dilatancy.validation import check_annulus, finite, length
 
@@ -26,14 +27,6 @@ __all__ = ["BASES", "COUETTE_CELL_OPTIONS", "TOPS", "CouetteCell"]
 BASES = ("rigid", "frictionless")
 #: The top conditions: ``"lid"``: ``u_z = 0``, frictionless, ``sigma_zz = -N``.
 TOPS = ("lid",)
-
-#: Why a secondary flow is refused (the solver computes the swirl only).
-SECONDARY_FLOW = (
-    "gravity with variable phi drives a meridional secondary flow (the wall value phi_0 "
-    "makes phi vary with r, and the curl of the weight phi,r e_theta then forces u_r, u_z; "
-    "MODEL.md 10.1) that this solver does not compute yet; use constant_phi (phi uniform) "
-    "or gravity=False"
-)
 
 
 @dataclass(frozen=True, init=False)
@@ -51,10 +44,12 @@ class CouetteCell(FlowCase):
     friction_ratio : float
         ``mu_w/mu`` of (3.2b) at the inner cylinder, in (0, 1].
     wall_phi : float or None
-        ``phi_0``: phi at the inner cylinder (3.4) without gravity; the uniform phi with
+        ``phi_0``: phi at the inner cylinder (3.4), the shearing wall; the uniform phi with
         gravity and ``constant_phi``.
     outer_phi : float or None
         ``phi_1`` at the outer cylinder (default ``wall_phi``); no gravity, variable phi.
+        With gravity and variable phi the outer cylinder has ``d_n phi = 0`` (it barely
+        shears: the member ``S_rt = 0`` there), as the base and the lid.
     mean_phi : float or None
         Volume mean of phi (``(2 / (R_o^2 - R_i^2)) integral phi r dr``, phi being
         independent of z): fixes the uniform ``p_c = P`` without gravity (required there).
@@ -72,15 +67,29 @@ class CouetteCell(FlowCase):
         Gravity along ``-z`` (default True).
     wall_velocity : float
         ``u_w`` of the inner cylinder, > 0 (default 1: velocities in ``u_w``).
+    friction : float
+        Material friction ``mu`` > 0 (default :data:`DEFAULT_FRICTION`).  Only the
+        secondary flow (gravity with variable phi) depends on it: the swirl alone is
+        solved for ``sigma'/mu``.
+    yield_exponent : float
+        ``n`` > 1 of the yield condition (2.2), setting ``mu_b = (n - 1)/(n mu)`` of (2.9c)
+        (default :data:`DEFAULT_YIELD_EXPONENT`); the secondary flow only.
     ell, closure, constant_phi, rheology
         The rheology, as for :class:`~dilatancy.AnnularShear`.
 
     Raises
     ------
     ParameterError
-        For an input outside its range (the message names it), a combination the model
-        does not define, and gravity with variable phi (it forces a secondary flow that the
-        swirl solver does not compute, see :data:`SECONDARY_FLOW`).
+        For an input outside its range (the message names it), or a combination the model
+        does not define.
+
+    Notes
+    -----
+    Gravity with variable phi drives the secondary (meridional) flow: the wall value
+    ``phi_0`` makes phi vary with ``r``, and the curl of the weight ``phi,r e_theta`` forces
+    ``u_r``, ``u_z`` (MODEL.md 10.1); :func:`~dilatancy.fem.solve_couette_cell` then solves
+    the coupled system (:mod:`dilatancy.fem.meridional`).  In every other case the swirl is
+    the whole flow.
     """
 
     inner_radius: float
@@ -97,6 +106,8 @@ class CouetteCell(FlowCase):
     top: str
     gravity: bool
     wall_velocity: float
+    friction: float
+    yield_exponent: float
     rheology: DsouzaNott
 
     def __init__(
@@ -115,6 +126,8 @@ class CouetteCell(FlowCase):
         top: str = "lid",
         gravity: bool = True,
         wall_velocity: float = 1.0,
+        friction: float = DEFAULT_FRICTION,
+        yield_exponent: float = DEFAULT_YIELD_EXPONENT,
         ell: float | None = None,
         closure: CriticalStateClosure | None = None,
         constant_phi: bool | None = None,
@@ -154,6 +167,14 @@ class CouetteCell(FlowCase):
         if not speed > 0:
             raise ParameterError(f"wall_velocity must be > 0 (u_w), got {wall_velocity!r}")
         set_(self, "wall_velocity", speed)
+        set_(self, "friction", finite("friction", friction))
+        if not self.friction > 0:
+            raise ParameterError(f"friction must be > 0 (mu), got {friction!r}")
+        set_(self, "yield_exponent", finite("yield_exponent", yield_exponent))
+        if not self.yield_exponent > 1:
+            raise ParameterError(
+                f"yield_exponent must be > 1 (n of the yield condition), got {yield_exponent!r}"
+            )
         for name, value in (
             ("wall_phi", wall_phi),
             ("mean_phi", mean_phi),
@@ -180,12 +201,16 @@ class CouetteCell(FlowCase):
             raise ParameterError(
                 "mean_phi applies only without gravity (with gravity the lid load N fixes the mass)"
             )
-        if not self.constant_phi:
-            raise ParameterError(SECONDARY_FLOW)
         if self.wall_phi is None:
-            raise ParameterError("wall_phi is required with gravity (the uniform phi)")
+            raise ParameterError(
+                "wall_phi is required with gravity (phi_0 at the inner cylinder; the uniform "
+                "phi with constant_phi)"
+            )
         if self.outer_phi != self.wall_phi:
-            raise ParameterError("outer_phi applies only without gravity (phi is uniform)")
+            raise ParameterError(
+                "outer_phi applies only without gravity (with gravity phi is uniform, or "
+                "d_n phi = 0 at the outer cylinder)"
+            )
         self.closure.check_volume_fraction(self.wall_phi, "wall_phi")
 
     def _validate_no_gravity(self) -> None:
@@ -207,6 +232,16 @@ class CouetteCell(FlowCase):
     def gap(self) -> float:
         """``R_o - R_i`` in ``d_p``."""
         return self.outer_radius - self.inner_radius
+
+    @property
+    def secondary_flow(self) -> bool:
+        """Whether a meridional flow is forced: gravity with variable phi (MODEL.md 10.1)."""
+        return self.gravity and not self.constant_phi
+
+    @property
+    def bulk_plastic_modulus(self) -> float:
+        """``mu_b = (n - 1)/(n mu)`` of (2.9c)."""
+        return bulk_plastic_modulus(self.friction, self.yield_exponent)
 
     @property
     def uniform_phi(self) -> float | None:
@@ -245,11 +280,23 @@ COUETTE_CELL_OPTIONS: dict[str, tuple[type, str]] = {
     "friction_ratio": (float, "wall friction ratio mu_w/mu at the inner cylinder, in (0, 1]"),
     "wall_phi": (
         float,
-        "phi at the inner cylinder (no gravity); the uniform phi with gravity and constant_phi",
+        "phi_0 at the inner cylinder (3.4); the uniform phi with gravity and constant_phi",
     ),
-    "outer_phi": (float, "phi at the outer cylinder (no gravity; default wall_phi)"),
+    "outer_phi": (
+        float,
+        "phi at the outer cylinder (no gravity; default wall_phi; with gravity d_n phi = 0 there)",
+    ),
     "mean_phi": (float, "volume mean of phi (no gravity: fixes the uniform p_c)"),
     "normal_stress": (float, "N on the lid in rho_p g d_p (> 0; with gravity)"),
+    "friction": (
+        float,
+        f"material friction mu (> 0; default {DEFAULT_FRICTION}); the secondary flow only",
+    ),
+    "yield_exponent": (
+        float,
+        f"n of the yield condition (> 1; default {DEFAULT_YIELD_EXPONENT}), "
+        "mu_b = (n - 1)/(n mu) of (2.9c); the secondary flow only",
+    ),
     "base": (str, "rigid (u = 0, d_n u = 0; default) or frictionless"),
     "top": (str, "lid (carries N, frictionless; the only top so far)"),
     **RHEOLOGY_OPTIONS,

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 import time
 from collections.abc import Callable
 from typing import Any
@@ -10,7 +11,7 @@ import numpy as np
 
 from dilatancy.errors import ConvergenceError
 
-__all__ = ["newton"]
+__all__ = ["continue_in_eps", "newton", "predict"]
 
 #: Relative increment ``|du| / |U|`` at which Newton's method has converged.
 RELATIVE_TOLERANCE = 1e-10
@@ -18,6 +19,11 @@ RELATIVE_TOLERANCE = 1e-10
 #: step) is the round-off floor of the ill-conditioned system (``gdot -> 0`` at a wall,
 #: MODEL.md 10.2): converged as well.
 FLOOR = 1e-7
+#: The smallest ratio of two successive ``eps`` of a continuation (a failed stage is
+#: retried after one at the geometric mean of its neighbours, down to this ratio).
+EPS_FINEST_RATIO = 1.2
+#: The largest ``eps`` a continuation backs off to when its first stage fails.
+EPS_START = 1.0
 
 
 def _norm(vector: Any, mask: np.ndarray) -> float:
@@ -142,3 +148,92 @@ def newton(
         f"(last relative increment {previous:.2e})",
         residual,
     )
+
+
+def predict(form: Any, state: Any, move_data: Callable[[], None], label: str) -> None:
+    """The tangent predictor of a continuation in Dirichlet data, in place.
+
+    At a solution ``state`` of ``form`` (residual zero on the free dofs), ``move_data()``
+    sets the new Dirichlet values in ``state``; the free dofs then move by
+    ``dU_f = -J_ff^-1 J_fd dU_d``, the linearised response to the jump ``dU_d`` of the data,
+    so that Newton's method starts close to the new solution.
+
+    Raises
+    ------
+    ConvergenceError
+        When the Jacobian is singular.
+    """
+    free = form.space.FreeDofs()
+    mask = np.array([free[i] for i in range(len(free))], dtype=bool)
+    form.AssembleLinearization(state.vec)
+    old = state.vec.CreateVector()
+    old.data = state.vec
+    move_data()
+    jump = state.vec.CreateVector()
+    jump.data = state.vec - old
+    jump.FV().NumPy()[mask] = 0.0
+    rhs = state.vec.CreateVector()
+    rhs.data = form.mat * jump
+    response = _solve_linearised(form.mat, rhs.FV().NumPy(), mask, label)
+    state.vec.FV().NumPy()[mask] -= response[mask]
+
+
+def continue_in_eps(
+    form: Any,
+    state: Any,
+    eps: Any,
+    path: list[float],
+    label: str,
+    history: list[dict[str, Any]],
+    progress: Callable[[str], None] | None = None,
+    admissible: Callable[[Any], bool] | None = None,
+    extra: dict[str, Any] | None = None,
+) -> None:
+    """Newton's method at each regularisation of ``path`` in turn (MODEL.md 10.2, as for
+    Bingham fluids), ``state`` updated in place.
+
+    A stage that fails is retried after one at the geometric mean of the last ``eps``
+    solved and its own (down to a ratio :data:`EPS_FINEST_RATIO`); a first stage that fails,
+    after one at ten times its ``eps`` (up to :data:`EPS_START`).
+
+    Parameters
+    ----------
+    form, state, label, history, progress, admissible, extra
+        As for :func:`newton`.
+    eps : ngsolve.Parameter
+        The regularisation in ``form``, set to each value.
+    path : list of float
+        The values, decreasing; the last is the one solved at the end.
+
+    Raises
+    ------
+    ConvergenceError
+        When a stage fails and no finer step is left.
+    """
+    path = list(path)
+    saved = state.vec.CreateVector()
+    reached = None  # the last eps solved
+    while path:
+        value = path[0]
+        eps.Set(value)
+        saved.data = state.vec
+        try:
+            newton(
+                form,
+                state,
+                label,
+                history,
+                progress,
+                admissible,
+                extra={**(extra or {}), "eps": value},
+            )
+        except ConvergenceError:
+            state.vec.data = saved
+            if reached is None and value < EPS_START:
+                path.insert(0, min(10 * value, EPS_START))
+            elif reached is not None and reached / value >= EPS_FINEST_RATIO:
+                path.insert(0, math.sqrt(reached * value))
+            else:
+                raise
+            continue
+        reached = path.pop(0)

@@ -18,7 +18,7 @@ from dilatancy.io import check_output_file, write_netcdf
 if TYPE_CHECKING:
     import xarray as xr
 
-__all__ = ["CouetteCellSolution"]
+__all__ = ["CouetteCellSolution", "SecondaryFlowSolution"]
 
 Array = NDArray[np.float64]
 
@@ -36,7 +36,8 @@ VARIABLES: dict[str, tuple[str, str]] = {
     "shear_rate": ("u_w/d_p", "shear rate gdot = sqrt(2 D':D') of the projected strain rate S"),
     "streamfunction": (
         "u_w d_p^2",
-        "Stokes stream function of the meridional flow (r u_r = -d psi/dz), zero on walls",
+        "Stokes stream function of the meridional mass flux (r phi u_z = d psi/dr, "
+        "r phi u_r = -d psi/dz), zero on the inner cylinder",
     ),
 }
 #: Stresses are in ``rho_p g d_p`` with gravity, in the closure's unit without.
@@ -285,3 +286,183 @@ class CouetteCellSolution:
             TITLE,
             "CouetteCellSolution.write",
         )
+
+
+def _gauss(a: Array, b: Array, n: int = 8) -> tuple[Array, Array]:
+    """Gauss-Legendre points and weights of ``n`` points on each interval ``[a_j, b_j]``:
+    arrays of shape ``(len(a), n)``."""
+    x, w = np.polynomial.legendre.leggauss(n)
+    half = 0.5 * (np.asarray(b) - np.asarray(a))[:, None]
+    return half * x[None, :] + 0.5 * (np.asarray(a) + np.asarray(b))[:, None], half * w[None, :]
+
+
+@dataclass(frozen=True, eq=False)
+class SecondaryFlowSolution(CouetteCellSolution):
+    """A Couette cell solved with its secondary flow (gravity with variable phi,
+    :mod:`dilatancy.fem.meridional`): every field is a component of ``state``.
+
+    Attributes
+    ----------
+    field_names : tuple of str
+        The components of ``state`` (:data:`dilatancy.fem.meridional.FIELDS`).
+    radial_nodes : tuple of float
+        The mesh's radial element boundaries, ``d_p`` (the stream function is integrated
+        element by element, exactly for the polynomial fields).
+
+    Notes
+    -----
+    The other attributes are those of :class:`CouetteCellSolution`; ``traction`` is the
+    reaction of the coupled momentum residual in its ``u_theta`` rows, over ``mu``.
+    """
+
+    field_names: tuple[str, ...] = ()
+    radial_nodes: tuple[float, ...] = ()
+
+    SECONDARY_FLOW: ClassVar[str] = (
+        "computed: gravity with variable phi drives u_r, u_z (MODEL.md 10.1, 10.3); the lid "
+        "holds the mean normal traction at N, the mass is free"
+    )
+
+    def component(self, name: str) -> Any:
+        """The field ``name`` of :data:`~dilatancy.fem.meridional.FIELDS`, an NGSolve
+        GridFunction."""
+        return self.state.components[self.field_names.index(name)]
+
+    def fields(self, r: ArrayLike, z: ArrayLike) -> dict[str, Array]:
+        """Every field of :data:`VARIABLES` at the points ``(r, z)`` (broadcast together),
+        each of the broadcast shape; ``r`` and ``z`` in ``d_p``."""
+        r, z, points = self._points(r, z)
+        shape = r.shape
+        out = {"r": r, "z": z}
+        for name in ("u_r", "u_theta", "u_z", "phi", "p", "p_c"):
+            out[name] = self._evaluate(self.component(name), points, shape)
+        out["shear_rate"] = self._evaluate(self.shear_rate_expression(), points, shape)
+        out["streamfunction"] = self.streamfunction(r, z)
+        return out
+
+    def shear_rate_expression(self) -> Any:
+        """``gdot = sqrt(2 S:S)`` of the projected strain rate (``S_zz = -S_rr - S_tt``)."""
+        import ngsolve as ng
+
+        c = {k: self.component(f"S_{k}") for k in ("rr", "tt", "rt", "rz", "tz")}
+        SS = (
+            c["rr"] ** 2
+            + c["tt"] ** 2
+            + (c["rr"] + c["tt"]) ** 2
+            + 2 * (c["rt"] ** 2 + c["rz"] ** 2 + c["tz"] ** 2)
+        )
+        return ng.sqrt(2 * SS)
+
+    def _mass_flux(self, r: Array, z: Array) -> Array:
+        """``r phi u_z`` at the points ``(r, z)`` (flat arrays)."""
+        points = self.mesh(r.ravel(), z.ravel())
+        values = self._evaluate(self.component("u_z") * self.component("phi"), points, r.shape)
+        return r * values
+
+    def streamfunction(self, r: ArrayLike, z: ArrayLike) -> Array:
+        """``psi(r, z) = int_(R_i)^r r' phi u_z dr'`` (``d_p``, ``u_w d_p^2``), broadcast
+        shape: Gauss quadrature on the radial elements split at the points, exact for the
+        polynomial fields.  ``psi`` vanishes on the inner cylinder, and on the outer one
+        to the discretisation error of the mass balance (:meth:`mass_defect`)."""
+        r, z, _ = self._points(r, z)
+        out = np.empty(r.shape)
+        nodes = np.asarray(self.radial_nodes)
+        flat_r, flat_z, flat_out = r.ravel(), z.ravel(), out.reshape(-1)
+        for height in np.unique(flat_z):
+            here = flat_z == height
+            edges = np.union1d(nodes, flat_r[here])
+            x, w = _gauss(edges[:-1], edges[1:])
+            flux = self._mass_flux(x.ravel(), np.full(x.size, height)).reshape(x.shape)
+            psi = np.concatenate([[0.0], np.cumsum(np.sum(flux * w, axis=1))])
+            flat_out[here] = np.interp(flat_r[here], edges, psi)  # at the edges: exact
+        return out
+
+    def mass_defect(self, heights: int = 41) -> float:
+        """``max_z |psi(R_o, z)|``: the net mass flux through horizontal slices, zero in
+        the continuum (``div(phi u) = 0`` with impermeable walls); ``u_w d_p^2``."""
+        z = np.linspace(0.0, self.case.height, heights)
+        return float(
+            np.max(np.abs(self.streamfunction(np.full(z.shape, self.case.outer_radius), z)))
+        )
+
+    def _pressure_at_inner_wall(self, z: Array) -> Array:
+        _, _, points = self._points(np.full(z.shape, self.case.inner_radius), z)
+        return self._evaluate(self.component("p"), points, z.shape)
+
+    def torque_over_mu(self, z: ArrayLike) -> Array:
+        """Torque per unit height over ``2 pi mu`` on the inner cylinder at height ``z``,
+        shaped as ``z``: ``(mu_w/mu) p(R_i, z) R_i^2``, the friction (3.2b) with ``N_n = p``
+        as the form imposes it."""
+        z = np.asarray(z, dtype=float)
+        p = self._pressure_at_inner_wall(z)
+        return self.case.friction_ratio * p * self.case.inner_radius**2
+
+    def inner_torque_total_over_mu(self) -> float:
+        """``int_0^H torque_over_mu dz`` by Gauss quadrature on the mesh's rows (exact for
+        the polynomial ``p``), in ``rho_p g d_p^4``."""
+        n_z = self.mesh_info["elements_z"]
+        edges = np.linspace(0.0, self.case.height, n_z + 1)
+        x, w = _gauss(edges[:-1], edges[1:])
+        return float(np.sum(self.torque_over_mu(x.ravel()) * w.ravel()))
+
+    def lid_means(self) -> dict[str, float]:
+        """Means over the lid weighted by ``r``: ``p`` and ``-sigma_zz = p + mu (Lam_rr +
+        Lam_tt)`` (the load condition holds the latter at ``N``)."""
+        case = self.case
+        x, w = _gauss(np.asarray(self.radial_nodes[:-1]), np.asarray(self.radial_nodes[1:]))
+        r, weight = x.ravel(), (x * w).ravel()
+        _, _, points = self._points(r, np.full(r.shape, case.height))
+        p = self._evaluate(self.component("p"), points, r.shape)
+        lam = self._evaluate(self.component("Lam_rr") + self.component("Lam_tt"), points, r.shape)
+        total = np.sum(weight)
+        return {
+            "p": float(np.sum(p * weight) / total),
+            "normal_stress": float(np.sum((p + case.friction * lam) * weight) / total),
+        }
+
+    def mean_phi(self) -> float:
+        """The volume mean of phi, ``int phi r / int r`` (the mass over the volume)."""
+        import ngsolve as ng
+
+        order = 2 * self.mesh_info["order"] + 2
+        phi = self.component("phi")
+        return float(
+            ng.Integrate(phi * ng.x, self.mesh, order=order)
+            / ng.Integrate(ng.CoefficientFunction(1.0) * ng.x, self.mesh, order=order)
+        )
+
+    def vortex(self, points: tuple[int, int] = (161, 81)) -> dict[str, float]:
+        """The vortex strength ``max |psi|`` over a grid of ``points = (n_r, n_z)`` (walls
+        included) with its place and sign, and the mass-weighted rms meridional speed
+        ``U_m = (int phi (u_r^2 + u_z^2) r / int r)^(1/2)`` in ``u_w``."""
+        import ngsolve as ng
+
+        case = self.case
+        r = np.linspace(case.inner_radius, case.outer_radius, points[0])
+        z = np.linspace(0.0, case.height, points[1])
+        psi = self.streamfunction(r[None, :], z[:, None])
+        j = np.unravel_index(int(np.argmax(np.abs(psi))), psi.shape)
+        order = 3 * self.mesh_info["order"] + 2
+        u_r, u_z, phi = (self.component(n) for n in ("u_r", "u_z", "phi"))
+        volume = ng.Integrate(ng.CoefficientFunction(1.0) * ng.x, self.mesh, order=order)
+        speed = ng.Integrate(phi * (u_r**2 + u_z**2) * ng.x, self.mesh, order=order)
+        return {
+            "psi_extremum": float(psi[j]),
+            "psi_extremum_r": float(r[j[1]]),
+            "psi_extremum_z": float(z[j[0]]),
+            "meridional_speed_rms": math.sqrt(max(float(speed / volume), 0.0)),
+        }
+
+    def to_dataset(self, points: tuple[int, int] = (81, 81)) -> xr.Dataset:
+        """As :meth:`CouetteCellSolution.to_dataset`, with the secondary flow's measures in
+        the attributes: the vortex (:meth:`vortex`), the mass defect, the mean phi and the
+        lid's means."""
+        ds = super().to_dataset(points)
+        ds.attrs.update(self.vortex())
+        ds.attrs["mass_defect"] = self.mass_defect()
+        ds.attrs["mean_phi_solved"] = self.mean_phi()
+        lid = self.lid_means()
+        ds.attrs["lid_mean_p"] = lid["p"]
+        ds.attrs["lid_mean_normal_stress"] = lid["normal_stress"]
+        ds.attrs["radial_nodes"] = list(self.radial_nodes)
+        return ds

@@ -18,7 +18,8 @@ balances reduce to ``p,r = 0``, ``p,z = -phi`` (gravity) or ``0``.  They hold ex
 without gravity for any ``phi(r)`` (then ``p = p_c = P``) and with gravity for uniform phi
 (``p = N + phi (H - z)``): in these cases ``u_r = u_z = 0`` is the exact meridional flow
 and the solver returns it.  Gravity with ``phi`` varying in ``r`` forces a secondary flow:
-:class:`~dilatancy.fem.cell.CouetteCell` refuses it.
+:func:`solve_couette_cell` then solves the coupled system of :mod:`dilatancy.fem.meridional`,
+started from this module's swirl.
 
 The phi block does not involve the velocity (``p_c = P`` is uniform), so it is solved
 first and the swirl block after it, with ``phi`` fixed: the exact block-triangular form
@@ -41,7 +42,7 @@ from dilatancy.errors import ConvergenceError, InadmissibleError, ParameterError
 from dilatancy.fem._ngsolve import ngsolve
 from dilatancy.fem.cell import CouetteCell
 from dilatancy.fem.closure_forms import closure_expressions
-from dilatancy.fem.newton import newton
+from dilatancy.fem.newton import continue_in_eps, newton
 from dilatancy.fem.solution import CouetteCellSolution
 
 __all__ = ["EPS_PATH", "MAX_RESOLUTION", "solve_couette_cell"]
@@ -57,6 +58,10 @@ MAX_RESOLUTION = 256
 ORDERS = range(2, 7)
 #: Threads NGSolve may use (the machines this runs on are shared).
 THREADS = 2
+#: The radial grading of the secondary flow's mesh, ``r = R_i + G s^3``.
+SECONDARY_FLOW_GRADING = 3.0
+#: Elements in z per element across the gap, times ``H / G``: swirl, secondary flow.
+_Z_FACTOR = {False: 1.0, True: 2.0}
 
 
 def _check_discretisation(resolution: object, order: object) -> tuple[int, int]:
@@ -79,14 +84,23 @@ def _mesh(ng: Any, case: CouetteCell, resolution: int) -> tuple[Any, int]:
     """Quadrilaterals: ``resolution`` across the gap, Chebyshev-graded at both cylinders for
     variable phi (its wall layers at phi-Dirichlet walls, MODEL.md 10.5), graded towards the
     inner cylinder (``r = R_i + G s^1.5``, the shear layer) for constant phi; proportionally
-    many (at least 1) uniform in z.  (With a rigid base the staged Newton diverged on a
-    uniform radial mesh, and also with ``z = H t^1.5`` towards the base, at 8 and 12
-    elements: the corner where the sliding wall meets the fixed base is the hard part.)"""
+    many (at least 1) uniform in z.  The secondary flow: ``r = R_i + G s^3`` (the
+    sub-particle wall layer of phi where it is pulled to ``phi_0``, which drives the
+    vortex) and twice as many in z (about square elements at mid-gap: with half as many the
+    vortex strength did not converge monotonically, docs/couette_cell.md).  (With a rigid
+    base the staged swirl Newton diverged on a uniform radial mesh, and also with
+    ``z = H t^1.5`` towards the base, at 8 and 12 elements: the corner where the sliding
+    wall meets the fixed base is the hard part.)"""
     from ngsolve.meshes import MakeStructured2DMesh
 
     R_i, G, H = case.inner_radius, case.gap, case.height
-    nz = max(1, math.ceil(resolution * H / G - 1e-9))
-    if case.constant_phi:
+    nz = max(1, math.ceil(_Z_FACTOR[case.secondary_flow] * resolution * H / G - 1e-9))
+    if case.secondary_flow:
+
+        def radial(s: float) -> float:
+            return R_i + G * s**SECONDARY_FLOW_GRADING
+
+    elif case.constant_phi:
 
         def radial(s: float) -> float:
             return R_i + G * s**1.5
@@ -228,6 +242,8 @@ def solve_couette_cell(
     ng.SetNumThreads(THREADS)
     start = time.perf_counter()
     history: list[dict[str, Any]] = []
+    if case.secondary_flow:
+        return _solve_secondary_flow(ng, case, resolution, order, progress, eps, start)
     with ng.TaskManager():
         mesh, nz = _mesh(ng, case, resolution)
         phi_field, P, _ = (
@@ -239,7 +255,7 @@ def solve_couette_cell(
         form, state = swirl.solve(history, progress, eps)
         ndof = state.space.ndof
         traction = swirl.wall_traction(form, state)
-        _check_slip_direction(case, mesh, state)
+        _check_slip_direction(case, mesh, state.components[0])
     seconds = time.perf_counter() - start
     return CouetteCellSolution(
         case=case,
@@ -263,12 +279,12 @@ def solve_couette_cell(
     )
 
 
-def _check_slip_direction(case: CouetteCell, mesh: Any, state: Any) -> None:
+def _check_slip_direction(case: CouetteCell, mesh: Any, u_theta: Any) -> None:
     """Friction (3.2b) opposes the slip: it is written for a wall faster than the medium,
     ``u_theta(R_i, z) <= u_w``.  A solution that slides ahead of the wall anywhere is not one
     of the model: an :class:`InadmissibleError` with where and by how much."""
     z = np.linspace(0.0, case.height, 201)
-    u = np.asarray(state.components[0](mesh(np.full(z.shape, case.inner_radius), z))).ravel()
+    u = np.asarray(u_theta(mesh(np.full(z.shape, case.inner_radius), z))).ravel()
     excess = u - case.wall_velocity
     worst = int(np.argmax(excess))
     if excess[worst] > 1e-8 * case.wall_velocity:
@@ -287,6 +303,40 @@ def _D_rt(ng: Any, f: Any) -> Any:
 def _D_tz(ng: Any, f: Any) -> Any:
     """``D_tz = (1/2) d u_theta/dz``."""
     return 0.5 * ng.grad(f)[1]
+
+
+def _reaction_traction(
+    ng: Any, case: CouetteCell, mesh: Any, form: Any, state: Any, component: int, mu: float = 1.0
+) -> Any:
+    """The shear traction ``sigma_rtheta`` (outer cylinder) and ``sigma_thetaz`` (rigid
+    base) that the Dirichlet walls exert, ``/mu``, as the reaction of the residual
+    ``form`` (the one solved) in its ``u_theta`` rows on those walls, the rows Newton's
+    method does not solve: ``t`` in the trace space of order ``k`` with
+    ``int_Gamma_D t phi_j r dA = R_j`` for every wall basis function ``phi_j``.
+    A weak (residual) traction converges with the velocity, unlike the pointwise
+    ``Lam`` (an ``L2`` projection of a third derivative of ``u``); by construction the
+    reactions balance the friction torque of the inner wall, since ``v = r`` (a rigid
+    rotation) does no work on ``Lam``.  ``component``: ``u_theta``'s in the form's space;
+    ``mu``: the factor of ``Lam`` in the form's momentum rows (1 when the form is written
+    for ``sigma'/mu`` throughout)."""
+    r = ng.x
+    residual = state.vec.CreateVector()
+    form.Apply(state.vec, residual)
+    space = state.space.components[component]
+    offset = state.space.Range(component).start
+    walls = "right|bottom" if case.base == "rigid" else "right"
+    t, q = space.TnT()
+    mass = ng.BilinearForm(space)
+    mass += t * q * r * ng.ds(walls)
+    mass.Assemble()
+    # Solved on the dofs of the walls only: a volume field with these wall values and
+    # zero interior dofs, to be evaluated at points of the walls.
+    on_walls = space.GetDofs(mesh.Boundaries(walls))
+    rows = ng.BaseVector(space.ndof)
+    rows.FV().NumPy()[:] = residual.FV().NumPy()[offset : offset + space.ndof] / mu
+    traction = ng.GridFunction(space)
+    traction.vec.data = mass.mat.Inverse(on_walls) * rows
+    return traction
 
 
 class _Swirl:
@@ -379,33 +429,9 @@ class _Swirl:
         return form
 
     def wall_traction(self, form: Any, state: Any) -> Any:
-        """The shear traction ``sigma_rtheta`` (outer cylinder) and ``sigma_thetaz`` (rigid
-        base) that the Dirichlet walls exert, ``/mu``, as the reaction of the residual
-        ``form`` (the one solved) in its ``u_theta`` rows on those walls, the rows Newton's
-        method does not solve: ``t`` in the trace space of order ``k`` with
-        ``int_Gamma_D t phi_j r dA = R_j`` for every wall basis function ``phi_j``.
-        A weak (residual) traction converges with the velocity, unlike the pointwise
-        ``Lam`` (an ``L2`` projection of a third derivative of ``u``); by construction the
-        reactions balance the friction torque of the inner wall, since ``v = r`` (a rigid
-        rotation) does no work on ``Lam``."""
-        ng, case, mesh = self.ng, self.case, self.mesh
-        r = ng.x
-        residual = state.vec.CreateVector()
-        form.Apply(state.vec, residual)
-        space = state.space.components[0]
-        walls = "right|bottom" if case.base == "rigid" else "right"
-        t, q = space.TnT()
-        mass = ng.BilinearForm(space)
-        mass += t * q * r * ng.ds(walls)
-        mass.Assemble()
-        # Solved on the dofs of the walls only: a volume field with these wall values and
-        # zero interior dofs, to be evaluated at points of the walls.
-        on_walls = space.GetDofs(mesh.Boundaries(walls))
-        rows = ng.BaseVector(space.ndof)
-        rows.FV().NumPy()[:] = residual.FV().NumPy()[: space.ndof]
-        traction = ng.GridFunction(space)
-        traction.vec.data = mass.mat.Inverse(on_walls) * rows
-        return traction
+        """The shear traction ``/mu`` of the Dirichlet walls: :func:`_reaction_traction` of
+        the swirl's ``u_theta`` rows."""
+        return _reaction_traction(self.ng, self.case, self.mesh, form, state, 0)
 
     def guess(self, state: Any) -> None:
         """A linear profile with the sign of shear of the solution, ``S = D'(u)`` of it and
@@ -439,7 +465,67 @@ class _Swirl:
             state.components[k].vec.data = free_state.components[k].vec
         _set_on_boundary(state.components[0], 0.0, self.mesh, "bottom")
         form = self.form(rigid_space, True)
-        for value in (*[e for e in EPS_PATH if e > eps], eps):
-            self.eps.Set(value)
-            newton(form, state, "swirl, rigid base", history, progress, extra={"eps": value})
+        path = [*[e for e in EPS_PATH if e > eps], eps]
+        continue_in_eps(form, state, self.eps, path, "swirl, rigid base", history, progress)
         return form, state
+
+
+def _solve_secondary_flow(
+    ng: Any,
+    case: CouetteCell,
+    resolution: int,
+    order: int,
+    progress: Callable[[str], None] | None,
+    eps: float,
+    start: float,
+) -> CouetteCellSolution:
+    """Gravity with variable phi: the uniform-phi swirl on the same mesh, then the coupled
+    system (:class:`~dilatancy.fem.meridional.Meridional`)."""
+    from dilatancy.fem.meridional import SWIRL_FIELDS, Meridional, hydrostatic_start
+    from dilatancy.fem.solution import SecondaryFlowSolution
+
+    history: list[dict[str, Any]] = []
+    with ng.TaskManager():
+        mesh, nz = _mesh(ng, case, resolution)
+        _, p = hydrostatic_start(case)
+        swirl_phi = float(np.mean(case.closure.volume_fraction(p)))
+        swirl = _Swirl(
+            ng,
+            case.replace(constant_phi=True, wall_phi=swirl_phi, outer_phi=None),
+            mesh,
+            order,
+            None,
+            None,
+        )
+        coupled = Meridional(ng, case, mesh, order)
+        _, swirl_state = swirl.solve(history, progress, coupled.staged_eps(eps))
+        names = SWIRL_FIELDS[: len(swirl_state.components)]
+        form, state = coupled.solve(swirl_state, names, history, progress, eps)
+        traction = _reaction_traction(
+            ng, case, mesh, form, state, coupled.index("u_theta"), case.friction
+        )
+        _check_slip_direction(case, mesh, state.components[coupled.index("u_theta")])
+        nodes = np.unique([vertex.point[0] for vertex in mesh.vertices])  # the radial edges
+    return SecondaryFlowSolution(
+        case=case,
+        mesh=mesh,
+        state=state,
+        traction=traction,
+        phi_field=None,
+        critical_pressure=None,
+        history=tuple(history),
+        mesh_info={
+            "resolution": resolution,
+            "elements_r": resolution,
+            "elements_z": nz,
+            "order": order,
+            "multiplier_order": order - 1,
+            "scalar_order": order - 1,
+            "ndof": state.space.ndof,
+            "radial_grading": f"r = R_i + G s^{SECONDARY_FLOW_GRADING:g}",
+        },
+        eps=eps,
+        seconds=time.perf_counter() - start,
+        field_names=coupled.names,
+        radial_nodes=tuple(float(x) for x in nodes),
+    )

@@ -1,0 +1,406 @@
+"""The secondary flow of the Couette cell: the coupled system of MODEL.md 10.3.
+
+Gravity with variable phi: the wall value ``phi_0`` makes phi vary with ``r`` and the curl of
+the weight, ``phi,r e_theta``, drives a meridional flow ``u_r, u_z`` (MODEL.md 10.1).  All
+of (2.9) is solved at once on the meridional half-plane (weight ``r dr dz``), quadrilaterals,
+every field in ``H1``:
+
+========================  ===============================================  ==========
+field                     meaning                                          order
+========================  ===============================================  ==========
+``u_r, u_theta, u_z``     velocity                                         ``k``
+``S`` (5 components)      the ``L2`` projection of ``D'(u)`` (E_S)         ``k``
+``Lam`` (5 components)    ``sigma'/mu`` ((2.9a) times ``gdot``, E_Lam)     ``k``
+``th``                    the dilation rate, projection of ``div u``       ``k - 1``
+``p``                     pressure ((2.9c) times ``gdot``, E_p)            ``k - 1``
+``phi``                   volume fraction (the mass constraint's pair)     ``k - 1``
+``p_c``                   critical-state pressure (2.9b) (E_pc)            ``k - 1``
+``m_i, m_o`` (``m_b``)    higher-order fluxes at the walls (E_m)           ``k - 1``
+``lam_N``                 global multiplier of the lid's load              a number
+========================  ===============================================  ==========
+
+The symmetric traceless tensors keep five components, ``zz = -rr - tt``.  Momentum is
+``int (mu Lam - p I) : D(v) r + int phi v_z r - int_(R_i) mu_w p v_theta r = 0``; mass is
+``div(phi u) = 0`` (``div u`` itself, not ``th``, tested in phi's space: with ``th`` or a
+test space of order ``k`` the Jacobian is exactly singular, docs/couette_cell.md).  The lid
+stays at ``z = H`` (``u_z = 0``: the steady state of a lid that moved until its load
+balanced), the mass is free, and ``lam_N`` (a uniform source in the mass equation) holds
+the whole normal traction the medium puts on the lid at ``N``:
+``int_lid (-sigma_zz - N) r dr = 0`` with ``-sigma_zz = p + mu (Lam_rr + Lam_tt)``.
+
+Walls: the swirl conditions of :mod:`dilatancy.fem.swirl` (slip (3.2a) as a strain rate and
+friction (3.2b) with ``N_n = p`` at the inner cylinder, the member ``S_rt = 0`` at the outer
+one); ``u_r = 0`` on the cylinders and ``u_z = 0`` on base and lid, with zero tangential
+traction and zero higher-order flux for the meridional components (a choice: (3.2) gives
+conditions for the swirl only, MODEL.md 10.4 iii); ``phi = phi_0`` at the inner cylinder
+(imposed strongly), ``d_n phi = 0`` elsewhere.  A rigid base (3.3) adds ``u = 0`` and
+``d_n u = 0`` there: ``S_tz = S_rz = 0`` by the multipliers ``m_b``, ``m_bz``.
+
+Staging (each a Newton solve; a failed step of a continuation is retried at half the
+stride): the uniform-phi swirl (:mod:`dilatancy.fem.swirl`, with its ``eps`` continuation
+for a rigid base) gives the swirl; with ``phi`` natural at every wall the exact solution of
+the full system is then a pure swirl with ``phi = phi(z)`` (stage A, MODEL.md 10.1); last,
+``phi`` at the inner cylinder is pulled from its stage-A trace to ``phi_0`` (stage B), each
+step started from the tangent predictor (the linearised response to the new wall data);
+the stride halves on a failure and doubles after an easy step.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from typing import Any
+
+import numpy as np
+
+from dilatancy.errors import ConvergenceError
+from dilatancy.fem.cell import CouetteCell
+from dilatancy.fem.closure_forms import closure_expressions
+from dilatancy.fem.newton import continue_in_eps, newton, predict
+
+__all__ = ["FIELDS", "Meridional", "hydrostatic_start"]
+
+#: The components of the coupled space, in order (the rigid base appends ``m_b``, ``m_bz``).
+FIELDS = (
+    *("u_r", "u_theta", "u_z"),
+    *("S_rr", "S_tt", "S_rt", "S_rz", "S_tz"),
+    *("Lam_rr", "Lam_tt", "Lam_rt", "Lam_rz", "Lam_tz"),
+    *("th", "p", "phi", "p_c", "m_i", "m_o", "lam_N"),
+)
+RIGID_BASE_FIELDS = ("m_b", "m_bz")
+#: The swirl block's components and their names here (same mesh, order and dofs).
+SWIRL_FIELDS = ("u_theta", "S_rt", "S_tz", "Lam_rt", "Lam_tz", "m_i", "m_o", "m_b")
+#: Stage B's first stride of the continuation in ``phi`` at the inner cylinder, and the
+#: smallest (below it the continuation has stalled).
+FIRST_STRIDE = 0.25
+SMALLEST_STRIDE = 1.0 / 256
+#: Newton steps at or below which a step of the continuation counts as easy: the stride
+#: then doubles (up to the first).
+EASY_STEPS = 5
+#: The regularisation of stages A and B with a rigid base (relative to ``u_w / d_p``).
+RIGID_BASE_EPS = 1e-2
+
+
+def _tensor(rr: Any, tt: Any, rt: Any, rz: Any, tz: Any) -> dict[str, Any]:
+    return {"rr": rr, "tt": tt, "rt": rt, "rz": rz, "tz": tz}
+
+
+def _contract(A: dict[str, Any], B: dict[str, Any]) -> Any:
+    """``A:B`` of symmetric traceless axisymmetric tensors (``zz = -rr - tt``); entries may
+    be gradients, contracted by ``*``."""
+    return (
+        A["rr"] * B["rr"]
+        + A["tt"] * B["tt"]
+        + (A["rr"] + A["tt"]) * (B["rr"] + B["tt"])
+        + 2 * (A["rt"] * B["rt"] + A["rz"] * B["rz"] + A["tz"] * B["tz"])
+    )
+
+
+def _turning(A: dict[str, Any], B: dict[str, Any]) -> Any:
+    """``M(A):M(B)``, the turning-basis terms of the tensor Laplacian (MODEL.md 10.1)."""
+    return (
+        8 * A["rt"] * B["rt"]
+        + 2 * (A["rr"] - A["tt"]) * (B["rr"] - B["tt"])
+        + 2 * A["tz"] * B["tz"]
+        + 2 * A["rz"] * B["rz"]
+    )
+
+
+def _strain(ng: Any, u_r: Any, u_t: Any, u_z: Any) -> tuple[dict[str, Any], Any]:
+    """``D'(u)`` and ``div u`` (MODEL.md 10.1 kinematics, ``d_theta = 0``)."""
+    r = ng.x
+    div = ng.grad(u_r)[0] + u_r / r + ng.grad(u_z)[1]
+    D = _tensor(
+        ng.grad(u_r)[0] - div / 3,
+        u_r / r - div / 3,
+        0.5 * (ng.grad(u_t)[0] - u_t / r),
+        0.5 * (ng.grad(u_r)[1] + ng.grad(u_z)[0]),
+        0.5 * ng.grad(u_t)[1],
+    )
+    return D, div
+
+
+def hydrostatic_start(case: CouetteCell, points: int = 2001) -> tuple[np.ndarray, np.ndarray]:
+    """The hydrostatic column below the lid with phi at its critical state,
+    ``dp/dz = -Pi^-1(p)``, ``p(H) = N``: ``(z, p)`` on ``points`` heights (the start of
+    stage A; ``phi = Pi^-1(p)``)."""
+    from scipy.integrate import solve_ivp
+
+    closure, H = case.closure, case.height
+    z = np.linspace(0.0, H, points)
+    column = solve_ivp(
+        lambda depth, p: closure.volume_fraction(p),
+        (0.0, H),
+        [case.normal_stress],
+        t_eval=H - z[::-1],
+        rtol=1e-10,
+        atol=1e-12,
+    )
+    if not column.success:  # pragma: no cover - a smooth scalar ODE
+        raise ConvergenceError(f"the hydrostatic start failed: {column.message}", math.inf)
+    return z, column.y[0][::-1].copy()
+
+
+class Meridional:
+    """The coupled system on a mesh: spaces, the residual form and the staged solve."""
+
+    def __init__(self, ng: Any, case: CouetteCell, mesh: Any, order: int) -> None:
+        self.ng, self.case, self.mesh, self.order = ng, case, mesh, order
+        self.rigid = case.base == "rigid"
+        self.names = FIELDS + (RIGID_BASE_FIELDS if self.rigid else ())
+        self.eps = ng.Parameter(1e-8)
+
+    def staged_eps(self, eps: float) -> float:
+        """The regularisation of the start and of stages A and B: :data:`RIGID_BASE_EPS`
+        with a rigid base (unless ``eps`` is larger), else ``eps``."""
+        return max(eps, RIGID_BASE_EPS) if self.rigid else eps
+
+    def index(self, name: str) -> int:
+        """The component of the field ``name`` (:data:`FIELDS`)."""
+        return self.names.index(name)
+
+    def space(self, phi_dirichlet: bool) -> Any:
+        """The product space; ``phi_dirichlet``: phi's dofs on the inner cylinder fixed."""
+        ng, mesh, k = self.ng, self.mesh, self.order
+        base = "|bottom" if self.rigid else ""
+        spaces = [
+            ng.H1(mesh, order=k, dirichlet="left|right" + base),  # u_r
+            ng.H1(mesh, order=k, dirichlet="right" + base),  # u_theta
+            ng.H1(mesh, order=k, dirichlet="bottom|top"),  # u_z
+            *[ng.H1(mesh, order=k) for _ in range(10)],  # S, Lam
+            ng.H1(mesh, order=k - 1),  # th
+            ng.H1(mesh, order=k - 1),  # p
+            ng.H1(mesh, order=k - 1, dirichlet="left" if phi_dirichlet else ""),  # phi
+            ng.H1(mesh, order=k - 1),  # p_c
+            ng.H1(mesh, order=k - 1, definedon=mesh.Boundaries("left")),  # m_i
+            ng.H1(mesh, order=k - 1, definedon=mesh.Boundaries("right")),  # m_o
+            ng.NumberSpace(mesh),  # lam_N
+        ]
+        if self.rigid:
+            bottom = mesh.Boundaries("bottom")
+            spaces += [ng.H1(mesh, order=k - 1, definedon=bottom) for _ in range(2)]
+        return ng.FESpace(spaces)
+
+    def lid_normal_stress(self, fields: dict[str, Any]) -> Any:
+        """``-sigma_zz = p + mu (Lam_rr + Lam_tt)``: the normal traction on the lid."""
+        return fields["p"] + self.case.friction * (fields["Lam_rr"] + fields["Lam_tt"])
+
+    def form(self, space: Any) -> Any:
+        """The residual of E_S, E_Lam, E_u, E_p, E_pc, E_mass, E_m and the load."""
+        ng, case = self.ng, self.case
+        r, dx, ds = ng.x, ng.dx, ng.ds
+        U = dict(zip(self.names, space.TrialFunction(), strict=True))
+        V = dict(zip(self.names, space.TestFunction(), strict=True))
+        mu, mu_b, ell = case.friction, case.bulk_plastic_modulus, case.ell
+
+        def tensor_of(prefix: str, fields: dict[str, Any]) -> dict[str, Any]:
+            return _tensor(*(fields[f"{prefix}_{c}"] for c in ("rr", "tt", "rt", "rz", "tz")))
+
+        S, Lam = tensor_of("S", U), tensor_of("Lam", U)
+        Theta, Psi = tensor_of("S", V), tensor_of("Lam", V)
+        phi, p, p_c, th = U["phi"], U["p"], U["p_c"], U["th"]
+        Pi, dPi, d2Pi = closure_expressions(case.closure, phi)
+        grad_Pi = dPi * ng.grad(phi)
+        gdot = ng.sqrt(2 * _contract(S, S) + (self.eps * case.wall_velocity) ** 2)
+        Du, div_u = _strain(ng, U["u_r"], U["u_theta"], U["u_z"])
+        Dv, div_v = _strain(ng, V["u_r"], V["u_theta"], V["u_z"])
+        # E_S and the dilation rate
+        terms = (_contract({c: S[c] - Du[c] for c in S}, Theta) + (th - div_u) * V["th"]) * r * dx
+        # E_Lam: (gdot/2) Lam:Psi - p_c S:Psi + ell^2 (lap S, Pi Psi)
+        grad_S = {c: ng.grad(S[c]) for c in S}
+        grad_Pi_Psi = {c: Pi * ng.grad(Psi[c]) + Psi[c] * grad_Pi for c in Psi}
+        terms += (
+            (
+                0.5 * gdot * _contract(Lam, Psi)
+                - p_c * _contract(S, Psi)
+                - ell**2 * (_contract(grad_S, grad_Pi_Psi) + Pi * _turning(S, Psi) / r**2)
+            )
+            * r
+            * dx
+        )
+        terms += (U["m_i"] * Psi["rt"] * r) * ds("left") + (U["m_o"] * Psi["rt"] * r) * ds("right")
+        # E_u: momentum with the weight -phi e_z; friction (3.2b) at the inner cylinder
+        terms += (mu * _contract(Lam, Dv) - p * div_v + phi * V["u_z"]) * r * dx
+        terms += -(case.friction_ratio * mu * p * V["u_theta"] * r) * ds("left")
+        # E_p: (2.9c) times gdot, zero flux of th at the walls
+        xi = V["p"]
+        terms += (gdot * (p - p_c) + mu_b * p_c * th) * xi * r * dx
+        terms += ell**2 * mu_b * ng.grad(th) * (Pi * ng.grad(xi) + xi * grad_Pi) * r * dx
+        # E_pc: (2.9b), tested in phi's space (its rows at the phi-Dirichlet wall drop out)
+        chi = V["phi"]
+        terms += (
+            (
+                (p_c - Pi) * chi
+                - ell**2 * ng.grad(phi) * (dPi * ng.grad(chi) + chi * d2Pi * ng.grad(phi))
+            )
+            * r
+            * dx
+        )
+        # E_mass: div(phi u) = 0 tested in p_c's space, with the lid's uniform source lam_N
+        eta = V["p_c"]
+        mass_flux = phi * div_u + U["u_r"] * ng.grad(phi)[0] + U["u_z"] * ng.grad(phi)[1]
+        terms += (mass_flux + U["lam_N"]) * eta * r * dx
+        # the load: the mean normal traction on the lid is N
+        terms += (self.lid_normal_stress(U) - case.normal_stress) * V["lam_N"] * r * ds("top")
+        # E_m: slip (3.2a) as a strain rate; the member S_rt = 0 at the outer cylinder
+        slip = U["u_theta"] - case.wall_velocity - 2 * case.slip * S["rt"]
+        terms += (slip * V["m_i"] * r) * ds("left") + (S["rt"] * V["m_o"] * r) * ds("right")
+        if self.rigid:  # (3.3): d_n u = 0 on the base, S_tz = S_rz = 0
+            terms += (
+                (
+                    U["m_b"] * Psi["tz"]
+                    + S["tz"] * V["m_b"]
+                    + U["m_bz"] * Psi["rz"]
+                    + S["rz"] * V["m_bz"]
+                )
+                * r
+                * ds("bottom")
+            )
+        form = ng.BilinearForm(space)
+        form += terms
+        return form
+
+    def admissible(self, space: Any) -> Callable[[Any], bool]:
+        """A test of a trial vector: phi inside the closure's domain at every vertex."""
+        closure, nv = self.case.closure, self.mesh.nv
+        start = space.Range(self.index("phi")).start
+
+        def inside(vector: Any) -> bool:
+            values = vector.FV().NumPy()[start : start + nv]
+            return bool(np.all((values > closure.phi_min) & (values < closure.phi_max)))
+
+        return inside
+
+    def start(self, state: Any, swirl_state: Any, swirl_names: tuple[str, ...]) -> None:
+        """Stage A's start: the uniform-phi swirl, ``phi = Pi^-1(p)`` and ``p = p_c = p(z)``
+        of the hydrostatic column (:func:`hydrostatic_start`)."""
+        ng, case = self.ng, self.case
+        for k, name in enumerate(swirl_names):  # same mesh, order and component spaces
+            state.components[self.index(name)].vec.data = swirl_state.components[k].vec
+        _, p = hydrostatic_start(case)
+        phi = case.closure.volume_fraction(p)
+        R_i, R_o, H = case.inner_radius, case.outer_radius, case.height
+
+        def column(values: np.ndarray) -> Any:  # a function of z alone on the cell
+            return ng.VoxelCoefficient((R_i, 0.0), (R_o, H), np.column_stack([values, values]))
+
+        state.components[self.index("phi")].Set(column(phi))
+        for name in ("p", "p_c"):
+            state.components[self.index(name)].Set(column(p))
+
+    def pure_swirl(
+        self,
+        swirl_state: Any,
+        swirl_names: tuple[str, ...],
+        history: list[dict[str, Any]],
+        progress: Callable[[str], None] | None,
+        eps: float,
+    ) -> Any:
+        """Stage A: the full system with ``phi`` natural at every wall, from the swirl of
+        ``swirl_state`` (components ``swirl_names``).  Its exact solution is a pure swirl
+        with ``phi = phi(z)``: ``u_r = u_z = th = 0`` (MODEL.md 10.1).  Returns the state."""
+        self.eps.Set(eps)
+        natural = self.space(phi_dirichlet=False)
+        state = self.ng.GridFunction(natural)
+        self.start(state, swirl_state, swirl_names)
+        newton(
+            self.form(natural),
+            state,
+            "coupled, phi natural (a pure swirl)",
+            history,
+            progress,
+            self.admissible(natural),
+            extra={"eps": eps},
+        )
+        return state
+
+    def pull_wall_phi(
+        self,
+        state_a: Any,
+        history: list[dict[str, Any]],
+        progress: Callable[[str], None] | None,
+        eps: float,
+    ) -> tuple[Any, Any]:
+        """Stage B: ``phi`` at the inner cylinder from its trace in ``state_a`` (stage A) to
+        ``phi_0`` by continuation; the last residual form and its solution."""
+        from dilatancy.fem.swirl import _set_on_boundary
+
+        ng, case, mesh = self.ng, self.case, self.mesh
+        self.eps.Set(eps)
+        space = self.space(phi_dirichlet=True)
+        state = ng.GridFunction(space)
+        state.vec.data = state_a.vec  # the same dofs: only phi's Dirichlet flags differ
+        trace = ng.GridFunction(state_a.components[self.index("phi")].space)
+        trace.vec.data = state_a.components[self.index("phi")].vec
+        t = ng.Parameter(0.0)
+        wall_value = (1 - t) * trace + t * case.wall_phi
+        form = self.form(space)
+        phi = state.components[self.index("phi")]
+        admissible = self.admissible(space)
+        label = "coupled, phi to its wall value"
+        saved = state.vec.CreateVector()
+        done, stride = 0.0, FIRST_STRIDE
+        while done < 1.0 - 1e-12:
+            target = min(1.0, done + stride)
+            saved.data = state.vec
+            t.Set(target)
+            try:
+                predict(form, state, lambda: _set_on_boundary(phi, wall_value, mesh, "left"), label)
+                steps = newton(
+                    form,
+                    state,
+                    label,
+                    history,
+                    progress,
+                    admissible,
+                    max_iterations=15,
+                    extra={"eps": eps, "wall_phi_step": target},
+                )
+            except ConvergenceError as exc:
+                state.vec.data = saved
+                stride *= 0.5
+                if stride < SMALLEST_STRIDE:
+                    raise ConvergenceError(
+                        f"the continuation of phi at the inner cylinder to wall_phi = "
+                        f"{case.wall_phi:g} stalled {done:.3g} of the way from its "
+                        f"pure-swirl value ({exc.reason}); a finer resolution may converge",
+                        exc.residual,
+                    ) from None
+                continue
+            done = target
+            if steps <= EASY_STEPS:  # an easy step: the next may be longer
+                stride = min(FIRST_STRIDE, 2 * stride)
+        return form, state
+
+    def solve(
+        self,
+        swirl_state: Any,
+        swirl_names: tuple[str, ...],
+        history: list[dict[str, Any]],
+        progress: Callable[[str], None] | None,
+        eps: float,
+    ) -> tuple[Any, Any]:
+        """Stages A and B from the swirl (solved at :meth:`staged_eps`): the last residual
+        form and its solution.  With a rigid base both run at :data:`RIGID_BASE_EPS` and
+        the regularisation is then lowered to ``eps`` along
+        :data:`~dilatancy.fem.swirl.EPS_PATH` (at ``eps`` itself stage B diverged: the
+        meridional flow meets the nearly rigid corner above the base, where
+        ``gdot ~ eps``)."""
+        from dilatancy.fem.swirl import EPS_PATH
+
+        staged = self.staged_eps(eps)
+        state_a = self.pure_swirl(swirl_state, swirl_names, history, progress, staged)
+        form, state = self.pull_wall_phi(state_a, history, progress, staged)
+        if staged > eps:
+            path = [*[e for e in EPS_PATH if eps < e < staged], eps]
+            continue_in_eps(
+                form,
+                state,
+                self.eps,
+                path,
+                "coupled, rigid base",
+                history,
+                progress,
+                self.admissible(form.space),
+            )
+        return form, state
