@@ -432,24 +432,51 @@ class SecondaryFlowSolution(CouetteCellSolution):
         )
 
     def vortex(self, points: tuple[int, int] = (161, 81)) -> dict[str, float]:
-        """The vortex strength ``max |psi|`` over a grid of ``points = (n_r, n_z)`` (walls
-        included) with its place and sign, and the mass-weighted rms meridional speed
-        ``U_m = (int phi (u_r^2 + u_z^2) r / int r)^(1/2)`` in ``u_w``."""
+        """The measures of the meridional flow.
+
+        ``psi_extremum`` (``u_w d_p^2``) and its place ``psi_extremum_r``, ``_z`` (``d_p``):
+        the extremum of the stream function, from the largest ``|psi|`` on a grid of
+        ``points = (n_r, n_z)`` refined by Nelder-Mead; ``mid_height_flux``: the upward
+        mass flux at mid-height, ``max_r |psi(r, H/2)|`` with its sign (refined by a
+        bounded search); ``meridional_speed_rms`` (``u_w``):
+        ``U_m = (int phi (u_r^2 + u_z^2) r / int r)^(1/2)``, mass weighted.
+        """
         import ngsolve as ng
+        from scipy.optimize import minimize, minimize_scalar
 
         case = self.case
         r = np.linspace(case.inner_radius, case.outer_radius, points[0])
         z = np.linspace(0.0, case.height, points[1])
         psi = self.streamfunction(r[None, :], z[:, None])
         j = np.unravel_index(int(np.argmax(np.abs(psi))), psi.shape)
+        sign = float(np.sign(psi[j])) or 1.0
+        box = [(case.inner_radius, case.outer_radius), (0.0, case.height)]
+        best = minimize(
+            lambda x: -sign * float(self.streamfunction(x[0], x[1])),
+            x0=[r[j[1]], z[j[0]]],
+            method="Nelder-Mead",
+            bounds=box,
+            options={"xatol": 1e-6, "fatol": 1e-16, "maxiter": 400},
+        )
+        mid = self.streamfunction(r, np.full(r.size, 0.5 * case.height))
+        k = int(np.argmax(np.abs(mid)))
+        lo, hi = r[max(k - 1, 0)], r[min(k + 1, r.size - 1)]
+        mid_sign = float(np.sign(mid[k])) or 1.0
+        flux = minimize_scalar(
+            lambda x: -mid_sign * float(self.streamfunction(x, 0.5 * case.height)),
+            bounds=(lo, hi),
+            method="bounded",
+            options={"xatol": 1e-9},
+        )
         order = 3 * self.mesh_info["order"] + 2
         u_r, u_z, phi = (self.component(n) for n in ("u_r", "u_z", "phi"))
         volume = ng.Integrate(ng.CoefficientFunction(1.0) * ng.x, self.mesh, order=order)
         speed = ng.Integrate(phi * (u_r**2 + u_z**2) * ng.x, self.mesh, order=order)
         return {
-            "psi_extremum": float(psi[j]),
-            "psi_extremum_r": float(r[j[1]]),
-            "psi_extremum_z": float(z[j[0]]),
+            "psi_extremum": -sign * float(best.fun),
+            "psi_extremum_r": float(best.x[0]),
+            "psi_extremum_z": float(best.x[1]),
+            "mid_height_flux": -mid_sign * float(flux.fun),
             "meridional_speed_rms": math.sqrt(max(float(speed / volume), 0.0)),
         }
 

@@ -1,0 +1,81 @@
+"""Mesh study of the Couette cell's secondary flow (docs/couette_cell.md, "The secondary
+flow"): the small cell solved on a sequence of graded meshes by the library, one JSON line
+per mesh (the output rewritten atomically after each mesh, so a study that is cut off
+keeps its finished meshes and resumes after them).
+
+Run: .venv/bin/python docs/couette_cell_study.py {frictionless|rigid} OUT.jsonl N [N ...]
+     [--order K]
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import sys
+import time
+from pathlib import Path
+
+from dilatancy.fem import CouetteCell, solve_couette_cell
+
+#: The small cell of the documentation (R_i, R_o, H in d_p; N in rho_p g d_p).
+CELL = {
+    "inner_radius": 20.0,
+    "outer_radius": 60.0,
+    "height": 20.0,
+    "slip": 1.65,
+    "friction_ratio": 0.33,
+    "outer_slip": 0.0,
+    "wall_phi": 0.58,
+    "normal_stress": 23.0,
+}
+
+
+def measure(base: str, resolution: int, order: int) -> dict:
+    """Solve the cell on one mesh: its measures as plain numbers."""
+    start = time.perf_counter()
+    solution = solve_couette_cell(
+        CouetteCell(base=base, **CELL), resolution=resolution, order=order
+    )
+    lid = solution.lid_means()
+    return {
+        "base": base,
+        "resolution": resolution,
+        "order": order,
+        **{k: solution.mesh_info[k] for k in ("elements_r", "elements_z", "ndof")},
+        **solution.vortex(),
+        "torque_over_mu": solution.inner_torque_total_over_mu(),
+        "fixed_walls_torque_over_mu": solution.fixed_walls_torque_over_mu(),
+        "mean_phi": solution.mean_phi(),
+        "lid_mean_p": lid["p"],
+        "lid_mean_normal_stress": lid["normal_stress"],
+        "mass_defect": solution.mass_defect(),
+        "newton_steps": solution.newton_steps(),
+        "seconds": round(time.perf_counter() - start, 1),
+    }
+
+
+def main(argv: list[str]) -> None:
+    order = 3
+    if "--order" in argv:
+        i = argv.index("--order")
+        order = int(argv[i + 1])
+        argv = argv[:i] + argv[i + 2 :]
+    base, out, sizes = argv[0], Path(argv[1]), [int(n) for n in argv[2:]]
+    done = set()
+    if out.exists():
+        for line in out.read_text().splitlines():
+            row = json.loads(line)
+            done.add((row["base"], row["resolution"], row["order"]))
+    for n in sizes:
+        if (base, n, order) in done:
+            continue
+        row = measure(base, n, order)
+        before = out.read_text() if out.exists() else ""
+        partial = out.with_suffix(".partial")
+        partial.write_text(before + json.dumps(row) + "\n")
+        os.replace(partial, out)  # atomic: a study cut off keeps every finished mesh
+        print(json.dumps(row), flush=True)
+
+
+if __name__ == "__main__":
+    main(sys.argv[1:])
