@@ -4,7 +4,9 @@ per mesh (the output rewritten atomically after each mesh, so a study that is cu
 keeps its finished meshes and resumes after them).
 
 Run: .venv/bin/python docs/couette_cell_study.py {frictionless|rigid} OUT.jsonl N [N ...]
-     [--order K]
+     [--order K] [--height H] [--ell L]
+
+(--height and --ell change the fill height and the non-local length of the cell.)
 """
 
 from __future__ import annotations
@@ -30,17 +32,19 @@ CELL = {
 }
 
 
-def measure(base: str, resolution: int, order: int) -> dict:
-    """Solve the cell on one mesh: its measures as plain numbers."""
+def measure(base: str, resolution: int, order: int, changes: dict[str, float]) -> dict:
+    """Solve the cell (with ``changes`` to :data:`CELL`) on one mesh: its measures as plain
+    numbers."""
     start = time.perf_counter()
-    solution = solve_couette_cell(
-        CouetteCell(base=base, **CELL), resolution=resolution, order=order
-    )
+    case = CouetteCell(base=base, **{**CELL, **changes})
+    solution = solve_couette_cell(case, resolution=resolution, order=order)
     lid = solution.lid_means()
     return {
         "base": base,
         "resolution": resolution,
         "order": order,
+        "height": case.height,
+        "ell": case.ell,
         **{k: solution.mesh_info[k] for k in ("elements_r", "elements_z", "ndof")},
         **solution.vortex(),
         "torque_over_mu": solution.inner_torque_total_over_mu(),
@@ -54,22 +58,33 @@ def measure(base: str, resolution: int, order: int) -> dict:
     }
 
 
+def _option(argv: list[str], name: str) -> tuple[list[str], str | None]:
+    if name not in argv:
+        return argv, None
+    i = argv.index(name)
+    return argv[:i] + argv[i + 2 :], argv[i + 1]
+
+
 def main(argv: list[str]) -> None:
-    order = 3
-    if "--order" in argv:
-        i = argv.index("--order")
-        order = int(argv[i + 1])
-        argv = argv[:i] + argv[i + 2 :]
+    argv, order_text = _option(argv, "--order")
+    order = int(order_text or 3)
+    changes = {}
+    for name in ("height", "ell"):
+        argv, value = _option(argv, f"--{name}")
+        if value is not None:
+            changes[name] = float(value)
     base, out, sizes = argv[0], Path(argv[1]), [int(n) for n in argv[2:]]
+    height, ell = changes.get("height", CELL["height"]), changes.get("ell", 10.0)
     done = set()
     if out.exists():
         for line in out.read_text().splitlines():
             row = json.loads(line)
-            done.add((row["base"], row["resolution"], row["order"]))
+            key = (row["base"], row["resolution"], row["order"])
+            done.add((*key, row.get("height", CELL["height"]), row.get("ell", 10.0)))
     for n in sizes:
-        if (base, n, order) in done:
+        if (base, n, order, height, ell) in done:
             continue
-        row = measure(base, n, order)
+        row = measure(base, n, order, changes)
         before = out.read_text() if out.exists() else ""
         partial = out.with_suffix(".partial")
         partial.write_text(before + json.dumps(row) + "\n")

@@ -185,8 +185,13 @@ class Meridional:
         """``-sigma_zz = p + mu (Lam_rr + Lam_tt)``: the normal traction on the lid."""
         return fields["p"] + self.case.friction * (fields["Lam_rr"] + fields["Lam_tt"])
 
-    def form(self, space: Any) -> Any:
-        """The residual of E_S, E_Lam, E_u, E_p, E_pc, E_mass, E_m and the load."""
+    def form(self, space: Any, source: Callable[[dict[str, Any]], Any] | None = None) -> Any:
+        """The residual of E_S, E_Lam, E_u, E_p, E_pc, E_mass, E_m and the load.
+
+        ``source``, if given, is called with the test functions by name (:attr:`names`) and
+        returns integrals (``dx``, ``ds``) linear in them that are subtracted from the
+        residual: the forcing of a manufactured solution.
+        """
         ng, case = self.ng, self.case
         r, dx, ds = ng.x, ng.dx, ng.ds
         U = dict(zip(self.names, space.TrialFunction(), strict=True))
@@ -256,6 +261,8 @@ class Meridional:
                 * r
                 * ds("bottom")
             )
+        if source is not None:
+            terms += (-1.0) * source(V)
         form = ng.BilinearForm(space)
         form += terms
         return form

@@ -397,6 +397,17 @@ class SecondaryFlowSolution(CouetteCellSolution):
         p = self._pressure_at_inner_wall(z)
         return self.case.friction_ratio * p * self.case.inner_radius**2
 
+    def outer_torque_over_mu(self, z: ArrayLike) -> Array:
+        """NaN, shaped as ``z``: with the meridional flow the weak reaction of the
+        ``u_theta`` rows, projected on the outer wall's trace space, is not a usable
+        torque per height on the meshes of the documentation (it swings to +-5 times the
+        inner wall's torque near the lid and the base at 4 x 4 elements); only its total
+        is used, :meth:`fixed_walls_torque_over_mu`, which balances the inner wall's torque
+        to round-off."""
+        z = np.asarray(z, dtype=float)
+        self._points(np.full(z.shape, self.case.outer_radius), z)
+        return np.full(z.shape, np.nan)
+
     def inner_torque_total_over_mu(self) -> float:
         """``int_0^H torque_over_mu dz`` by Gauss quadrature on the mesh's rows (exact for
         the polynomial ``p``), in ``rho_p g d_p^4``."""
