@@ -79,6 +79,11 @@ SMALLEST_STRIDE = 1.0 / 256
 EASY_STEPS = 5
 #: The regularisation of stages A and B with a rigid base (relative to ``u_w / d_p``).
 RIGID_BASE_EPS = 1e-2
+#: The round-off floor of Newton's relative increments on the secondary flow's meshes: the
+#: radial grading s^3 makes elements of aspect ratio ~70 at 12 x 12 (first element 0.023
+#: d_p), where the increments stalled at 3.7e-7 with the residual at 2e-10, above the
+#: swirl's floor of 1e-7.
+ROUND_OFF_FLOOR = 1e-6
 
 
 def _tensor(rr: Any, tt: Any, rt: Any, rz: Any, tz: Any) -> dict[str, Any]:
@@ -149,6 +154,8 @@ class Meridional:
         self.rigid = case.base == "rigid"
         self.names = FIELDS + (RIGID_BASE_FIELDS if self.rigid else ())
         self.eps = ng.Parameter(1e-8)
+        #: The round-off floor of Newton's relative increments (:func:`newton`).
+        self.floor = ROUND_OFF_FLOOR
 
     def staged_eps(self, eps: float) -> float:
         """The regularisation of the start and of stages A and B: :data:`RIGID_BASE_EPS`
@@ -318,6 +325,7 @@ class Meridional:
             progress,
             self.admissible(natural),
             extra={"eps": eps},
+            floor=self.floor,
         )
         return state
 
@@ -362,6 +370,7 @@ class Meridional:
                     admissible,
                     max_iterations=15,
                     extra={"eps": eps, "wall_phi_step": target},
+                    floor=self.floor,
                 )
             except ConvergenceError as exc:
                 state.vec.data = saved
@@ -409,5 +418,6 @@ class Meridional:
                 history,
                 progress,
                 self.admissible(form.space),
+                floor=self.floor,
             )
         return form, state

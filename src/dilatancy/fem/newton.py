@@ -59,6 +59,7 @@ def newton(
     admissible: Callable[[Any], bool] | None = None,
     max_iterations: int = 30,
     extra: dict[str, Any] | None = None,
+    floor: float = FLOOR,
 ) -> int:
     """Solve ``form(state) = 0`` by Newton's method from ``state`` (updated in place).
 
@@ -81,6 +82,9 @@ def newton(
         Newton steps allowed.
     extra : dict, optional
         Entries added to each history record (the regularisation ``eps``).
+    floor : float
+        The round-off floor of the relative increment (default :data:`FLOOR`): below it an
+        increment that no longer falls by 0.3 per step ends the iteration as converged.
 
     Returns
     -------
@@ -140,7 +144,7 @@ def newton(
                 f"{label}{note}: Newton {iteration}: |du|/|U| {relative:.2e}, "
                 f"residual {residual:.2e}, step {step:g}"
             )
-        if relative < RELATIVE_TOLERANCE or (relative < FLOOR and relative > 0.3 * previous):
+        if relative < RELATIVE_TOLERANCE or (relative < floor and relative > 0.3 * previous):
             return iteration
         previous = relative
     raise ConvergenceError(
@@ -188,6 +192,7 @@ def continue_in_eps(
     progress: Callable[[str], None] | None = None,
     admissible: Callable[[Any], bool] | None = None,
     extra: dict[str, Any] | None = None,
+    floor: float = FLOOR,
 ) -> None:
     """Newton's method at each regularisation of ``path`` in turn (MODEL.md 10.2, as for
     Bingham fluids), ``state`` updated in place.
@@ -198,7 +203,7 @@ def continue_in_eps(
 
     Parameters
     ----------
-    form, state, label, history, progress, admissible, extra
+    form, state, label, history, progress, admissible, extra, floor
         As for :func:`newton`.
     eps : ngsolve.Parameter
         The regularisation in ``form``, set to each value.
@@ -226,6 +231,7 @@ def continue_in_eps(
                 progress,
                 admissible,
                 extra={**(extra or {}), "eps": value},
+                floor=floor,
             )
         except ConvergenceError:
             state.vec.data = saved

@@ -42,7 +42,7 @@ from dilatancy.errors import ConvergenceError, InadmissibleError, ParameterError
 from dilatancy.fem._ngsolve import ngsolve
 from dilatancy.fem.cell import CouetteCell
 from dilatancy.fem.closure_forms import closure_expressions
-from dilatancy.fem.newton import continue_in_eps, newton
+from dilatancy.fem.newton import FLOOR, continue_in_eps, newton
 from dilatancy.fem.solution import CouetteCellSolution
 
 __all__ = ["EPS_PATH", "MAX_RESOLUTION", "solve_couette_cell"]
@@ -365,6 +365,8 @@ class _Swirl:
             Pi, dPi, _ = closure_expressions(case.closure, phi)
             self.Pi, self.grad_Pi = Pi, dPi * ng.grad(phi)
         self.eps = ng.Parameter(EPS)
+        #: The round-off floor of Newton's relative increments (:func:`newton`).
+        self.floor = FLOOR
 
     def space(self, rigid: bool) -> Any:
         ng, mesh, k = self.ng, self.mesh, self.order
@@ -456,7 +458,9 @@ class _Swirl:
         self.eps.Set(eps)
         label = "swirl, frictionless base" if case.base == "rigid" else "swirl"
         free_form = self.form(free_space, False)
-        newton(free_form, free_state, label, history, progress, extra={"eps": eps})
+        newton(
+            free_form, free_state, label, history, progress, extra={"eps": eps}, floor=self.floor
+        )
         if case.base == "frictionless":
             return free_form, free_state
         rigid_space = self.space(rigid=True)
@@ -466,7 +470,9 @@ class _Swirl:
         _set_on_boundary(state.components[0], 0.0, self.mesh, "bottom")
         form = self.form(rigid_space, True)
         path = [*[e for e in EPS_PATH if e > eps], eps]
-        continue_in_eps(form, state, self.eps, path, "swirl, rigid base", history, progress)
+        continue_in_eps(
+            form, state, self.eps, path, "swirl, rigid base", history, progress, floor=self.floor
+        )
         return form, state
 
 
@@ -498,6 +504,7 @@ def _solve_secondary_flow(
             None,
         )
         coupled = Meridional(ng, case, mesh, order)
+        swirl.floor = coupled.floor
         _, swirl_state = swirl.solve(history, progress, coupled.staged_eps(eps))
         names = SWIRL_FIELDS[: len(swirl_state.components)]
         form, state = coupled.solve(swirl_state, names, history, progress, eps)
