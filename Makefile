@@ -57,3 +57,4 @@ bench: $(STAMP)
 	$(BIN)/python benchmarks/bench_dem.py
 	$(BIN)/python benchmarks/bench_start_up.py
 	$(BIN)/python benchmarks/bench_couette_cell.py
+	$(BIN)/python benchmarks/bench_couette_cell.py --secondary-flow

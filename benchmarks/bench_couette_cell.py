@@ -7,9 +7,13 @@ command's defaults (16 elements across the gap, order 3).  Prints the wall time 
 solve, the Newton steps and the time per step, and where the time went (the linear solves,
 a SuperLU factorisation each; the assembly of the linearisation and the residuals; the rest),
 against the goal of 60 s on 2 cores.  ``--resolution`` and ``--order`` change the mesh; ``--smoke``
-solves a 4-element cell once (the test suite runs that).
+solves a 4-element cell once (the test suite runs that).  ``--secondary-flow`` times the
+small cell of the secondary flow instead (docs/couette_cell.md: ``H = 20``, variable phi
+with ``phi_0 = 0.58``, a frictionless base, 8 elements across the gap by default): the
+coupled system of 17 fields, for which the minute is not a goal but a reference.
 
     python benchmarks/bench_couette_cell.py [--resolution 16] [--order 3] [--smoke]
+        [--secondary-flow]
 """
 
 from __future__ import annotations
@@ -29,6 +33,15 @@ def default_cell() -> Any:
     return CouetteCell(
         20.0, 60.0, 40.0, slip=1.65, friction_ratio=0.33, wall_phi=0.6, constant_phi=True,
         normal_stress=23.0, base="rigid",
+    )  # fmt: skip
+
+
+def secondary_flow_cell() -> Any:
+    from dilatancy.fem import CouetteCell
+
+    return CouetteCell(
+        20.0, 60.0, 20.0, slip=1.65, friction_ratio=0.33, wall_phi=0.58, normal_stress=23.0,
+        base="frictionless", outer_slip=0.0,
     )  # fmt: skip
 
 
@@ -67,29 +80,36 @@ class _Timed:
 
 def main(argv: Sequence[str] | None = None) -> float:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--resolution", type=int, default=16)
+    parser.add_argument("--resolution", type=int, default=None)
     parser.add_argument("--order", type=int, default=3)
     parser.add_argument("--smoke", action="store_true", help="a 4-element cell, once")
+    parser.add_argument(
+        "--secondary-flow", action="store_true", help="the small cell of the secondary flow"
+    )
     args = parser.parse_args(argv)
-    resolution = 4 if args.smoke else args.resolution
-    return run(resolution, args.order)
+    default = 8 if args.secondary_flow else 16
+    resolution = 4 if args.smoke else (args.resolution or default)
+    return run(resolution, args.order, args.secondary_flow)
 
 
-def run(resolution: int, order: int) -> float:
-    """One solve of the default cell, its time lines printed; its wall time."""
+def run(resolution: int, order: int, secondary_flow: bool = False) -> float:
+    """One solve of the default cell (or the secondary flow's), its time lines printed; its
+    wall time."""
     from dilatancy.fem import solve_couette_cell
 
+    case = secondary_flow_cell() if secondary_flow else default_cell()
     with _Timed() as timed:
         start = time.perf_counter()
-        solution = solve_couette_cell(default_cell(), resolution=resolution, order=order)
+        solution = solve_couette_cell(case, resolution=resolution, order=order)
         total = time.perf_counter() - start
     steps = solution.newton_steps()
     in_steps = sum(h["seconds"] for h in solution.history)
     per_step = in_steps / steps
     info = solution.mesh_info
     load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
+    kind = "secondary flow, frictionless base" if secondary_flow else "rigid base"
     print(
-        f"couette cell, rigid base, {info['elements_r']} x {info['elements_z']} elements of "
+        f"couette cell, {kind}, {info['elements_r']} x {info['elements_z']} elements of "
         f"order {info['order']}, {info['ndof']} dofs (load average {load:.1f} on "
         f"{os.cpu_count()} cores)"
     )
@@ -99,7 +119,8 @@ def run(resolution: int, order: int) -> float:
     linear = sum(timed.seconds.values())
     print(f"  assembly of the linearisation and residuals: {in_steps - linear:.1f} s")
     print(f"  outside Newton's steps (mesh, spaces, traction): {total - in_steps:.1f} s")
-    print(f"total_seconds: {total:.1f} (goal < {GOAL_SECONDS:g} s)")
+    goal = "reference" if secondary_flow else "goal"
+    print(f"total_seconds: {total:.1f} ({goal} < {GOAL_SECONDS:g} s)")
     return total
 
 

@@ -43,3 +43,7 @@ def test_couette_cell_benchmark_smoke(capsys):
     assert total > 0 and "Newton steps: " in out and "linear solves" in out
     assert out.strip().splitlines()[-1].startswith("total_seconds: ")
     assert "(goal < 60 s)" in out
+    total = module.main(["--smoke", "--secondary-flow"])
+    out = capsys.readouterr().out
+    assert "secondary flow, frictionless base, 4 x 4 elements" in out
+    assert "(reference < 60 s)" in out
