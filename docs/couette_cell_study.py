@@ -4,9 +4,10 @@ per mesh (the output rewritten atomically after each mesh, so a study that is cu
 keeps its finished meshes and resumes after them).
 
 Run: .venv/bin/python docs/couette_cell_study.py {frictionless|rigid} OUT.jsonl N [N ...]
-     [--order K] [--height H] [--ell L]
+     [--order K] [--height H] [--ell L] [--slip K] [--friction-ratio R]
 
-(--height and --ell change the fill height and the non-local length of the cell.)
+(the options change the cell's fill height, non-local length, slip and wall friction ratio;
+a row records all four.)
 """
 
 from __future__ import annotations
@@ -31,6 +32,11 @@ CELL = {
     "normal_stress": 23.0,
 }
 
+#: The inputs a study may change, and their values in :data:`CELL` (``ell``: the model's).
+VARIED = ("height", "ell", "slip", "friction_ratio")
+DEFAULTS = {"height": CELL["height"], "ell": 10.0, "slip": CELL["slip"],
+            "friction_ratio": CELL["friction_ratio"]}  # fmt: skip
+
 
 def measure(base: str, resolution: int, order: int, changes: dict[str, float]) -> dict:
     """Solve the cell (with ``changes`` to :data:`CELL`) on one mesh: its measures as plain
@@ -43,8 +49,7 @@ def measure(base: str, resolution: int, order: int, changes: dict[str, float]) -
         "base": base,
         "resolution": resolution,
         "order": order,
-        "height": case.height,
-        "ell": case.ell,
+        **{name: getattr(case, name) for name in VARIED},
         **{k: solution.mesh_info[k] for k in ("elements_r", "elements_z", "ndof")},
         **solution.vortex(),
         "torque_over_mu": solution.inner_torque_total_over_mu(),
@@ -69,20 +74,20 @@ def main(argv: list[str]) -> None:
     argv, order_text = _option(argv, "--order")
     order = int(order_text or 3)
     changes = {}
-    for name in ("height", "ell"):
-        argv, value = _option(argv, f"--{name}")
+    for name in VARIED:
+        argv, value = _option(argv, "--" + name.replace("_", "-"))
         if value is not None:
             changes[name] = float(value)
     base, out, sizes = argv[0], Path(argv[1]), [int(n) for n in argv[2:]]
-    height, ell = changes.get("height", CELL["height"]), changes.get("ell", 10.0)
+    wanted = tuple(changes.get(name, DEFAULTS[name]) for name in VARIED)
     done = set()
     if out.exists():
         for line in out.read_text().splitlines():
             row = json.loads(line)
             key = (row["base"], row["resolution"], row["order"])
-            done.add((*key, row.get("height", CELL["height"]), row.get("ell", 10.0)))
+            done.add((*key, *(row.get(name, DEFAULTS[name]) for name in VARIED)))
     for n in sizes:
-        if (base, n, order, height, ell) in done:
+        if (base, n, order, *wanted) in done:
             continue
         row = measure(base, n, order, changes)
         before = out.read_text() if out.exists() else ""

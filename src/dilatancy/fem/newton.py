@@ -24,6 +24,8 @@ FLOOR = 1e-7
 EPS_FINEST_RATIO = 1.2
 #: The largest ``eps`` a continuation backs off to when its first stage fails.
 EPS_START = 1.0
+#: Newton steps allowed with the line search (48 for the rigid base's start at 12 x 12).
+DAMPED_ITERATIONS = 100
 
 
 def _norm(vector: Any, mask: np.ndarray) -> float:
@@ -60,6 +62,7 @@ def newton(
     max_iterations: int = 30,
     extra: dict[str, Any] | None = None,
     floor: float = FLOOR,
+    damped: bool = False,
 ) -> int:
     """Solve ``form(state) = 0`` by Newton's method from ``state`` (updated in place).
 
@@ -85,6 +88,9 @@ def newton(
     floor : float
         The round-off floor of the relative increment (default :data:`FLOOR`): below it an
         increment that no longer falls by 0.3 per step ends the iteration as converged.
+    damped : bool
+        Halve each step (down to 1/64) until the residual norm falls (a backtracking line
+        search; default False: full steps, as long as they are admissible).
 
     Returns
     -------
@@ -124,6 +130,13 @@ def newton(
                     f"{label}: no admissible Newton step (phi leaves the closure's domain)",
                     residual,
                 )
+        if damped:  # halve the step until the residual falls (down to 1/64)
+            while step > 1.0 / 64:
+                form.Apply(trial, res)
+                if _norm(res, mask) < (1 - 1e-4 * step) * residual:
+                    break
+                step *= 0.5
+                trial.data = state.vec - step * du
         state.vec.data = trial
         increment = step * _norm(du, mask)
         size = max(_norm(state.vec, mask), 1e-300)
@@ -197,9 +210,12 @@ def continue_in_eps(
     """Newton's method at each regularisation of ``path`` in turn (MODEL.md 10.2, as for
     Bingham fluids), ``state`` updated in place.
 
-    A stage that fails is retried after one at the geometric mean of the last ``eps``
-    solved and its own (down to a ratio :data:`EPS_FINEST_RATIO`); a first stage that fails,
-    after one at ten times its ``eps`` (up to :data:`EPS_START`).
+    A first stage that fails is retried with a line search (``damped``, up to
+    :data:`DAMPED_ITERATIONS` steps: the jump from a frictionless to a rigid base on a
+    finely graded mesh diverged with full steps at every ``eps`` up to 1), then after one at
+    ten times its ``eps`` (up to :data:`EPS_START`); a later stage that fails, after one at
+    the geometric mean of the last ``eps`` solved and its own (down to a ratio
+    :data:`EPS_FINEST_RATIO`).
 
     Parameters
     ----------
@@ -218,6 +234,7 @@ def continue_in_eps(
     path = list(path)
     saved = state.vec.CreateVector()
     reached = None  # the last eps solved
+    damped = False
     while path:
         value = path[0]
         eps.Set(value)
@@ -230,12 +247,16 @@ def continue_in_eps(
                 history,
                 progress,
                 admissible,
+                max_iterations=DAMPED_ITERATIONS if damped else 30,
                 extra={**(extra or {}), "eps": value},
                 floor=floor,
+                damped=damped,
             )
         except ConvergenceError:
             state.vec.data = saved
-            if reached is None and value < EPS_START:
+            if reached is None and not damped:
+                damped = True
+            elif reached is None and value < EPS_START:
                 path.insert(0, min(10 * value, EPS_START))
             elif reached is not None and reached / value >= EPS_FINEST_RATIO:
                 path.insert(0, math.sqrt(reached * value))
