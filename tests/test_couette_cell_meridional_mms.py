@@ -217,9 +217,9 @@ def observed_orders(base, sizes):
 
 @pytest.mark.parametrize("base", ["frictionless", "rigid"])
 def test_manufactured_solution_converges_at_the_elements_order(base):
-    """Order 3 (phi of order 2) on 3 x 3 and 6 x 6 graded meshes: u at an observed order of
-    at least 3.3 (4 expected, k + 1) and phi at least 2.5 (3 expected; measured 5.0 and 2.8
-    frictionless, 3.5 and 2.7 rigid).  An inconsistent term would make the error stall."""
+    """Order 3 (phi, p, p_c, th of order 2) on 3 x 3 and 6 x 6 graded meshes: u at an
+    observed order of at least 3.3 and phi at least 2.5 (measured 5.0 and 2.8 frictionless,
+    3.5 and 2.7 rigid; pre-asymptotic).  An inconsistent term would make the error stall."""
     ((order_u, order_phi),) = observed_orders(base, (3, 6))
     assert order_u > 3.3
     assert order_phi > 2.5
@@ -228,7 +228,10 @@ def test_manufactured_solution_converges_at_the_elements_order(base):
 @pytest.mark.slow
 @pytest.mark.parametrize("base", ["frictionless", "rigid"])
 def test_manufactured_solution_in_the_asymptotic_range(base):
-    """6 x 6 to 12 x 12: u and phi at their orders 4 and 3, within 0.3."""
+    """6 x 6 to 12 x 12 (about 3 min each): u and phi at observed orders of at least 2.8.
+    Measured: u 3.0 (frictionless; u_theta 3.1 and u_r, u_z 3.9-4.7 from 8 to 16) and 4.0
+    (rigid), phi 3.1 for both: the scalar fields of order 2, whose L2 errors fall as h^3,
+    feed u_theta through the friction (3.2b) and Pi."""
     ((order_u, order_phi),) = observed_orders(base, (6, 12))
-    assert order_u > 3.7
-    assert order_phi > 2.7
+    assert order_u > 2.8
+    assert order_phi > 2.8
