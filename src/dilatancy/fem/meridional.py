@@ -24,15 +24,20 @@ The symmetric traceless tensors keep five components, ``zz = -rr - tt``.  Moment
 ``div(phi u) = 0`` (``div u`` itself, not ``th``, tested in phi's space: with ``th`` or a
 test space of order ``k`` the Jacobian is exactly singular, docs/couette_cell.md).  The lid
 stays at ``z = H`` (``u_z = 0``: the steady state of a lid that moved until its load
-balanced), the mass is free, and ``lam_N`` (a uniform source in the mass equation) holds
-the whole normal traction the medium puts on the lid at ``N``:
-``int_lid (-sigma_zz - N) r dr = 0`` with ``-sigma_zz = p + mu (Lam_rr + Lam_tt)``.
+balanced) and the mass is free: the level of the solution, which the mass equation leaves
+undetermined, is fixed by the load, ``int_lid (-sigma_zz - N) r dr = 0`` with
+``-sigma_zz = p + mu (Lam_rr + Lam_tt)`` (the whole normal traction the medium puts on the
+lid), the row of a global multiplier ``lam_N`` whose column is a uniform source in the mass
+equation (it comes out zero: with ``u.n = 0`` on every wall the mass equation tested with 1
+holds by itself).
 
 Walls: the swirl conditions of :mod:`dilatancy.fem.swirl` (slip (3.2a) as a strain rate and
 friction (3.2b) with ``N_n = p`` at the inner cylinder, the member ``S_rt = 0`` at the outer
 one); ``u_r = 0`` on the cylinders and ``u_z = 0`` on base and lid, with zero tangential
 traction and zero higher-order flux for the meridional components (a choice: (3.2) gives
-conditions for the swirl only, MODEL.md 10.4 iii); ``phi = phi_0`` at the inner cylinder
+conditions for the swirl only, MODEL.md 10.4 iii; friction and slip on ``u_z`` at the inner
+cylinder, MODEL.md 10.4 ii, and ``N_n = p - mu Lam_rr`` instead of ``p`` in the friction are
+not in this form); ``phi = phi_0`` at the inner cylinder
 (imposed strongly), ``d_n phi = 0`` elsewhere.  A rigid base (3.3) adds ``u = 0`` and
 ``d_n u = 0`` there: ``S_tz = S_rz = 0`` by the multipliers ``m_b``, ``m_bz``.
 

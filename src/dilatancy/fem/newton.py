@@ -90,7 +90,8 @@ def newton(
         increment that no longer falls by 0.3 per step ends the iteration as converged.
     damped : bool
         Halve each step (down to 1/64) until the residual norm falls (a backtracking line
-        search; default False: full steps, as long as they are admissible).
+        search; default False: full steps, as long as they are admissible).  Convergence is
+        declared on a full step only.
 
     Returns
     -------
@@ -157,7 +158,10 @@ def newton(
                 f"{label}{note}: Newton {iteration}: |du|/|U| {relative:.2e}, "
                 f"residual {residual:.2e}, step {step:g}"
             )
-        if relative < RELATIVE_TOLERANCE or (relative < floor and relative > 0.3 * previous):
+        full_step = step == 1.0  # a shortened step is no sign of convergence
+        if full_step and (
+            relative < RELATIVE_TOLERANCE or (relative < floor and relative > 0.3 * previous)
+        ):
             return iteration
         previous = relative
     raise ConvergenceError(
@@ -264,3 +268,4 @@ def continue_in_eps(
                 raise
             continue
         reached = path.pop(0)
+        damped = False  # the line search was for the jump; later stages take full steps

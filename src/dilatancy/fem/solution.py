@@ -365,6 +365,9 @@ class SecondaryFlowSolution(CouetteCellSolution):
         polynomial fields.  ``psi`` vanishes on the inner cylinder, and on the outer one
         to the discretisation error of the mass balance (:meth:`mass_defect`)."""
         r, z, _ = self._points(r, z)
+        case = self.case
+        r = np.clip(r, case.inner_radius, case.outer_radius)  # points on the walls, to round-off
+        z = np.clip(z, 0.0, case.height)
         out = np.empty(r.shape)
         nodes = np.asarray(self.radial_nodes)
         flat_r, flat_z, flat_out = r.ravel(), z.ravel(), out.reshape(-1)
@@ -450,7 +453,8 @@ class SecondaryFlowSolution(CouetteCellSolution):
         ``points = (n_r, n_z)`` refined by Nelder-Mead; ``mid_height_flux``: the upward
         mass flux at mid-height, ``max_r |psi(r, H/2)|`` with its sign (refined by a
         bounded search); ``meridional_speed_rms`` (``u_w``):
-        ``U_m = (int phi (u_r^2 + u_z^2) r / int r)^(1/2)``, mass weighted.
+        ``U_m = (int phi (u_r^2 + u_z^2) r / int r)^(1/2)``, weighted by phi and divided by
+        the volume.
         """
         import ngsolve as ng
         from scipy.optimize import minimize, minimize_scalar

@@ -86,8 +86,8 @@ def _mesh(ng: Any, case: CouetteCell, resolution: int) -> tuple[Any, int]:
     inner cylinder (``r = R_i + G s^1.5``, the shear layer) for constant phi; proportionally
     many (at least 1) uniform in z.  The secondary flow: ``r = R_i + G s^3`` (the
     sub-particle wall layer of phi where it is pulled to ``phi_0``, which drives the
-    vortex) and twice as many in z (about square elements at mid-gap: with half as many the
-    vortex strength did not converge monotonically, docs/couette_cell.md).  (With a rigid
+    vortex) and twice as many in z (with half as many the vortex strength did not converge
+    monotonically, docs/couette_cell.md).  (With a rigid
     base the staged swirl Newton diverged on a uniform radial mesh, and also with
     ``z = H t^1.5`` towards the base, at 8 and 12 elements: the corner where the sliding
     wall meets the fixed base is the hard part.)"""
