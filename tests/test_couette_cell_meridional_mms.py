@@ -6,8 +6,9 @@ components), ``p_c* = Pi(phi*)``; ``S* = D'(u*)`` and ``th* = div u*``.  The for
 equation is written here from the strong form of MODEL.md 10.1 ((2.9a) and (2.9c) multiplied
 by ``gdot``, (2.9b), the tensor Laplacian with its turning-basis terms, the divergence of
 the stress in cylindrical coordinates, ``div(phi u)``) with the boundary fluxes of every
-natural condition, the slip (3.2a), the member, friction (3.2b), the lid's load and, for a
-rigid base, (3.3); it is handed to the library's residual form as its ``source``.  The
+natural condition, the slip (3.2a) in both tangential directions, the member, the lid's load
+and, for a rigid base, (3.3); the friction (3.2b) enters as its value at the chosen fields.
+The forcing is handed to the library's residual form as its ``source``.  The
 discrete solution converges to the chosen fields only if that weak form is consistent with
 the strong one, every term included: observed orders in ``u`` (order 3) and ``phi``
 (order 2) under halving of the mesh.
@@ -22,7 +23,7 @@ ngsolve = pytest.importorskip("ngsolve")
 
 from dilatancy.fem import CouetteCell  # noqa: E402
 from dilatancy.fem.closure_forms import closure_expressions  # noqa: E402
-from dilatancy.fem.meridional import Meridional  # noqa: E402
+from dilatancy.fem.meridional import Meridional, inner_wall_friction  # noqa: E402
 from dilatancy.fem.newton import newton  # noqa: E402
 from dilatancy.fem.swirl import _mesh, _set_on_boundary  # noqa: E402
 
@@ -130,7 +131,7 @@ def manufactured(coupled):
     f_mass = phi * th + u["r"] * d(phi, r) + u["z"] * d(phi, z)
     dn_S = {c: d_n(S[c]) for c in COMPONENTS}
     # components of the higher-order flux that a multiplier carries on each wall
-    carried = {"left": ("rt",), "right": ("rt",), "top": (), "bottom": ()}
+    carried = {"left": ("rt", "rz"), "right": ("rt",), "top": (), "bottom": ()}
     if coupled.rigid:
         carried["bottom"] = ("tz", "rz")
 
@@ -145,14 +146,18 @@ def manufactured(coupled):
         out += -sum(((div_sigma[k] - (phi if k == "z" else 0)) * v[k] for k in v), 0) * r * dx
         for wall in ("left", "right", "top", "bottom"):
             out += sum((traction[k] * v[k] for k in v), 0) * r * ds(wall)
-        out += -(case.friction_ratio * mu * p * v["t"] * r) * ds("left")
+        wall = {"u_theta": u["t"], "u_z": u["z"], "p": p, "Lam_rr": Lam["rr"]}
+        t_theta, t_z = inner_wall_friction(wall, case)  # the data of (3.2b), as imposed
+        out += -(t_theta * v["t"] + t_z * v["z"]) * r * ds("left")
         out += f_p * V["p"] * r * dx + ell**2 * mu_b * Pi * d_n(th) * V["p"] * r * ds()
         out += f_pc * V["phi"] * r * dx - ell**2 * dPi * d_n(phi) * V["phi"] * r * ds()
         out += f_mass * V["p_c"] * r * dx
         lid = p + mu * (Lam["rr"] + Lam["tt"])
         out += (lid - N) * V["lam_N"] * r * ds("top")
         slip = u["t"] - U - 2 * case.slip * S["rt"]
-        out += slip * V["m_i"] * r * ds("left") + S["rt"] * V["m_o"] * r * ds("right")
+        slip_z = u["z"] - 2 * case.slip * S["rz"]
+        out += (slip * V["m_i"] + slip_z * V["m_iz"]) * r * ds("left")
+        out += S["rt"] * V["m_o"] * r * ds("right")
         if coupled.rigid:
             out += (S["tz"] * V["m_b"] + S["rz"] * V["m_bz"]) * r * ds("bottom")
         return out
@@ -218,20 +223,19 @@ def observed_orders(base, sizes):
 @pytest.mark.parametrize("base", ["frictionless", "rigid"])
 def test_manufactured_solution_converges_at_the_elements_order(base):
     """Order 3 (phi, p, p_c, th of order 2) on 3 x 3 and 6 x 6 graded meshes: u at an
-    observed order of at least 3.3 and phi at least 2.5 (measured 5.0 and 2.8 frictionless,
-    3.5 and 2.7 rigid; pre-asymptotic).  An inconsistent term would make the error stall."""
+    observed order of at least 2.7 and phi at least 2.5 (measured 3.3 and 2.8 frictionless,
+    3.0 and 2.7 rigid).  An inconsistent term would make the error stall."""
     ((order_u, order_phi),) = observed_orders(base, (3, 6))
-    assert order_u > 3.3
+    assert order_u > 2.7
     assert order_phi > 2.5
 
 
 @pytest.mark.slow
 @pytest.mark.parametrize("base", ["frictionless", "rigid"])
 def test_manufactured_solution_in_the_asymptotic_range(base):
-    """6 x 6 to 12 x 12 (about 3 min each): u and phi at observed orders of at least 2.8.
-    Measured: u 3.0 (frictionless; u_theta 3.1 and u_r, u_z 3.9-4.7 from 8 to 16) and 4.0
-    (rigid), phi 3.1 for both: the scalar fields of order 2, whose L2 errors fall as h^3,
-    feed u_theta through the friction (3.2b) and Pi."""
+    """6 x 6 to 12 x 12 (about 3 min each): u and phi at observed orders of at least 2.8
+    (the scalar fields of order 2, whose L2 errors fall as h^3, feed u_theta through the
+    friction (3.2b) and Pi; docs/couette_cell.md gives the measured orders by field)."""
     ((order_u, order_phi),) = observed_orders(base, (6, 12))
     assert order_u > 2.8
     assert order_phi > 2.8

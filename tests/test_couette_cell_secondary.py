@@ -227,19 +227,14 @@ def test_observed_order_helper():
 
 
 @pytest.mark.slow
-def test_mesh_convergence_and_the_documented_loaded_cell():
-    """Order 3 on 8 x 8, 12 x 12, 16 x 16 graded meshes (about 10 min on 2 cores): the rms
-    meridional speed and the vortex converge at an observed order of at least 2.5, the
-    slice mass defect falls with the mesh, and the 8 x 8 cell gives the numbers the first
-    implementation of the coupled system (docs/couette_cell.md, another linear solver with
-    static condensation and another start) recorded."""
-    sizes = (8, 12, 16)
+def test_mesh_convergence():
+    """Order 3 on 6 x 6, 8 x 8, 12 x 12 graded meshes (about 15 min on 2 cores): the rms
+    meridional speed and the vortex converge at an observed order of at least 2.5, and the
+    slice mass defect falls with the mesh."""
+    sizes = (6, 8, 12)
     runs = [solve_couette_cell(cell(), resolution=n, order=3) for n in sizes]
-    speeds = [s.vortex()["meridional_speed_rms"] for s in runs]
-    assert observed_order(speeds, sizes) > 2.5
+    vortices = [s.vortex() for s in runs]
+    for key in ("meridional_speed_rms", "mid_height_flux"):
+        assert observed_order([v[key] for v in vortices], sizes) > 2.5, key
     defects = [s.mass_defect() for s in runs]
     assert defects[0] > defects[1] > defects[2]
-    first = runs[0]
-    assert math.isclose(speeds[0], 2.081336e-5, rel_tol=1e-6)
-    assert math.isclose(first.inner_torque_total_over_mu(), 77015.9, rel_tol=2e-6)
-    assert math.isclose(first.mean_phi(), 0.6168020, abs_tol=1e-7)

@@ -15,12 +15,13 @@ field                     meaning                                          order
 ``p``                     pressure ((2.9c) times ``gdot``, E_p)            ``k - 1``
 ``phi``                   volume fraction (the mass constraint's pair)     ``k - 1``
 ``p_c``                   critical-state pressure (2.9b) (E_pc)            ``k - 1``
-``m_i, m_o`` (``m_b``)    higher-order fluxes at the walls (E_m)           ``k - 1``
+``m_i, m_iz, m_o``        higher-order fluxes at the walls (E_m)           ``k - 1``
 ``lam_N``                 global multiplier of the lid's load              a number
 ========================  ===============================================  ==========
 
 The symmetric traceless tensors keep five components, ``zz = -rr - tt``.  Momentum is
-``int (mu Lam - p I) : D(v) r + int phi v_z r - int_(R_i) mu_w p v_theta r = 0``; mass is
+``int (mu Lam - p I) : D(v) r + int phi v_z r - int_(R_i) t . v r = 0`` with ``t`` the
+friction of the inner cylinder (below); mass is
 ``div(phi u) = 0`` (``div u`` itself, not ``th``, tested in phi's space: with ``th`` or a
 test space of order ``k`` the Jacobian is exactly singular, docs/couette_cell.md).  The lid
 stays at ``z = H`` (``u_z = 0``: the steady state of a lid that moved until its load
@@ -31,15 +32,18 @@ lid), the row of a global multiplier ``lam_N`` whose column is a uniform source 
 equation (it comes out zero: with ``u.n = 0`` on every wall the mass equation tested with 1
 holds by itself).
 
-Walls: the swirl conditions of :mod:`dilatancy.fem.swirl` (slip (3.2a) as a strain rate and
-friction (3.2b) with ``N_n = p`` at the inner cylinder, the member ``S_rt = 0`` at the outer
-one); ``u_r = 0`` on the cylinders and ``u_z = 0`` on base and lid, with zero tangential
-traction and zero higher-order flux for the meridional components (a choice: (3.2) gives
-conditions for the swirl only, MODEL.md 10.4 iii; friction and slip on ``u_z`` at the inner
-cylinder, MODEL.md 10.4 ii, and ``N_n = p - mu Lam_rr`` instead of ``p`` in the friction are
-not in this form); ``phi = phi_0`` at the inner cylinder
-(imposed strongly), ``d_n phi = 0`` elsewhere.  A rigid base (3.3) adds ``u = 0`` and
-``d_n u = 0`` there: ``S_tz = S_rz = 0`` by the multipliers ``m_b``, ``m_bz``.
+Walls (MODEL.md 10.4): at the inner cylinder ``u_r = 0``, slip (3.2a) as a strain rate in
+both tangential directions, ``u_theta - u_w = 2 K d_p S_rt`` and ``u_z = 2 K d_p S_rz``
+(multipliers ``m_i``, ``m_iz`` carry the fluxes of ``S_rt``, ``S_rz``), and friction (3.2b)
+along the slip, ``t = mu_w N_n (u_w e_theta - u)/|u_w e_theta - u|`` with
+``N_n = p - mu Lam_rr`` (:func:`inner_wall_friction`); at the outer cylinder ``u_r = 0``, the
+member ``S_rt = 0`` (so ``u_theta = 0``), and zero tangential traction and higher-order flux
+in ``z`` (a choice: friction cannot hold at both walls, and (3.2) leaves the second condition
+on ``u_z`` open, MODEL.md 10.4 iii); ``u_z = 0`` on base and lid, with zero tangential
+traction and zero higher-order flux in ``r`` and ``theta`` (a frictionless lid and base);
+``phi = phi_0`` at the inner cylinder (imposed strongly), ``d_n phi = 0`` elsewhere.  A
+rigid base (3.3) adds ``u = 0`` and ``d_n u = 0`` there: ``S_tz = S_rz = 0`` by the
+multipliers ``m_b``, ``m_bz``.
 
 Staging (each a Newton solve; a failed step of a continuation is retried at half the
 stride): the uniform-phi swirl (:mod:`dilatancy.fem.swirl`, with its ``eps`` continuation
@@ -70,7 +74,7 @@ FIELDS = (
     *("u_r", "u_theta", "u_z"),
     *("S_rr", "S_tt", "S_rt", "S_rz", "S_tz"),
     *("Lam_rr", "Lam_tt", "Lam_rt", "Lam_rz", "Lam_tz"),
-    *("th", "p", "phi", "p_c", "m_i", "m_o", "lam_N"),
+    *("th", "p", "phi", "p_c", "m_i", "m_o", "m_iz", "lam_N"),
 )
 RIGID_BASE_FIELDS = ("m_b", "m_bz")
 #: The swirl block's components and their names here (same mesh, order and dofs).
@@ -151,6 +155,20 @@ def hydrostatic_start(case: CouetteCell, points: int = 2001) -> tuple[np.ndarray
     return z, column.y[0][::-1].copy()
 
 
+def inner_wall_friction(fields: dict[str, Any], case: CouetteCell) -> tuple[Any, Any]:
+    """The traction (3.2b) of the inner cylinder on the medium, ``(t_theta, t_z)``:
+    ``mu_w N_n`` along the slip ``u_w e_theta - u`` (MODEL.md 10.4), with the normal stress
+    ``N_n = -e_r.sigma.e_r = p - mu Lam_rr``.  ``fields`` maps ``u_theta``, ``u_z``, ``p``
+    and ``Lam_rr`` to coefficient expressions (trial functions or solved fields)."""
+    import ngsolve as ng
+
+    normal = fields["p"] - case.friction * fields["Lam_rr"]
+    slip_theta, slip_z = case.wall_velocity - fields["u_theta"], -fields["u_z"]
+    speed = ng.sqrt(slip_theta**2 + slip_z**2)
+    scale = case.friction_ratio * case.friction * normal / speed
+    return scale * slip_theta, scale * slip_z
+
+
 class Meridional:
     """The coupled system on a mesh: spaces, the residual form and the staged solve."""
 
@@ -186,6 +204,7 @@ class Meridional:
             ng.H1(mesh, order=k - 1),  # p_c
             ng.H1(mesh, order=k - 1, definedon=mesh.Boundaries("left")),  # m_i
             ng.H1(mesh, order=k - 1, definedon=mesh.Boundaries("right")),  # m_o
+            ng.H1(mesh, order=k - 1, definedon=mesh.Boundaries("left")),  # m_iz
             ng.NumberSpace(mesh),  # lam_N
         ]
         if self.rigid:
@@ -235,10 +254,12 @@ class Meridional:
             * r
             * dx
         )
-        terms += (U["m_i"] * Psi["rt"] * r) * ds("left") + (U["m_o"] * Psi["rt"] * r) * ds("right")
+        terms += (U["m_i"] * Psi["rt"] + U["m_iz"] * Psi["rz"]) * r * ds("left")
+        terms += (U["m_o"] * Psi["rt"] * r) * ds("right")
         # E_u: momentum with the weight -phi e_z; friction (3.2b) at the inner cylinder
         terms += (mu * _contract(Lam, Dv) - p * div_v + phi * V["u_z"]) * r * dx
-        terms += -(case.friction_ratio * mu * p * V["u_theta"] * r) * ds("left")
+        t_theta, t_z = inner_wall_friction(U, case)
+        terms += -(t_theta * V["u_theta"] + t_z * V["u_z"]) * r * ds("left")
         # E_p: (2.9c) times gdot, zero flux of th at the walls
         xi = V["p"]
         terms += (gdot * (p - p_c) + mu_b * p_c * th) * xi * r * dx
@@ -261,7 +282,9 @@ class Meridional:
         terms += (self.lid_normal_stress(U) - case.normal_stress) * V["lam_N"] * r * ds("top")
         # E_m: slip (3.2a) as a strain rate; the member S_rt = 0 at the outer cylinder
         slip = U["u_theta"] - case.wall_velocity - 2 * case.slip * S["rt"]
-        terms += (slip * V["m_i"] * r) * ds("left") + (S["rt"] * V["m_o"] * r) * ds("right")
+        slip_z = U["u_z"] - 2 * case.slip * S["rz"]
+        terms += (slip * V["m_i"] + slip_z * V["m_iz"]) * r * ds("left")
+        terms += (S["rt"] * V["m_o"] * r) * ds("right")
         if self.rigid:  # (3.3): d_n u = 0 on the base, S_tz = S_rz = 0
             terms += (
                 (

@@ -388,17 +388,19 @@ class SecondaryFlowSolution(CouetteCellSolution):
             np.max(np.abs(self.streamfunction(np.full(z.shape, self.case.outer_radius), z)))
         )
 
-    def _pressure_at_inner_wall(self, z: Array) -> Array:
-        _, _, points = self._points(np.full(z.shape, self.case.inner_radius), z)
-        return self._evaluate(self.component("p"), points, z.shape)
-
     def torque_over_mu(self, z: ArrayLike) -> Array:
         """Torque per unit height over ``2 pi mu`` on the inner cylinder at height ``z``,
-        shaped as ``z``: ``(mu_w/mu) p(R_i, z) R_i^2``, the friction (3.2b) with ``N_n = p``
-        as the form imposes it."""
+        shaped as ``z``: ``t_theta R_i^2 / mu``, the friction (3.2b) as the form imposes it
+        (:func:`~dilatancy.fem.meridional.inner_wall_friction`: ``mu_w N_n`` along the slip,
+        ``N_n = p - mu Lam_rr``)."""
+        from dilatancy.fem.meridional import inner_wall_friction
+
         z = np.asarray(z, dtype=float)
-        p = self._pressure_at_inner_wall(z)
-        return self.case.friction_ratio * p * self.case.inner_radius**2
+        case = self.case
+        _, _, points = self._points(np.full(z.shape, case.inner_radius), z)
+        names = ("u_theta", "u_z", "p", "Lam_rr")
+        t_theta, _ = inner_wall_friction({n: self.component(n) for n in names}, case)
+        return self._evaluate(t_theta, points, z.shape) * case.inner_radius**2 / case.friction
 
     def outer_torque_over_mu(self, z: ArrayLike) -> Array:
         """NaN, shaped as ``z``: with the meridional flow the weak reaction of the
@@ -412,8 +414,8 @@ class SecondaryFlowSolution(CouetteCellSolution):
         return np.full(z.shape, np.nan)
 
     def inner_torque_total_over_mu(self) -> float:
-        """``int_0^H torque_over_mu dz`` by Gauss quadrature on the mesh's rows (exact for
-        the polynomial ``p``), in ``rho_p g d_p^4``."""
+        """``int_0^H torque_over_mu dz`` by Gauss quadrature (8 points) on the mesh's rows,
+        in ``rho_p g d_p^4``."""
         n_z = self.mesh_info["elements_z"]
         edges = np.linspace(0.0, self.case.height, n_z + 1)
         x, w = _gauss(edges[:-1], edges[1:])
