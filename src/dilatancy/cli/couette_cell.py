@@ -42,7 +42,9 @@ def add_arguments(parser: argparse.ArgumentParser, name: str) -> None:
         type=int,
         default=16,
         metavar="N",
-        help="elements across the gap (2 to 256; the height gets proportionally many; default 16)",
+        help="elements across the gap (2 to 256; the height gets proportionally many; default "
+        "16; with gravity and variable phi the coupled secondary flow takes minutes at 8 "
+        "and an hour or more at 16 on 2 cores)",
     )
     parser.add_argument(
         "--order", type=int, default=3, metavar="K", help="element order (2 to 6; default 3)"

@@ -154,7 +154,7 @@ class CouetteCell(FlowCase):
             if value not in allowed:
                 extra = (
                     " (the free surface is not implemented: as p -> 0 the model degenerates, "
-                    "MODEL.md 10.9)"
+                    "docs/couette_cell.md)"
                     if value == "free-surface"
                     else ""
                 )
