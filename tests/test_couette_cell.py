@@ -280,7 +280,12 @@ def test_gravity_with_variable_phi_is_the_secondary_flow_case():
         ({"slip": -1.0}, "slip must be >= 0"),
         ({"friction_ratio": 1.5}, r"friction_ratio must be in \(0, 1\]"),
         ({"base": "sticky"}, "base must be one of rigid, frictionless"),
-        ({"top": "free-surface"}, "free surface is not implemented"),
+        ({"top": "flat"}, "top must be one of lid, free-surface"),
+        ({"top": "free-surface", "normal_stress": 0.0}, "normal_stress must be > 0"),
+        (
+            {"top": "free-surface", "constant_phi": False, "normal_stress": -1.0},
+            "normal_stress must be >= 0 with a free surface",
+        ),
         ({"normal_stress": None}, "normal_stress must be > 0"),
         ({"normal_stress": -2.0}, "normal_stress must be > 0"),
         ({"mean_phi": 0.6}, "mean_phi applies only without gravity"),
@@ -301,6 +306,7 @@ def test_bad_input_names_the_parameter_and_its_range(changes, match):
         ({"normal_stress": 5.0}, "normal_stress applies only with gravity"),
         ({"constant_phi": False}, "wall_phi is required"),
         ({"mean_phi": 0.65}, r"mean_phi must be in \(0.5, 0.63\)"),
+        ({"top": "free-surface"}, "needs gravity"),
     ],
 )
 def test_bad_input_without_gravity(changes, match):

@@ -77,6 +77,15 @@ def test_the_pure_swirl_is_exact_with_phi_natural(coarse):
     assert np.max(np.abs(phi - phi[:, :1])) < 1e-10
     assert np.max(phi) - np.min(phi) > 1e-4  # phi does vary, with depth
     assert values("u_theta")[10, 0] > 0.1
+    # against the column solved in z alone (solve_bvp): 9.7e-7 in phi, 7.0e-6 in p on 3 x 3
+    # (1.3e-7 and 1.3e-6 on 6 x 6), against a variation of phi of 2.2e-4 with depth
+    from dilatancy.fem.meridional import pure_swirl_column
+
+    z_column, phi_column, p_column = pure_swirl_column(case)
+    across = mesh(np.full(z_column.size, 0.5 * (R_I + R_O)), z_column)
+    for name, column, tolerance in (("phi", phi_column, 3e-6), ("p", p_column, 2e-5)):
+        solved = np.asarray(state.components[coupled.index(name)](across)).ravel()
+        assert np.max(np.abs(solved - column)) < tolerance, name
 
 
 def test_phi_takes_its_wall_value_and_is_dilated_at_the_wall_only(coarse):
@@ -179,6 +188,41 @@ def test_rigid_base():
     inner = solution.inner_torque_total_over_mu()
     assert math.isclose(solution.fixed_walls_torque_over_mu(), inner, rel_tol=1e-7)
     assert solution.vortex()["psi_extremum"] > 0
+
+
+def test_free_surface_without_surcharge():
+    """A free surface with N = 0 (flat to first order): the solve converges (the pure
+    swirl's column starts stage A), p stays positive on the top (sigma'_zz carries part of
+    the zero normal stress: the model does not reach p = 0 there), the elevation's
+    phi-weighted mean is zero (the mean load condition), the surface stands higher at the
+    inner cylinder than at the outer one, and the vortex is stronger than under the lid's
+    N = 23."""
+    solution = solve_couette_cell(
+        cell(top="free-surface", normal_stress=0.0), resolution=3, order=3
+    )
+    x = np.linspace(R_I, R_O, 2001)
+    top = solution.fields(x, np.full(x.size, H))
+    assert np.min(top["p"]) > 0.05
+    h = solution.surface_elevation(x)
+    weight = top["phi"] * x
+
+    def integral(f):
+        return np.sum(0.5 * (f[1:] + f[:-1]) * np.diff(x))
+
+    assert abs(integral(weight * h)) < 1e-6 * integral(np.abs(weight * h))
+    assert h[0] > 0.1 > -0.1 > h[-1]
+    assert solution.vortex()["psi_extremum"] > 3 * 4.9e-3  # 4.94e-3 under N = 23 on 6 x 6
+    ds = solution.to_dataset((21, 11))
+    assert np.allclose(ds.surface_elevation, solution.surface_elevation(ds.r.values))
+    assert 0 < ds.attrs["surface_slope_max"] < 0.1
+
+
+def test_free_surface_of_the_swirl_alone_is_flat():
+    """With constant phi the top carries -sigma_zz = p = N everywhere: no elevation."""
+    case = cell(top="free-surface", constant_phi=True, wall_phi=0.6, normal_stress=2.0)
+    solution = solve_couette_cell(case, resolution=3, order=3)
+    assert np.all(solution.surface_elevation(np.linspace(R_I, R_O, 5)) == 0.0)
+    assert solution.to_dataset((5, 5)).attrs["surface_slope_max"] == 0.0
 
 
 def test_command_line_writes_the_secondary_flow(tmp_path, capsys):

@@ -30,7 +30,10 @@ def add_arguments(parser: argparse.ArgumentParser, name: str) -> None:
         help=COUETTE_CELL_OPTIONS["base"][1],
     )
     parser.add_argument(
-        "--top", choices=("lid",), default="lid", help=COUETTE_CELL_OPTIONS["top"][1]
+        "--top",
+        choices=("lid", "free-surface"),
+        default="lid",
+        help=COUETTE_CELL_OPTIONS["top"][1],
     )
     parser.add_argument(
         "--no-gravity",
@@ -117,9 +120,32 @@ def run(args: argparse.Namespace) -> None:
     print(
         f"{info['elements_r']} x {info['elements_z']} elements of order {info['order']}, "
         f"{info['ndof']} dofs, {solution.newton_steps()} Newton steps, "
-        f"{solution.seconds:.1f} s; u_theta(R_i) {float(wall.isel(z=-1)):.6f} at the lid, "
+        f"{solution.seconds:.1f} s; u_theta(R_i) {float(wall.isel(z=-1)):.6f} at the top, "
         f"{float(wall.max()):.6f} at most; {_secondary_flow_summary(dataset)}"
     )
+    if "surface_elevation" in dataset:
+        print(_surface_summary(dataset))
+
+
+#: The free surface's largest slope for which its flat, first-order form is trusted.
+SURFACE_SLOPE_WARNING = 0.1
+
+
+def _surface_summary(dataset: object) -> str:
+    """The free surface's elevation range and slope, with a warning when it is steep."""
+    h = dataset["surface_elevation"]  # type: ignore[index]
+    slope = dataset.attrs["surface_slope_max"]  # type: ignore[attr-defined]
+    line = (
+        f"free surface: elevation {float(h.isel(r=0)):+.3g} d_p at the inner cylinder, "
+        f"{float(h.isel(r=-1)):+.3g} at the outer, {float(h.min()):+.3g} to "
+        f"{float(h.max()):+.3g}; slope at most {slope:.3g}"
+    )
+    if slope > SURFACE_SLOPE_WARNING:
+        line += (
+            f" (warning: above {SURFACE_SLOPE_WARNING:g}, the flat surface of the first-order "
+            "form is not accurate)"
+        )
+    return line
 
 
 def _secondary_flow_summary(dataset: object) -> str:

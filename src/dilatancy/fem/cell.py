@@ -26,7 +26,7 @@ __all__ = ["BASES", "COUETTE_CELL_OPTIONS", "TOPS", "CouetteCell"]
 #: ``u_z = 0``, no shear traction, natural higher-order fluxes.
 BASES = ("rigid", "frictionless")
 #: The top conditions: ``"lid"``: ``u_z = 0``, frictionless, ``sigma_zz = -N``.
-TOPS = ("lid",)
+TOPS = ("lid", "free-surface")
 
 
 @dataclass(frozen=True, init=False)
@@ -54,15 +54,21 @@ class CouetteCell(FlowCase):
         Volume mean of phi (``(2 / (R_o^2 - R_i^2)) integral phi r dr``, phi being
         independent of z): fixes the uniform ``p_c = P`` without gravity (required there).
     normal_stress : float or None
-        ``N``, the normal stress on the lid in ``rho_p g d_p`` (> 0): required with gravity
-        (mass then follows from the load, (3.4b)); not used without.
+        ``N``, the normal stress on the lid in ``rho_p g d_p`` (> 0), or the surcharge on a
+        free surface (>= 0; > 0 with ``constant_phi``): required with gravity (mass then
+        follows from the load, (3.4b)); not used without.
     outer_slip : float or None
         ``K_o`` at the outer cylinder (default ``slip``).  With the member ``S_rt = 0`` at
         the outer wall it does not enter: ``u_theta(R_o) = -2 K_o S_rt = 0``.
     base : {"rigid", "frictionless"}
         The base: rigid (3.3), ``u = 0`` and ``d_n u = 0``; or frictionless.
-    top : {"lid"}
-        A lid carrying ``N`` (frictionless).  The free surface is not implemented.
+    top : {"lid", "free-surface"}
+        A lid carrying ``N`` (frictionless), or a free surface under a surcharge ``N``, flat
+        to first order in its elevation: a steady surface is a streamline (``u_z = 0``), it
+        carries no shear traction, and its mean normal stress is ``N``, which is the lid's
+        problem; the normal stress's variation along it sets the elevation
+        ``h(r) = (-sigma_zz(r, H) - N) / phi(r, H)`` (its phi-weighted mean is zero: the mass
+        is kept), reported by the solution.  Gravity only.
     gravity : bool
         Gravity along ``-z`` (default True).
     wall_velocity : float
@@ -152,15 +158,7 @@ class CouetteCell(FlowCase):
         )
         for name, value, allowed in (("base", base, BASES), ("top", top, TOPS)):
             if value not in allowed:
-                extra = (
-                    " (the free surface is not implemented: as p -> 0 the model degenerates, "
-                    "docs/couette_cell.md)"
-                    if value == "free-surface"
-                    else ""
-                )
-                raise ParameterError(
-                    f"{name} must be one of {', '.join(allowed)}, got {value!r}{extra}"
-                )
+                raise ParameterError(f"{name} must be one of {', '.join(allowed)}, got {value!r}")
             set_(self, name, value)
         set_(self, "gravity", bool(gravity))
         speed = finite("wall_velocity", wall_velocity)
@@ -192,9 +190,16 @@ class CouetteCell(FlowCase):
             self._validate_no_gravity()
 
     def _validate_gravity(self) -> None:
-        if self.normal_stress is None or not self.normal_stress > 0:
+        if self.top == "free-surface" and not self.constant_phi:
+            if self.normal_stress is None or not self.normal_stress >= 0:
+                raise ParameterError(
+                    "normal_stress must be >= 0 with a free surface (the surcharge N, "
+                    f"rho_p g d_p), got {self.normal_stress!r}"
+                )
+        elif self.normal_stress is None or not self.normal_stress > 0:
             raise ParameterError(
-                "normal_stress must be > 0 with gravity (N on the lid, rho_p g d_p), "
+                "normal_stress must be > 0 with gravity (N on the lid, rho_p g d_p; with "
+                "constant_phi p_c = N at the top and the swirl degenerates as N -> 0), "
                 f"got {self.normal_stress!r}"
             )
         if self.mean_phi is not None:
@@ -214,6 +219,8 @@ class CouetteCell(FlowCase):
         self.closure.check_volume_fraction(self.wall_phi, "wall_phi")
 
     def _validate_no_gravity(self) -> None:
+        if self.top == "free-surface":
+            raise ParameterError("top = 'free-surface' needs gravity (its elevation is set by it)")
         if self.normal_stress is not None:
             raise ParameterError(
                 "normal_stress applies only with gravity (without it mean_phi fixes p_c)"
@@ -298,6 +305,10 @@ COUETTE_CELL_OPTIONS: dict[str, tuple[type, str]] = {
         "mu_b = (n - 1)/(n mu) of (2.9c); the secondary flow only",
     ),
     "base": (str, "rigid (u = 0, d_n u = 0; default) or frictionless"),
-    "top": (str, "lid (carries N, frictionless; the only top so far)"),
+    "top": (
+        str,
+        "lid (carries N, frictionless; default) or free-surface (surcharge N >= 0, flat to "
+        "first order: its elevation is an output)",
+    ),
     **RHEOLOGY_OPTIONS,
 }

@@ -48,7 +48,8 @@ multipliers ``m_b``, ``m_bz``.
 Staging (each a Newton solve; a failed step of a continuation is retried at half the
 stride): the uniform-phi swirl (:mod:`dilatancy.fem.swirl`, with its ``eps`` continuation
 for a rigid base) gives the swirl; with ``phi`` natural at every wall the exact solution of
-the full system is then a pure swirl with ``phi = phi(z)`` (stage A, MODEL.md 10.1); last,
+the full system is then a pure swirl with ``phi = phi(z)`` (stage A, MODEL.md 10.1),
+started from that column solved in ``z`` (:func:`pure_swirl_column`); last,
 ``phi`` at the inner cylinder is pulled from its stage-A trace to ``phi_0`` (stage B), each
 step started from the tangent predictor (the linearised response to the new wall data);
 the stride halves on a failure and doubles after an easy step.
@@ -67,7 +68,14 @@ from dilatancy.fem.cell import CouetteCell
 from dilatancy.fem.closure_forms import closure_expressions
 from dilatancy.fem.newton import continue_in_eps, newton, predict
 
-__all__ = ["FIELDS", "Meridional", "hydrostatic_start"]
+__all__ = [
+    "FIELDS",
+    "Meridional",
+    "hydrostatic_start",
+    "inner_wall_friction",
+    "pure_swirl_column",
+    "top_normal_stress",
+]
 
 #: The components of the coupled space, in order (the rigid base appends ``m_b``, ``m_bz``).
 FIELDS = (
@@ -77,6 +85,8 @@ FIELDS = (
     *("th", "p", "phi", "p_c", "m_i", "m_o", "m_iz", "lam_N"),
 )
 RIGID_BASE_FIELDS = ("m_b", "m_bz")
+#: The smallest load of the start (:func:`start_case`), ``rho_p g d_p``.
+START_LOAD = 0.1
 #: The swirl block's components and their names here (same mesh, order and dofs).
 SWIRL_FIELDS = ("u_theta", "S_rt", "S_tz", "Lam_rt", "Lam_tz", "m_i", "m_o", "m_b")
 #: Stage B's first stride of the continuation in ``phi`` at the inner cylinder, and the
@@ -155,6 +165,69 @@ def hydrostatic_start(case: CouetteCell, points: int = 2001) -> tuple[np.ndarray
     return z, column.y[0][::-1].copy()
 
 
+def start_case(case: CouetteCell) -> CouetteCell:
+    """The cell whose uniform-phi swirl and hydrostatic column start the solve: ``case``
+    under a lid loaded with at least :data:`START_LOAD` (a free surface may carry no
+    surcharge, ``N = 0``, where ``Pi^-1(0) = phi_min`` and ``Pi'`` vanishes at the top)."""
+    return case.replace(top="lid", normal_stress=max(case.normal_stress, START_LOAD))
+
+
+def pure_swirl_column(
+    case: CouetteCell, points: int = 2001
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The pure swirl's column ``phi(z)``, ``p(z)``: the exact stage-A solution (MODEL.md
+    10.1) as a two-point boundary-value problem in ``z`` (scipy's ``solve_bvp``).
+
+    With ``u_r = u_z = 0`` and phi natural at every wall, ``p = p_c`` (2.9c with
+    ``div u = 0``), ``sigma'_zz = 0``, and
+
+    ``dp/dz = -phi`` (the weight),  ``p = Pi(phi) - ell^2 Pi'(phi) phi''`` (2.9b),
+    ``phi'(0) = phi'(H) = 0``,  ``p(H) = N``,
+
+    started from the hydrostatic column (:func:`hydrostatic_start`) of :func:`start_case`.
+
+    Returns
+    -------
+    z, phi, p : ndarray, shape (points,)
+        Heights from the base (``d_p``), phi and ``p`` (``rho_p g d_p``) there.
+
+    Raises
+    ------
+    ConvergenceError
+        When ``solve_bvp`` does not converge (with its maximum residual).
+    """
+    from scipy.integrate import solve_bvp
+
+    closure, ell2 = case.closure, case.ell**2
+    z, p = hydrostatic_start(start_case(case), points)
+    phi = closure.volume_fraction(p)
+
+    def slopes(_: np.ndarray, y: np.ndarray) -> np.ndarray:
+        Pi, dPi, _ = closure.pressure_and_derivatives(y[0])
+        return np.vstack([y[1], (Pi - y[2]) / (ell2 * dPi), -y[0]])
+
+    def ends(bottom: np.ndarray, top: np.ndarray) -> np.ndarray:
+        return np.array([bottom[1], top[1], top[2] - case.normal_stress])
+
+    with np.errstate(all="ignore"):  # a trial outside the closure's domain fails the solve
+        column = solve_bvp(
+            slopes, ends, z, np.vstack([phi, np.gradient(phi, z), p]), tol=1e-8,
+            max_nodes=100_000,
+        )  # fmt: skip
+    if not column.success:
+        residual = float(np.max(column.rms_residuals)) if column.rms_residuals.size else math.inf
+        raise ConvergenceError(f"the pure swirl's column: {column.message}", residual)
+    phi, _, p = column.sol(z)
+    return z, phi, p
+
+
+def top_normal_stress(fields: dict[str, Any], case: CouetteCell) -> Any:
+    """``-sigma_zz = p + mu (Lam_rr + Lam_tt)``: the normal traction the medium puts on
+    the lid (or on a flat free surface).  ``fields`` maps ``p``, ``Lam_rr`` and ``Lam_tt``
+    to coefficient expressions (trial functions or solved fields)."""
+    return fields["p"] + case.friction * (fields["Lam_rr"] + fields["Lam_tt"])
+
+
 def inner_wall_friction(fields: dict[str, Any], case: CouetteCell) -> tuple[Any, Any]:
     """The traction (3.2b) of the inner cylinder on the medium, ``(t_theta, t_z)``:
     ``mu_w N_n`` along the slip ``u_w e_theta - u`` (MODEL.md 10.4), with the normal stress
@@ -211,10 +284,6 @@ class Meridional:
             bottom = mesh.Boundaries("bottom")
             spaces += [ng.H1(mesh, order=k - 1, definedon=bottom) for _ in range(2)]
         return ng.FESpace(spaces)
-
-    def lid_normal_stress(self, fields: dict[str, Any]) -> Any:
-        """``-sigma_zz = p + mu (Lam_rr + Lam_tt)``: the normal traction on the lid."""
-        return fields["p"] + self.case.friction * (fields["Lam_rr"] + fields["Lam_tt"])
 
     def form(self, space: Any, source: Callable[[dict[str, Any]], Any] | None = None) -> Any:
         """The residual of E_S, E_Lam, E_u, E_p, E_pc, E_mass, E_m and the load.
@@ -279,7 +348,7 @@ class Meridional:
         mass_flux = phi * div_u + U["u_r"] * ng.grad(phi)[0] + U["u_z"] * ng.grad(phi)[1]
         terms += (mass_flux + U["lam_N"]) * eta * r * dx
         # the load: the mean normal traction on the lid is N
-        terms += (self.lid_normal_stress(U) - case.normal_stress) * V["lam_N"] * r * ds("top")
+        terms += (top_normal_stress(U, case) - case.normal_stress) * V["lam_N"] * r * ds("top")
         # E_m: slip (3.2a) as a strain rate; the member S_rt = 0 at the outer cylinder
         slip = U["u_theta"] - case.wall_velocity - 2 * case.slip * S["rt"]
         slip_z = U["u_z"] - 2 * case.slip * S["rz"]
@@ -314,13 +383,13 @@ class Meridional:
         return inside
 
     def start(self, state: Any, swirl_state: Any, swirl_names: tuple[str, ...]) -> None:
-        """Stage A's start: the uniform-phi swirl, ``phi = Pi^-1(p)`` and ``p = p_c = p(z)``
-        of the hydrostatic column (:func:`hydrostatic_start`)."""
+        """Stage A's start: the uniform-phi swirl, and ``phi(z)``, ``p = p_c = p(z)`` of the
+        exact column (:func:`pure_swirl_column`; the hydrostatic column
+        ``phi = Pi^-1(p)`` took stage A out of the closure's domain for ``N <= 5``)."""
         ng, case = self.ng, self.case
         for k, name in enumerate(swirl_names):  # same mesh, order and component spaces
             state.components[self.index(name)].vec.data = swirl_state.components[k].vec
-        _, p = hydrostatic_start(case)
-        phi = case.closure.volume_fraction(p)
+        _, phi, p = pure_swirl_column(case)
         R_i, R_o, H = case.inner_radius, case.outer_radius, case.height
 
         def column(values: np.ndarray) -> Any:  # a function of z alone on the cell

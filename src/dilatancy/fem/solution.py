@@ -210,6 +210,13 @@ class CouetteCellSolution:
             total -= ng.Integrate(t * ng.x**2, mesh, ng.BND, definedon=bottom, order=order)
         return float(total)
 
+    def surface_elevation(self, r: ArrayLike) -> Array:
+        """The elevation ``h(r)`` (``d_p``) of a free surface above ``z = H``, to first
+        order (:meth:`SecondaryFlowSolution.surface_elevation`): zero for the swirl alone,
+        whose ``-sigma_zz = p = N`` on the whole top (``sigma'_zz = 0``).  Same shape as
+        ``r``."""
+        return np.zeros_like(np.asarray(r, dtype=float))
+
     def newton_steps(self) -> int:
         """Newton steps over all stages."""
         return len(self.history)
@@ -255,6 +262,17 @@ class CouetteCellSolution:
                 "(weak wall traction)",
             },
         )
+        if case.top == "free-surface":
+            h = self.surface_elevation(r)
+            data["surface_elevation"] = (
+                ("r",),
+                h,
+                {
+                    "units": "d_p",
+                    "long_name": "elevation of the free surface above z = H (first order: "
+                    "(-sigma_zz(r, H) - N) / phi(r, H))",
+                },
+            )
         ds = xr.Dataset(
             data,
             coords={
@@ -275,6 +293,8 @@ class CouetteCellSolution:
         ds.attrs["fixed_walls_torque_total_over_mu"] = self.fixed_walls_torque_over_mu()
         if self.critical_pressure is not None:
             ds.attrs["critical_pressure"] = self.critical_pressure
+        if case.top == "free-surface":
+            ds.attrs["surface_slope_max"] = float(np.max(np.abs(np.gradient(h, r))))
         return ds
 
     def write(self, path: str | os.PathLike[str], points: tuple[int, int] = (81, 81)) -> Path:
@@ -421,20 +441,42 @@ class SecondaryFlowSolution(CouetteCellSolution):
         x, w = _gauss(edges[:-1], edges[1:])
         return float(np.sum(self.torque_over_mu(x.ravel()) * w.ravel()))
 
+    def _on_top(self, r: Array) -> dict[str, Array]:
+        """``p``, phi and ``-sigma_zz`` (:func:`~dilatancy.fem.meridional.top_normal_stress`)
+        at the radii ``r`` of the top."""
+        from dilatancy.fem.meridional import top_normal_stress
+
+        case = self.case
+        _, _, points = self._points(r, np.full(r.shape, case.height))
+        names = ("p", "phi", "Lam_rr", "Lam_tt")
+        fields = {name: self.component(name) for name in names}
+        return {
+            "p": self._evaluate(fields["p"], points, r.shape),
+            "phi": self._evaluate(fields["phi"], points, r.shape),
+            "normal_stress": self._evaluate(top_normal_stress(fields, case), points, r.shape),
+        }
+
     def lid_means(self) -> dict[str, float]:
         """Means over the lid weighted by ``r``: ``p`` and ``-sigma_zz = p + mu (Lam_rr +
         Lam_tt)`` (the load condition holds the latter at ``N``)."""
-        case = self.case
         x, w = _gauss(np.asarray(self.radial_nodes[:-1]), np.asarray(self.radial_nodes[1:]))
         r, weight = x.ravel(), (x * w).ravel()
-        _, _, points = self._points(r, np.full(r.shape, case.height))
-        p = self._evaluate(self.component("p"), points, r.shape)
-        lam = self._evaluate(self.component("Lam_rr") + self.component("Lam_tt"), points, r.shape)
+        top = self._on_top(r)
         total = np.sum(weight)
         return {
-            "p": float(np.sum(p * weight) / total),
-            "normal_stress": float(np.sum((p + case.friction * lam) * weight) / total),
+            "p": float(np.sum(top["p"] * weight) / total),
+            "normal_stress": float(np.sum(top["normal_stress"] * weight) / total),
         }
+
+    def surface_elevation(self, r: ArrayLike) -> Array:
+        """The elevation ``h(r)`` (``d_p``) of a free surface above ``z = H``, to first
+        order: ``-sigma_zz(r, H + h) = N`` with ``d(-sigma_zz)/dz = -phi`` gives
+        ``h = (-sigma_zz(r, H) - N) / phi(r, H)``; the load condition makes its
+        phi-weighted mean ``int phi h r dr`` zero (the mass is kept).  Same shape as ``r``."""
+        r = np.asarray(r, dtype=float)
+        top = self._on_top(r.ravel())
+        h = (top["normal_stress"] - self.case.normal_stress) / top["phi"]
+        return h.reshape(r.shape)
 
     def mean_phi(self) -> float:
         """The volume mean of phi, ``int phi r / int r`` (the mass over the volume)."""

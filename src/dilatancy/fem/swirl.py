@@ -487,17 +487,18 @@ def _solve_secondary_flow(
 ) -> CouetteCellSolution:
     """Gravity with variable phi: the uniform-phi swirl on the same mesh, then the coupled
     system (:class:`~dilatancy.fem.meridional.Meridional`)."""
-    from dilatancy.fem.meridional import SWIRL_FIELDS, Meridional, hydrostatic_start
+    from dilatancy.fem.meridional import SWIRL_FIELDS, Meridional, hydrostatic_start, start_case
     from dilatancy.fem.solution import SecondaryFlowSolution
 
     history: list[dict[str, Any]] = []
     with ng.TaskManager():
         mesh, nz = _mesh(ng, case, resolution)
-        _, p = hydrostatic_start(case)
+        loaded = start_case(case)
+        _, p = hydrostatic_start(loaded)
         swirl_phi = float(np.mean(case.closure.volume_fraction(p)))
         swirl = _Swirl(
             ng,
-            case.replace(constant_phi=True, wall_phi=swirl_phi, outer_phi=None),
+            loaded.replace(constant_phi=True, wall_phi=swirl_phi, outer_phi=None),
             mesh,
             order,
             None,
