@@ -5,9 +5,11 @@ keeps its finished meshes and resumes after them).
 
 Run: .venv/bin/python docs/couette_cell_study.py {frictionless|rigid} OUT.jsonl N [N ...]
      [--order K] [--height H] [--ell L] [--slip K] [--friction-ratio R]
+     [--normal-stress N] [--top lid|free-surface]
 
-(the options change the cell's fill height, non-local length, slip and wall friction ratio;
-a row records all four.)
+(the options change the cell's fill height, non-local length, slip, wall friction ratio,
+load and top; a row records them all; a free surface's row adds its elevation at the walls,
+its largest and the smallest p on the top.)
 """
 
 from __future__ import annotations
@@ -33,9 +35,10 @@ CELL = {
 }
 
 #: The inputs a study may change, and their values in :data:`CELL` (``ell``: the model's).
-VARIED = ("height", "ell", "slip", "friction_ratio")
+VARIED = ("height", "ell", "slip", "friction_ratio", "normal_stress", "top")
 DEFAULTS = {"height": CELL["height"], "ell": 10.0, "slip": CELL["slip"],
-            "friction_ratio": CELL["friction_ratio"]}  # fmt: skip
+            "friction_ratio": CELL["friction_ratio"], "normal_stress": CELL["normal_stress"],
+            "top": "lid"}  # fmt: skip
 
 
 def measure(base: str, resolution: int, order: int, changes: dict[str, float]) -> dict:
@@ -60,6 +63,22 @@ def measure(base: str, resolution: int, order: int, changes: dict[str, float]) -
         "mass_defect": solution.mass_defect(),
         "newton_steps": solution.newton_steps(),
         "seconds": round(time.perf_counter() - start, 1),
+        **(_surface(solution) if case.top == "free-surface" else {}),
+    }
+
+
+def _surface(solution) -> dict:
+    """A free surface's elevation at the walls and at most, and the least p on it."""
+    import numpy as np
+
+    case = solution.case
+    r = np.linspace(case.inner_radius, case.outer_radius, 401)
+    h = solution.surface_elevation(r)
+    return {
+        "elevation_inner": float(h[0]),
+        "elevation_outer": float(h[-1]),
+        "elevation_max_abs": float(np.max(np.abs(h))),
+        "top_p_min": float(np.min(solution.fields(r, np.full(r.size, case.height))["p"])),
     }
 
 
@@ -77,7 +96,7 @@ def main(argv: list[str]) -> None:
     for name in VARIED:
         argv, value = _option(argv, "--" + name.replace("_", "-"))
         if value is not None:
-            changes[name] = float(value)
+            changes[name] = value if name == "top" else float(value)
     base, out, sizes = argv[0], Path(argv[1]), [int(n) for n in argv[2:]]
     wanted = tuple(changes.get(name, DEFAULTS[name]) for name in VARIED)
     done = set()

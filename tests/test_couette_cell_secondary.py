@@ -214,7 +214,7 @@ def test_free_surface_without_surcharge():
     assert solution.vortex()["psi_extremum"] > 3 * 4.9e-3  # 4.94e-3 under N = 23 on 6 x 6
     ds = solution.to_dataset((21, 11))
     assert np.allclose(ds.surface_elevation, solution.surface_elevation(ds.r.values))
-    assert 0 < ds.attrs["surface_slope_max"] < 0.1
+    assert 0 < ds.attrs["surface_elevation_max_abs"] < 1.0  # sub-particle: flat to 1e-2 of H
 
 
 def test_free_surface_of_the_swirl_alone_is_flat():
@@ -222,7 +222,7 @@ def test_free_surface_of_the_swirl_alone_is_flat():
     case = cell(top="free-surface", constant_phi=True, wall_phi=0.6, normal_stress=2.0)
     solution = solve_couette_cell(case, resolution=3, order=3)
     assert np.all(solution.surface_elevation(np.linspace(R_I, R_O, 5)) == 0.0)
-    assert solution.to_dataset((5, 5)).attrs["surface_slope_max"] == 0.0
+    assert solution.to_dataset((5, 5)).attrs["surface_elevation_max_abs"] == 0.0
 
 
 def test_command_line_writes_the_secondary_flow(tmp_path, capsys):

@@ -127,23 +127,25 @@ def run(args: argparse.Namespace) -> None:
         print(_surface_summary(dataset))
 
 
-#: The free surface's largest slope for which its flat, first-order form is trusted.
-SURFACE_SLOPE_WARNING = 0.1
+#: The free surface's largest elevation, in units of ``ell``, for which its flat,
+#: first-order form is trusted (the fields vary over ``ell``: the error is ~ ``h / ell``).
+SURFACE_ELEVATION_WARNING = 0.1
 
 
 def _surface_summary(dataset: object) -> str:
-    """The free surface's elevation range and slope, with a warning when it is steep."""
+    """The free surface's elevation at the walls and at most, with a warning when it is
+    not small against ``ell``."""
     h = dataset["surface_elevation"]  # type: ignore[index]
-    slope = dataset.attrs["surface_slope_max"]  # type: ignore[attr-defined]
+    largest = dataset.attrs["surface_elevation_max_abs"]  # type: ignore[attr-defined]
+    ell = dataset.attrs["ell"]  # type: ignore[attr-defined]
     line = (
         f"free surface: elevation {float(h.isel(r=0)):+.3g} d_p at the inner cylinder, "
-        f"{float(h.isel(r=-1)):+.3g} at the outer, {float(h.min()):+.3g} to "
-        f"{float(h.max()):+.3g}; slope at most {slope:.3g}"
+        f"{float(h.isel(r=-1)):+.3g} at the outer, {largest:.3g} at most"
     )
-    if slope > SURFACE_SLOPE_WARNING:
+    if largest > SURFACE_ELEVATION_WARNING * ell:
         line += (
-            f" (warning: above {SURFACE_SLOPE_WARNING:g}, the flat surface of the first-order "
-            "form is not accurate)"
+            f" (warning: above {SURFACE_ELEVATION_WARNING:g} ell, the flat surface of the "
+            "first-order form is not accurate)"
         )
     return line
 

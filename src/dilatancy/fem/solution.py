@@ -294,7 +294,7 @@ class CouetteCellSolution:
         if self.critical_pressure is not None:
             ds.attrs["critical_pressure"] = self.critical_pressure
         if case.top == "free-surface":
-            ds.attrs["surface_slope_max"] = float(np.max(np.abs(np.gradient(h, r))))
+            ds.attrs["surface_elevation_max_abs"] = float(np.max(np.abs(h)))
         return ds
 
     def write(self, path: str | os.PathLike[str], points: tuple[int, int] = (81, 81)) -> Path:
