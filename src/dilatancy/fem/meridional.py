@@ -46,10 +46,11 @@ rigid base (3.3) adds ``u = 0`` and ``d_n u = 0`` there: ``S_tz = S_rz = 0`` by 
 multipliers ``m_b``, ``m_bz``.
 
 Staging (each a Newton solve; a failed step of a continuation is retried at half the
-stride): the uniform-phi swirl (:mod:`dilatancy.fem.swirl`, with its ``eps`` continuation
-for a rigid base) gives the swirl; with ``phi`` natural at every wall the exact solution of
-the full system is then a pure swirl with ``phi = phi(z)`` (stage A, MODEL.md 10.1),
-started from that column solved in ``z`` (:func:`pure_swirl_column`); last,
+stride): the swirl block (:mod:`dilatancy.fem.swirl`, with its ``eps`` continuation for a
+rigid base) gives the swirl; with ``phi`` natural at every wall the exact solution of the
+full system is then a pure swirl with ``phi = phi(z)`` (stage A, MODEL.md 10.1), whose
+column, solved in ``z`` (:func:`pure_swirl_column`), gives the swirl's ``phi`` and ``p_c``
+and stage A's start; last,
 ``phi`` at the inner cylinder is pulled from its stage-A trace to ``phi_0`` (stage B), each
 step started from the tangent predictor (the linearised response to the new wall data);
 the stride halves on a failure and doubles after an easy step.

@@ -342,15 +342,18 @@ def _reaction_traction(
 class _Swirl:
     """The swirl block: spaces, the residual form of each base, and its staged solve."""
 
-    def __init__(
-        self, ng: Any, case: CouetteCell, mesh: Any, order: int, phi: Any, P: float | None
-    ) -> None:
+    def __init__(self, ng: Any, case: CouetteCell, mesh: Any, order: int, phi: Any, P: Any) -> None:
+        """``phi`` and ``P``: the fields of a variable phi, ``phi`` and the uniform
+        ``p_c = P`` (a number) without gravity, or with gravity the pure swirl's column
+        ``phi(z)`` and ``p_c(z)`` (GridFunctions); None with constant phi."""
         self.ng, self.case, self.mesh, self.order = ng, case, mesh, order
         z = ng.y
-        if case.gravity:  # hydrostatic below the lid: p = p_c = N + phi (H - z)
+        self.uniform_pressure = None
+        if case.gravity and case.constant_phi:  # hydrostatic: p = p_c = N + phi (H - z)
             phi_c = case.uniform_phi
             self.p_c = case.normal_stress + phi_c * (case.height - z)
-            self.uniform_pressure = None
+        elif case.gravity:  # the column of stage A (meridional.pure_swirl_column)
+            self.p_c = P
         elif case.constant_phi:
             self.uniform_pressure = float(case.closure.pressure(case.mean_phi))
             self.p_c = ng.CoefficientFunction(self.uniform_pressure)
@@ -485,25 +488,29 @@ def _solve_secondary_flow(
     eps: float,
     start: float,
 ) -> CouetteCellSolution:
-    """Gravity with variable phi: the uniform-phi swirl on the same mesh, then the coupled
-    system (:class:`~dilatancy.fem.meridional.Meridional`)."""
-    from dilatancy.fem.meridional import SWIRL_FIELDS, Meridional, hydrostatic_start, start_case
+    """Gravity with variable phi: the swirl on the same mesh with the pure swirl's column
+    ``phi(z)``, ``p_c(z)`` (:func:`~dilatancy.fem.meridional.pure_swirl_column` of
+    :func:`~dilatancy.fem.meridional.start_case`: stage A's exact solution, for loads of at
+    least :data:`~dilatancy.fem.meridional.START_LOAD`), then the coupled system
+    (:class:`~dilatancy.fem.meridional.Meridional`)."""
+    from dilatancy.fem.meridional import (
+        SWIRL_FIELDS,
+        Meridional,
+        pure_swirl_column,
+        start_case,
+    )
     from dilatancy.fem.solution import SecondaryFlowSolution
 
     history: list[dict[str, Any]] = []
     with ng.TaskManager():
         mesh, nz = _mesh(ng, case, resolution)
-        loaded = start_case(case)
-        _, p = hydrostatic_start(loaded)
-        swirl_phi = float(np.mean(case.closure.volume_fraction(p)))
-        swirl = _Swirl(
-            ng,
-            loaded.replace(constant_phi=True, wall_phi=swirl_phi, outer_phi=None),
-            mesh,
-            order,
-            None,
-            None,
-        )
+        # the swirl of stage A's exact solution: phi(z) and p_c(z) of the column
+        column = [ng.GridFunction(ng.H1(mesh, order=order - 1)) for _ in range(2)]
+        _, phi_z, p_z = pure_swirl_column(start_case(case))
+        R_i, R_o, H = case.inner_radius, case.outer_radius, case.height
+        for field, values in zip(column, (phi_z, p_z), strict=True):  # functions of z alone
+            field.Set(ng.VoxelCoefficient((R_i, 0.0), (R_o, H), np.column_stack([values] * 2)))
+        swirl = _Swirl(ng, case, mesh, order, *column)
         coupled = Meridional(ng, case, mesh, order)
         swirl.floor = coupled.floor
         _, swirl_state = swirl.solve(history, progress, coupled.staged_eps(eps))
