@@ -217,6 +217,21 @@ def test_free_surface_without_surcharge():
     assert 0 < ds.attrs["surface_elevation_max_abs"] < 1.0  # sub-particle: flat to 1e-2 of H
 
 
+def test_rigid_base_below_a_free_surface_with_a_small_surcharge():
+    """A rigid base below a free surface under N = 0.2 converges (from the swirl of the
+    pure swirl's column; with a uniform-phi swirl stage A failed for N <= 5): u = 0 on the
+    base, the vortex turns the same way and is stronger than under the lid's N = 23
+    (2.5e-3 on 6 x 6 to 12 x 12), the surface stands higher at the inner cylinder."""
+    solution = solve_couette_cell(
+        cell(base="rigid", top="free-surface", normal_stress=0.2), resolution=3, order=3
+    )
+    base = solution.fields(np.linspace(R_I, R_O, 11), np.zeros(11))
+    assert max(np.max(np.abs(base[name])) for name in ("u_r", "u_theta", "u_z")) < 1e-12
+    assert solution.vortex()["psi_extremum"] > 3 * 2.5e-3
+    h = solution.surface_elevation(np.array([R_I, R_O]))
+    assert h[0] > 0 > h[1]
+
+
 def test_free_surface_of_the_swirl_alone_is_flat():
     """With constant phi the top carries -sigma_zz = p = N everywhere: no elevation."""
     case = cell(top="free-surface", constant_phi=True, wall_phi=0.6, normal_stress=2.0)
