@@ -986,7 +986,8 @@ def plot_couette_cell(dataset: xr.Dataset) -> Any:
     ax_t.yaxis.set_inverted(True)
     ax_t.set(
         xlabel=r"torque per height $T/(2\pi\mu\,\rho_p g d_p^3)$",
-        ylabel=r"depth $(H - z)/d_p$ (below the lid)",
+        ylabel=r"depth $(H - z)/d_p$ (below the "
+        + ("free surface)" if dataset.attrs.get("top") == "free-surface" else "lid)"),
     )
     ax_t.legend(fontsize="small")
     _plain_ticks(fig)
