@@ -192,44 +192,47 @@ def test_rigid_base():
 
 def test_free_surface_without_surcharge():
     """A free surface with N = 0 (flat to first order): the solve converges (the pure
-    swirl's column starts stage A), p stays positive on the top (sigma'_zz carries part of
-    the zero normal stress: the model does not reach p = 0 there), the elevation's
-    phi-weighted mean is zero (the mean load condition), the surface stands higher at the
-    inner cylinder than at the outer one, and the vortex is stronger than under the lid's
-    N = 23."""
+    swirl's column starts stage A); p stays positive on the top on this mesh (sigma'_zz
+    carries part of the zero normal stress); the elevation's phi-weighted mean is zero by
+    Gauss quadrature on the mesh's elements (the mean load condition, to round-off); the
+    surface stands higher next to the inner cylinder than at mid-gap (the outer corner's
+    value is not converged, docs/couette_cell.md); the vortex is stronger than under the
+    lid's N = 23."""
     solution = solve_couette_cell(
         cell(top="free-surface", normal_stress=0.0), resolution=3, order=3
     )
-    x = np.linspace(R_I, R_O, 2001)
-    top = solution.fields(x, np.full(x.size, H))
+    nodes = np.asarray(solution.radial_nodes)
+    x, w = np.polynomial.legendre.leggauss(8)
+    half = 0.5 * np.diff(nodes)[:, None]
+    r = (0.5 * (nodes[:-1] + nodes[1:])[:, None] + half * x).ravel()
+    weight = (half * w).ravel() * r
+    top = solution.fields(r, np.full(r.size, H))
     assert np.min(top["p"]) > 0.05
-    h = solution.surface_elevation(x)
-    weight = top["phi"] * x
-
-    def integral(f):
-        return np.sum(0.5 * (f[1:] + f[:-1]) * np.diff(x))
-
-    assert abs(integral(weight * h)) < 1e-6 * integral(np.abs(weight * h))
-    assert h[0] > 0.1 > -0.1 > h[-1]
+    h = solution.surface_elevation(r)
+    assert abs(np.sum(top["phi"] * h * weight)) < 1e-10 * np.sum(np.abs(top["phi"] * h) * weight)
+    near, mid = solution.surface_elevation(np.array([R_I + 2.0, 0.5 * (R_I + R_O)]))
+    assert near > mid + 0.1  # 0.28 against -0.01 on 6 x 6 and 8 x 8
     assert solution.vortex()["psi_extremum"] > 3 * 4.9e-3  # 4.94e-3 under N = 23 on 6 x 6
     ds = solution.to_dataset((21, 11))
     assert np.allclose(ds.surface_elevation, solution.surface_elevation(ds.r.values))
-    assert 0 < ds.attrs["surface_elevation_max_abs"] < 1.0  # sub-particle: flat to 1e-2 of H
+    assert ds.attrs["surface_elevation_max_abs"] == solution.surface_elevation_max_abs()
+    assert ds.attrs["surface_elevation_max_abs"] >= float(np.max(np.abs(ds.surface_elevation)))
 
 
 def test_rigid_base_below_a_free_surface_with_a_small_surcharge():
     """A rigid base below a free surface under N = 0.2 converges (from the swirl of the
     pure swirl's column; with a uniform-phi swirl stage A failed for N <= 5): u = 0 on the
     base, the vortex turns the same way and is stronger than under the lid's N = 23
-    (2.5e-3 on 6 x 6 to 12 x 12), the surface stands higher at the inner cylinder."""
+    (2.5e-3 on 6 x 6 to 12 x 12), the surface stands higher next to the inner cylinder than
+    at mid-gap."""
     solution = solve_couette_cell(
         cell(base="rigid", top="free-surface", normal_stress=0.2), resolution=3, order=3
     )
     base = solution.fields(np.linspace(R_I, R_O, 11), np.zeros(11))
     assert max(np.max(np.abs(base[name])) for name in ("u_r", "u_theta", "u_z")) < 1e-12
     assert solution.vortex()["psi_extremum"] > 3 * 2.5e-3
-    h = solution.surface_elevation(np.array([R_I, R_O]))
-    assert h[0] > 0 > h[1]
+    near, mid = solution.surface_elevation(np.array([R_I + 2.0, 0.5 * (R_I + R_O)]))
+    assert near > mid + 0.1
 
 
 def test_free_surface_of_the_swirl_alone_is_flat():

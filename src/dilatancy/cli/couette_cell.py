@@ -128,7 +128,8 @@ def run(args: argparse.Namespace) -> None:
 
 
 #: The free surface's largest elevation, in units of ``ell``, for which its flat,
-#: first-order form is trusted (the fields vary over ``ell``: the error is ~ ``h / ell``).
+#: first-order form is trusted (the fields vary over ``ell``, or over the depth where ``p``
+#: is small near the top; docs/couette_cell.md).
 SURFACE_ELEVATION_WARNING = 0.1
 
 
@@ -144,8 +145,9 @@ def _surface_summary(dataset: object) -> str:
     )
     if largest > SURFACE_ELEVATION_WARNING * ell:
         line += (
-            f" (warning: above {SURFACE_ELEVATION_WARNING:g} ell, the flat surface of the "
-            "first-order form is not accurate)"
+            f" (warning: above {SURFACE_ELEVATION_WARNING:g} ell: the flat surface of the "
+            "first-order form is not accurate there, or the corner of the top and the outer "
+            "cylinder, where sigma'_zz does not converge pointwise, is not resolved)"
         )
     return line
 

@@ -190,17 +190,27 @@ class CouetteCell(FlowCase):
             self._validate_no_gravity()
 
     def _validate_gravity(self) -> None:
+        N = self.normal_stress
+        if N is None:
+            raise ParameterError(
+                "normal_stress is required with gravity (N on the top, rho_p g d_p)"
+            )
         if self.top == "free-surface" and not self.constant_phi:
-            if self.normal_stress is None or not self.normal_stress >= 0:
+            if not N >= 0:
                 raise ParameterError(
                     "normal_stress must be >= 0 with a free surface (the surcharge N, "
-                    f"rho_p g d_p), got {self.normal_stress!r}"
+                    f"rho_p g d_p), got {N!r}"
                 )
-        elif self.normal_stress is None or not self.normal_stress > 0:
+        elif self.top == "free-surface":
+            if not N > 0:
+                raise ParameterError(
+                    "normal_stress must be > 0 with constant_phi (p_c = N at the top: the "
+                    f"swirl loses its stress there as N -> 0), got {N!r}"
+                )
+        elif not N > 0:
             raise ParameterError(
-                "normal_stress must be > 0 with gravity (N on the lid, rho_p g d_p; with "
-                "constant_phi p_c = N at the top and the swirl degenerates as N -> 0), "
-                f"got {self.normal_stress!r}"
+                "normal_stress must be > 0 on a lid (N in rho_p g d_p; an unloaded top is "
+                f"top = 'free-surface', which takes N >= 0), got {N!r}"
             )
         if self.mean_phi is not None:
             raise ParameterError(

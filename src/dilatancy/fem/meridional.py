@@ -167,9 +167,10 @@ def hydrostatic_start(case: CouetteCell, points: int = 2001) -> tuple[np.ndarray
 
 
 def start_case(case: CouetteCell) -> CouetteCell:
-    """The cell whose uniform-phi swirl and hydrostatic column start the solve: ``case``
-    under a lid loaded with at least :data:`START_LOAD` (a free surface may carry no
-    surcharge, ``N = 0``, where ``Pi^-1(0) = phi_min`` and ``Pi'`` vanishes at the top)."""
+    """The cell whose column (:func:`pure_swirl_column`) gives the swirl's ``phi(z)`` and
+    ``p_c(z)``, and whose hydrostatic column starts that column's solve: ``case`` under a lid
+    loaded with at least :data:`START_LOAD` (a free surface may carry no surcharge,
+    ``N = 0``, where ``Pi^-1(0) = phi_min`` and ``Pi'`` vanishes at the top)."""
     return case.replace(top="lid", normal_stress=max(case.normal_stress, START_LOAD))
 
 
@@ -219,6 +220,12 @@ def pure_swirl_column(
         residual = float(np.max(column.rms_residuals)) if column.rms_residuals.size else math.inf
         raise ConvergenceError(f"the pure swirl's column: {column.message}", residual)
     phi, _, p = column.sol(z)
+    if not np.all((phi > closure.phi_min) & (phi < closure.phi_max)):
+        raise ConvergenceError(
+            f"the pure swirl's column leaves the closure's domain (phi from {phi.min():.4g} "
+            f"to {phi.max():.4g})",
+            float(np.max(column.rms_residuals)),
+        )
     return z, phi, p
 
 
@@ -384,8 +391,8 @@ class Meridional:
         return inside
 
     def start(self, state: Any, swirl_state: Any, swirl_names: tuple[str, ...]) -> None:
-        """Stage A's start: the uniform-phi swirl, and ``phi(z)``, ``p = p_c = p(z)`` of the
-        exact column (:func:`pure_swirl_column`; the hydrostatic column
+        """Stage A's start: the swirl of ``swirl_state``, and ``phi(z)``, ``p = p_c = p(z)``
+        of the exact column (:func:`pure_swirl_column`; the hydrostatic column
         ``phi = Pi^-1(p)`` took stage A out of the closure's domain for ``N <= 5``)."""
         ng, case = self.ng, self.case
         for k, name in enumerate(swirl_names):  # same mesh, order and component spaces

@@ -217,6 +217,11 @@ class CouetteCellSolution:
         ``r``."""
         return np.zeros_like(np.asarray(r, dtype=float))
 
+    def surface_elevation_max_abs(self) -> float:
+        """The largest ``|h|`` of :meth:`surface_elevation` over the top: zero for the swirl
+        alone."""
+        return 0.0
+
     def newton_steps(self) -> int:
         """Newton steps over all stages."""
         return len(self.history)
@@ -294,7 +299,7 @@ class CouetteCellSolution:
         if self.critical_pressure is not None:
             ds.attrs["critical_pressure"] = self.critical_pressure
         if case.top == "free-surface":
-            ds.attrs["surface_elevation_max_abs"] = float(np.max(np.abs(h)))
+            ds.attrs["surface_elevation_max_abs"] = self.surface_elevation_max_abs()
         return ds
 
     def write(self, path: str | os.PathLike[str], points: tuple[int, int] = (81, 81)) -> Path:
@@ -477,6 +482,15 @@ class SecondaryFlowSolution(CouetteCellSolution):
         top = self._on_top(r.ravel())
         h = (top["normal_stress"] - self.case.normal_stress) / top["phi"]
         return h.reshape(r.shape)
+
+    def surface_elevation_max_abs(self) -> float:
+        """The largest ``|h|`` of :meth:`surface_elevation` over the top, at the Gauss points
+        of the mesh's radial elements and at the two walls (not on the output grid, so
+        that it does not depend on ``points``), in ``d_p``."""
+        nodes = np.asarray(self.radial_nodes)
+        x, _ = _gauss(nodes[:-1], nodes[1:])
+        r = np.concatenate([nodes[:1], x.ravel(), nodes[-1:]])
+        return float(np.max(np.abs(self.surface_elevation(r))))
 
     def mean_phi(self) -> float:
         """The volume mean of phi, ``int phi r / int r`` (the mass over the volume)."""
