@@ -229,6 +229,13 @@ def pure_swirl_column(
     return z, phi, p
 
 
+def column_coefficient(ng: Any, case: CouetteCell, values: np.ndarray) -> Any:
+    """A function of ``z`` alone on the cell: ``values`` at equally spaced heights from the
+    base to the top (as :func:`pure_swirl_column` returns them), an NGSolve coefficient."""
+    box = ((case.inner_radius, 0.0), (case.outer_radius, case.height))
+    return ng.VoxelCoefficient(*box, np.column_stack([values, values]))
+
+
 def top_normal_stress(fields: dict[str, Any], case: CouetteCell) -> Any:
     """``-sigma_zz = p + mu (Lam_rr + Lam_tt)``: the normal traction the medium puts on
     the lid (or on a flat free surface).  ``fields`` maps ``p``, ``Lam_rr`` and ``Lam_tt``
@@ -398,14 +405,9 @@ class Meridional:
         for k, name in enumerate(swirl_names):  # same mesh, order and component spaces
             state.components[self.index(name)].vec.data = swirl_state.components[k].vec
         _, phi, p = pure_swirl_column(case)
-        R_i, R_o, H = case.inner_radius, case.outer_radius, case.height
-
-        def column(values: np.ndarray) -> Any:  # a function of z alone on the cell
-            return ng.VoxelCoefficient((R_i, 0.0), (R_o, H), np.column_stack([values, values]))
-
-        state.components[self.index("phi")].Set(column(phi))
+        state.components[self.index("phi")].Set(column_coefficient(ng, case, phi))
         for name in ("p", "p_c"):
-            state.components[self.index(name)].Set(column(p))
+            state.components[self.index(name)].Set(column_coefficient(ng, case, p))
 
     def pure_swirl(
         self,

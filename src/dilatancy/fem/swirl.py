@@ -496,6 +496,7 @@ def _solve_secondary_flow(
     from dilatancy.fem.meridional import (
         SWIRL_FIELDS,
         Meridional,
+        column_coefficient,
         pure_swirl_column,
         start_case,
     )
@@ -507,9 +508,8 @@ def _solve_secondary_flow(
         # the swirl of stage A's exact solution: phi(z) and p_c(z) of the column
         column = [ng.GridFunction(ng.H1(mesh, order=order - 1)) for _ in range(2)]
         _, phi_z, p_z = pure_swirl_column(start_case(case))
-        R_i, R_o, H = case.inner_radius, case.outer_radius, case.height
-        for field, values in zip(column, (phi_z, p_z), strict=True):  # functions of z alone
-            field.Set(ng.VoxelCoefficient((R_i, 0.0), (R_o, H), np.column_stack([values] * 2)))
+        for field, values in zip(column, (phi_z, p_z), strict=True):
+            field.Set(column_coefficient(ng, case, values))
         swirl = _Swirl(ng, case, mesh, order, *column)
         coupled = Meridional(ng, case, mesh, order)
         swirl.floor = coupled.floor
