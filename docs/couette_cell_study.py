@@ -77,7 +77,7 @@ def _surface(solution) -> dict:
     return {
         "elevation_inner": float(h[0]),
         "elevation_outer": float(h[-1]),
-        "elevation_max_abs": float(np.max(np.abs(h))),
+        "elevation_max_abs": solution.surface_elevation_max_abs(),
         "top_p_min": float(np.min(solution.fields(r, np.full(r.size, case.height))["p"])),
     }
 

@@ -25,7 +25,8 @@ __all__ = ["BASES", "COUETTE_CELL_OPTIONS", "TOPS", "CouetteCell"]
 #: The base conditions: ``"rigid"`` (3.3): ``u = 0`` and ``d_n u = 0``; ``"frictionless"``:
 #: ``u_z = 0``, no shear traction, natural higher-order fluxes.
 BASES = ("rigid", "frictionless")
-#: The top conditions: ``"lid"``: ``u_z = 0``, frictionless, ``sigma_zz = -N``.
+#: The top conditions: ``"lid"``: ``u_z = 0``, frictionless, mean ``-sigma_zz = N``;
+#: ``"free-surface"``: the same to first order, with the elevation as an output.
 TOPS = ("lid", "free-surface")
 
 
