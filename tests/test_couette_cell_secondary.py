@@ -279,3 +279,25 @@ def test_mesh_convergence():
     assert max(torques) - min(torques) < 1e-4 * torques[-1]
     defects = [s.mass_defect() for s in runs]
     assert defects[0] > defects[1] > defects[2]
+
+
+def test_command_line_free_surface(tmp_path, capsys):
+    """--top free-surface with no surcharge: the elevation in the file and one summary line;
+    without gravity the choice is refused in one line."""
+    import xarray as xr
+
+    out = tmp_path / "surface.nc"
+    args = ["couette-cell", "--inner-radius", "20", "--outer-radius", "60", "--height", "20"]
+    args += ["--slip", "1.65", "--friction-ratio", "0.33", "--outer-slip", "0"]
+    common = [*args, "--top", "free-surface", "--resolution", "3", "--points", "21,11"]
+    given = [*common, "--wall-phi", "0.58", "--normal-stress", "0", "--base", "frictionless"]
+    assert main([*given, "--output", str(out)]) == 0
+    printed = capsys.readouterr().out
+    assert "free surface: elevation +" in printed and "at mid-gap" in printed
+    with xr.open_dataset(out) as ds:
+        assert ds.surface_elevation.dims == ("r",)
+        assert float(ds.surface_elevation[0]) > 0
+    refused = [*common, "--no-gravity", "--mean-phi", "0.6", "--constant-phi"]
+    assert main([*refused, "--output", str(tmp_path / "x.nc")]) != 0
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "needs gravity" in err[0]

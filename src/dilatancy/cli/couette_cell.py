@@ -134,14 +134,16 @@ SURFACE_ELEVATION_WARNING = 0.1
 
 
 def _surface_summary(dataset: object) -> str:
-    """The free surface's elevation at the walls and at most, with a warning when it is
-    not small against ``ell``."""
+    """The free surface's elevation at the inner cylinder and at mid-gap (the outer
+    cylinder's value is the corner's, which does not converge), its largest magnitude, and
+    a warning when that is not small against ``ell``."""
     h = dataset["surface_elevation"]  # type: ignore[index]
     largest = dataset.attrs["surface_elevation_max_abs"]  # type: ignore[attr-defined]
     ell = dataset.attrs["ell"]  # type: ignore[attr-defined]
+    mid = 0.5 * (float(h.r[0]) + float(h.r[-1]))
     line = (
         f"free surface: elevation {float(h.isel(r=0)):+.3g} d_p at the inner cylinder, "
-        f"{float(h.isel(r=-1)):+.3g} at the outer, {largest:.3g} at most"
+        f"{float(h.interp(r=mid)):+.3g} at mid-gap, {largest:.3g} in magnitude at most"
     )
     if largest > SURFACE_ELEVATION_WARNING * ell:
         line += (
