@@ -20,11 +20,14 @@ from __future__ import annotations
 
 import argparse
 import os
+import sys
 import time
 from collections.abc import Sequence
 from typing import Any
 
 GOAL_SECONDS = 60.0
+#: The label of the linear solves inside Newton's steps.
+NEWTON_SOLVES = "linear solves (SuperLU factorisations)"
 
 
 def default_cell() -> Any:
@@ -52,16 +55,21 @@ class _Timed:
         self.seconds: dict[str, float] = {}
         self.calls: dict[str, int] = {}
 
-    def wrap(self, owner: Any, name: str, label: str) -> None:
+    def wrap(self, owner: Any, name: str, label: str, labels: dict[str, str] | None = None) -> None:
+        """Time ``owner.name`` under ``label``, or under ``labels[caller]`` when called
+        from a function of that name (the tangent predictor solves outside Newton's
+        steps)."""
         original = getattr(owner, name)
 
         def timed(*args: Any, **kwargs: Any) -> Any:
+            caller = sys._getframe(1).f_code.co_name
+            key = (labels or {}).get(caller, label)
             start = time.perf_counter()
             try:
                 return original(*args, **kwargs)
             finally:
-                self.seconds[label] = self.seconds.get(label, 0.0) + time.perf_counter() - start
-                self.calls[label] = self.calls.get(label, 0) + 1
+                self.seconds[key] = self.seconds.get(key, 0.0) + time.perf_counter() - start
+                self.calls[key] = self.calls.get(key, 0) + 1
 
         setattr(owner, name, timed)
         self._undo.append((owner, name, original))
@@ -70,7 +78,12 @@ class _Timed:
         import dilatancy.fem.newton as newton
 
         self._undo: list[tuple[Any, str, Any]] = []
-        self.wrap(newton, "_solve_linearised", "linear solves (SuperLU factorisations)")
+        self.wrap(
+            newton,
+            "_solve_linearised",
+            NEWTON_SOLVES,
+            {"predict": "linear solves of the tangent predictor (outside Newton's steps)"},
+        )
         return self
 
     def __exit__(self, *exc: object) -> None:
@@ -116,7 +129,7 @@ def run(resolution: int, order: int, secondary_flow: bool = False) -> float:
     print(f"  Newton steps: {steps}, {per_step:.2f} s per step")
     for label, seconds in timed.seconds.items():
         print(f"  {label}: {timed.calls[label]}, {seconds:.1f} s")
-    linear = sum(timed.seconds.values())
+    linear = timed.seconds.get(NEWTON_SOLVES, 0.0)
     print(f"  assembly of the linearisation and residuals: {in_steps - linear:.1f} s")
     print(f"  outside Newton's steps (mesh, spaces, traction): {total - in_steps:.1f} s")
     goal = "reference" if secondary_flow else "goal"
